@@ -1,0 +1,37 @@
+"""Statistics on feasible-tension cones: ensembles of disorder samples, chains, fits.
+
+``runner`` spreads samples over workers with per-sample seeds and resumable
+files; ``quenched`` summarizes per-sample thresholds; ``diagnostics`` gives ESS,
+MCSE and R-hat; ``hitrun`` holds the numba hit-and-run kernels (imported on first
+use, so that ``import ensembles`` does not load numba).
+"""
+
+from .diagnostics import ChainSummary, ess_bulk, ess_mean, mcse_mean, split_rhat, summarize
+from .quenched import ThresholdSummary, locking_curve, summarize_thresholds
+from .runner import read_results, run_ensemble
+
+_LAZY = {"ChebyshevCenter", "HitRunResult", "chebyshev_center", "sample_exponential",
+         "sample_uniform"}
+
+__all__ = [
+    "ChainSummary",
+    "ThresholdSummary",
+    "ess_bulk",
+    "ess_mean",
+    "locking_curve",
+    "mcse_mean",
+    "read_results",
+    "run_ensemble",
+    "split_rhat",
+    "summarize",
+    "summarize_thresholds",
+    *sorted(_LAZY),
+]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from . import hitrun
+
+        return getattr(hitrun, name)
+    raise AttributeError(f"module 'ensembles' has no attribute {name!r}")

@@ -1,0 +1,254 @@
+"""The feasible-tension cone of a contact network, as sparse constraints.
+
+For tensions ``T`` (one per element, flat, see ``ContactNetwork.offsets``) the cone
+at mean transfer coefficient ``lam`` is
+
+* ``T >= 0``, and ``T = 0`` on free-end elements;
+* force balance, one row per contact: ``D_a + D_b = 0`` with
+  ``D_a = T[a, k_a] - T[a, k_a - 1]``;
+* two caps per contact: ``+-D_a - lam * xi_c * T_m,c <= 0``, with ``T_m`` the mean
+  tension of the over-wrapped fiber on both sides of the contact (or of all four
+  elements for a symmetrized network).
+
+Matrices are built once per network; ``lam`` enters only as ``D -+ lam * M``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .networks import ContactNetwork
+
+__all__ = ["Cone", "ConeCheck", "tension_cone"]
+
+#: Default relative tolerance of the independent certificate check.
+CERT_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class ConeCheck:
+    """Residuals of a tension vector against the cone.
+
+    ``balance``: largest ``|D_a + D_b|`` and ``cap``: largest cap excess
+    ``|D_a| - lam xi T_m``, each relative to the largest of the four tensions at that
+    contact; ``negative``: largest ``-T`` and ``ends``: largest tension on a free end,
+    relative to ``scale = max(T)``. ``worst`` names the constraint with
+    the largest residual; ``ok`` is True when every residual is ``<= rtol``.
+    """
+
+    balance: float
+    cap: float
+    negative: float
+    ends: float
+    scale: float
+    rtol: float
+    worst: str
+
+    @property
+    def max_residual(self) -> float:
+        return max(self.balance, self.cap, self.negative, self.ends)
+
+    @property
+    def ok(self) -> bool:
+        return self.scale > 0 and self.max_residual <= self.rtol
+
+
+@dataclass(frozen=True, eq=False)
+class Cone:
+    """Sparse constraint data of the tension cone of ``net`` (see module docstring).
+
+    Attributes
+    ----------
+    E : csr_matrix, (n_contacts, n_elements)
+        Force balance, ``E @ T = D_a + D_b`` (zero in the cone).
+    D : csr_matrix, (n_contacts, n_elements)
+        ``D @ T = D_a``, the tension change across each contact on fiber ``a``.
+    M : csr_matrix, (n_contacts, n_elements)
+        ``M @ T = xi_c * T_m,c``, so the caps read ``|D @ T| <= lam * (M @ T)``.
+    fixed : bool array, (n_elements,)
+        Free-end elements, fixed at zero.
+    o0, o1, p0, p1 : int arrays, (n_contacts,)
+        Elements before/after each contact on its over-wrapped fiber (o) and on the
+        other fiber (p).
+    """
+
+    net: ContactNetwork
+    E: sp.csr_matrix
+    D: sp.csr_matrix
+    M: sp.csr_matrix
+    fixed: np.ndarray
+    _a0: np.ndarray
+    _b0: np.ndarray
+    o0: np.ndarray
+    o1: np.ndarray
+    p0: np.ndarray
+    p1: np.ndarray
+
+    @property
+    def n_elements(self) -> int:
+        return self.net.n_elements
+
+    @property
+    def n_contacts(self) -> int:
+        return self.net.n_contacts
+
+    @property
+    def breakpoints(self) -> np.ndarray:
+        """``2 / xi_c``: above it contact ``c``'s cap holds for every ``T >= 0``."""
+        return 2.0 / self.net.xi
+
+    def caps(self, lam: float) -> sp.csr_matrix:
+        """``G`` with ``G @ T <= 0`` the ``2 n_contacts`` caps at ``lam`` (+ rows first)."""
+        lam = float(lam)
+        return sp.vstack([self.D - lam * self.M, -self.D - lam * self.M], format="csr")
+
+    # -- evaluation of a tension vector -----------------------------------------------
+    def slack(self, T: np.ndarray, lam: float) -> np.ndarray:
+        """Per-contact slack ``S_c = lam xi_c T_m,c - |D_c|`` (>= 0 in the cone)."""
+        T = self._as_tensions(T)
+        return float(lam) * (self.M @ T) - np.abs(self.D @ T)
+
+    def order_parameter(self, T: np.ndarray, lam: float) -> float:
+        """``N <S> / <T>`` (MODEL.md): ``<S> = sum_c S_c / (2 n_contacts)``, ``<T>`` the
+        mean over all elements, ``N`` the mean fiber length ``ContactNetwork.N_mean``."""
+        T = self._as_tensions(T)
+        mean_S = self.slack(T, lam).sum() / (2 * self.n_contacts)
+        return self.net.N_mean * mean_S / T.mean()
+
+    def own_lam(self, T: np.ndarray, atol: float = 0.0) -> float:
+        """Smallest ``lam`` at which every cap excess of ``T`` is ``<= atol``.
+
+        ``max_c (|D_c| - atol) / (xi_c T_m,c)`` over contacts with ``T_m > 0``; a contact
+        with ``T_m = 0`` and ``|D_c| > atol`` makes it infinite.
+        """
+        T = self._as_tensions(T)
+        d = np.abs(self.D @ T) - atol
+        m = self.M @ T
+        pos = m > 0
+        if np.any((~pos) & (d > 0)):
+            return float("inf")
+        if not np.any(pos):
+            return 0.0
+        return float(max(0.0, np.max(d[pos] / m[pos])))
+
+    def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL) -> ConeCheck:
+        """Check ``T`` against every constraint of the cone at ``lam``, independently of
+        any solver; residuals are relative to ``max(T)`` (see :class:`ConeCheck`)."""
+        T = self._as_tensions(T)
+        scale = float(np.max(T)) if T.size else 0.0
+        if scale <= 0:
+            return ConeCheck(np.inf, np.inf, np.inf, np.inf, 0.0, rtol, "T has no positive entry")
+        # residuals relative to the contact's own largest tension: a tolerance relative
+        # to max(T) would pass seeds of 1e-12 max(T) that caps near lam xi = 2 amplify
+        local = np.maximum.reduce([T[self._a0], T[self._a0 + 1], T[self._b0], T[self._b0 + 1]])
+        local = np.where(local > 0, local, scale)
+        bal = np.abs(self.E @ T) / local
+        cap = (np.abs(self.D @ T) - float(lam) * (self.M @ T)) / local
+        neg = -T / scale
+        ends = np.abs(T[self.fixed]) / scale if np.any(self.fixed) else np.zeros(1)
+        parts = {
+            "balance": (bal, "force balance at contact"),
+            "cap": (cap, "cap at contact"),
+            "negative": (neg, "T >= 0 at element"),
+            "ends": (ends, "free end"),
+        }
+        worst_name, worst_val, worst_desc = "", -np.inf, ""
+        vals = {}
+        for name, (arr, desc) in parts.items():
+            i = int(np.argmax(arr))
+            vals[name] = max(0.0, float(arr[i]))
+            if arr[i] > worst_val:
+                worst_name, worst_val, worst_desc = name, float(arr[i]), f"{desc} {i}"
+        return ConeCheck(
+            balance=vals["balance"], cap=vals["cap"], negative=vals["negative"],
+            ends=vals["ends"], scale=scale, rtol=rtol,
+            worst=f"{worst_desc} ({worst_name} residual {worst_val:.3g})",
+        )
+
+    def forced_zeros(self, lam: float) -> np.ndarray:
+        """Elements that every ``T`` in the cone at ``lam`` has at exactly zero.
+
+        Exact propagation from the free ends, by rules each implied by the
+        constraints: (i) at a contact with ``lam < 2/xi`` (compared with the stored
+        breakpoint, so that ``lam = 2/xi`` exactly is not forcing) the cap makes the
+        over-wrapped fiber's two elements vanish together; (ii) balance
+        ``a1 - a0 + b1 - b0 = 0`` with ``a0 = b0 = 0`` forces ``a1 = b1 = 0``, and
+        vice versa; (iii) with both elements of one fiber zero, the other fiber's two
+        elements are equal, so vanish together; (iv) for symmetrized caps with
+        ``lam < 2/xi``, ``a0 = b1 = 0`` (or ``a1 = b0 = 0``) forces all four to zero.
+        Removing these before an LP keeps solver tolerances from seeding spurious
+        tension that contacts then amplify.
+        """
+        z = self.fixed.copy()
+        tight = float(lam) < self.breakpoints
+        net = self.net
+        a0, b0 = self._a0, self._b0
+        a1, b1 = a0 + 1, b0 + 1
+        o0, o1 = self.o0[tight], self.o1[tight]
+        s_a0, s_a1, s_b0, s_b1 = a0[tight], a1[tight], b0[tight], b1[tight]
+        while True:
+            before = int(z.sum())
+            if not net.symmetrized:
+                either = z[o0] | z[o1]
+                z[o0[either]] = True
+                z[o1[either]] = True
+            else:
+                kill = (z[s_a0] & z[s_b1]) | (z[s_a1] & z[s_b0])
+                for arr in (s_a0, s_a1, s_b0, s_b1):
+                    z[arr[kill]] = True
+            both = z[a0] & z[b0]
+            z[a1[both]] = True
+            z[b1[both]] = True
+            both = z[a1] & z[b1]
+            z[a0[both]] = True
+            z[b0[both]] = True
+            for (x0, x1), (y0, y1) in (((a0, a1), (b0, b1)), ((b0, b1), (a0, a1))):
+                pinned = z[x0] & z[x1] & (z[y0] | z[y1])
+                z[y0[pinned]] = True
+                z[y1[pinned]] = True
+            if int(z.sum()) == before:
+                return z
+
+    def _as_tensions(self, T: np.ndarray) -> np.ndarray:
+        T = np.asarray(T, dtype=float)
+        if T.shape != (self.n_elements,):
+            raise ValueError(
+                f"T must have shape ({self.n_elements},) (one tension per element), got {T.shape}"
+            )
+        return T
+
+
+def tension_cone(net: ContactNetwork) -> Cone:
+    """Build the sparse constraint data of the tension cone of ``net``."""
+    nc, ne = net.n_contacts, net.n_elements
+    a0 = net.element(net.fiber_a, net.k_a - 1)
+    a1 = a0 + 1
+    b0 = net.element(net.fiber_b, net.k_b - 1)
+    b1 = b0 + 1
+    rows = np.arange(nc)
+    ones = np.ones(nc)
+
+    def mat(cols: list[np.ndarray], vals: list[np.ndarray]) -> sp.csr_matrix:
+        m = sp.csr_matrix(
+            (np.concatenate(vals), (np.tile(rows, len(cols)), np.concatenate(cols))),
+            shape=(nc, ne),
+        )
+        m.sum_duplicates()
+        m.eliminate_zeros()
+        return m
+
+    D = mat([a1, a0], [ones, -ones])
+    E = mat([a1, a0, b1, b0], [ones, -ones, ones, -ones])
+    o0 = np.where(net.over_a, a0, b0)
+    o1 = np.where(net.over_a, a1, b1)
+    p0 = np.where(net.over_a, b0, a0)
+    p1 = np.where(net.over_a, b1, a1)
+    if net.symmetrized:
+        M = mat([a0, a1, b0, b1], [net.xi / 4] * 4)
+    else:
+        M = mat([o0, o1], [net.xi / 2] * 2)
+    return Cone(net=net, E=E, D=D, M=M, fixed=net.fixed_zero(), _a0=a0, _b0=b0,
+                o0=o0, o1=o1, p0=p0, p1=p1)

@@ -1,0 +1,1 @@
+"""Studies: one module per question, run as ``python -m studies NAME``."""

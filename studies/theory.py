@@ -1,0 +1,145 @@
+"""Study: exact mean-field curves of the supercritical scenarios (paper Fig. 5 theory).
+
+Writes to ``--out`` (default ``results/theory``):
+
+* ``curves.parquet``: tidy table, one row per (scenario, epsilon), columns ``scenario``
+  (``max_slack``, ``stretch_slip``, ``eq3``, ``asymptote``), ``epsilon``, ``Lambda``, ``w``,
+  ``slack`` (``N<S>/<T>``), ``slack_err`` and ``local_exponent`` (``d log S/d log epsilon``);
+* ``profiles.parquet``: ``s``, ``T`` (``<T> = 1``) and ``profile`` label;
+* ``summary.json``: constants and where eq. (3) departs from the exact max-slack curve;
+* ``theory.png``: log-log slack versus epsilon, and the critical profile.
+
+Run as ``python -m studies theory [--quick]`` or ``python -m studies.theory``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import optimize
+
+from polycone import theory as th
+
+__all__ = ["eq3_departure", "main"]
+
+
+def eq3_departure(level: float) -> float | None:
+    """Smallest ``epsilon`` where ``|eq3 / exact - 1|`` reaches ``level`` on the max-slack
+    curve, or ``None`` if it never does (the ratio tends to ``1/x0`` as ``epsilon -> inf``).
+    """
+    if level <= 0:
+        raise ValueError(f"level must be > 0, got {level}")
+
+    def gap(log_eps: float) -> float:
+        e = float(np.exp(log_eps))
+        return float(th.eq3_max_slack(e) / th.max_slack_curve(e)) - 1.0 - level
+
+    # The relative gap rises monotonically from 0 (epsilon -> 0) to 1/x0 - 1.
+    if level >= 1 / th.x0() - 1:
+        return None
+    lo, hi = np.log(1e-6), np.log(1e6)
+    if gap(hi) < 0:
+        return None
+    return float(np.exp(optimize.brentq(gap, lo, hi, xtol=1e-4)))
+
+
+def _curves(n_stretch: int, n_max: int) -> pd.DataFrame:
+    frames = []
+    for scenario, n in (("stretch_slip", n_stretch), ("max_slack", n_max)):
+        tab = th.scenario_table(scenario, np.logspace(-6, 6, n))
+        frames.append(pd.DataFrame(tab).assign(scenario=scenario))
+    eps = np.logspace(-6, 6, n_stretch)
+    Lam = th.Lambda_c() * (1 + eps)
+    nan = np.full_like(eps, np.nan)
+    frames.append(pd.DataFrame(dict(
+        epsilon=eps, Lambda=Lam, w=np.sqrt(eps / Lam),  # paper: 1/Lambda + w^2 = 1/Lambda_c
+        slack=th.eq3_max_slack(eps), slack_err=nan,
+        local_exponent=0.5 + 0.5 * eps / (1 + eps), scenario="eq3")))
+    frames.append(pd.DataFrame(dict(
+        epsilon=eps, Lambda=Lam, w=nan, slack=Lam, slack_err=nan,
+        local_exponent=eps / (1 + eps), scenario="asymptote")))
+    cols = ["scenario", "epsilon", "Lambda", "w", "slack", "slack_err", "local_exponent"]
+    return pd.concat(frames, ignore_index=True)[cols]
+
+
+def _profiles() -> pd.DataFrame:
+    s = np.linspace(0, 1, 401)
+    rows = [pd.DataFrame(dict(s=s, T=th.critical_profile(s), profile="critical"))]
+    for w in (0.1, 0.3):
+        rows.append(pd.DataFrame(dict(s=s, T=th.stretch_slip_profile(s, w),
+                                      profile=f"stretch_slip w={w}")))
+        sol = th.max_slack_point(w, estimate_error=False)
+        rows.append(pd.DataFrame(dict(s=s, T=sol.T_at(s), profile=f"max_slack w={w}")))
+    return pd.concat(rows, ignore_index=True)
+
+
+def _figure(curves: pd.DataFrame, profiles: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import seaborn as sns
+
+    sns.set_theme(style="whitegrid", context="paper")
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.2))
+    styles = {"max_slack": ("-", "max slack (exact)"), "stretch_slip": ("-", "stretch and slip"),
+              "eq3": ("--", "paper eq. (3)"), "asymptote": (":", r"asymptote $\Lambda$")}
+    for name, (ls, label) in styles.items():
+        d = curves[curves.scenario == name]
+        ax.loglog(d.epsilon, d.slack, ls, label=label, lw=1.6)
+    ax.set_xlabel(r"$\epsilon = (\Lambda - \Lambda_c)/\Lambda_c$")
+    ax.set_ylabel(r"$N\langle S\rangle / \langle T\rangle$")
+    ax.legend(frameon=False)
+    ax.set_title("mean-field slack")
+    for name, d in profiles.groupby("profile", sort=False):
+        bx.plot(d.s, d["T"], lw=2.2 if name == "critical" else 1.0,
+                ls="-" if name == "critical" else "--", label=name)
+    bx.set_xlabel("s")
+    bx.set_ylabel(r"$T(s)$, $\langle T\rangle = 1$")
+    bx.set_title(rf"critical profile, $\Lambda_c = 4x_0^2 = {th.Lambda_c():.4f}$")
+    bx.legend(frameon=False, fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Compute the exact curves, write table, summary and figure (see module docstring)."""
+    ap = argparse.ArgumentParser(prog="python -m studies theory", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/theory"), help="output folder")
+    ap.add_argument("--quick", action="store_true", help="coarse epsilon grids (seconds)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    curves = _curves(n_stretch=49 if args.quick else 121, n_max=7 if args.quick else 37)
+    profiles = _profiles()
+    curves.to_parquet(args.out / "curves.parquet", index=False)
+    profiles.to_parquet(args.out / "profiles.parquet", index=False)
+    dep = {f"{lv:g}": eq3_departure(lv) for lv in (0.01, 0.10)}
+    summary = dict(
+        x0=th.x0(), Lambda_c=th.Lambda_c(), N_lambda_c=th.N_lambda_c(),
+        eq3_over_exact_limit=1 / th.x0(), eq3_departure_epsilon=dep,
+        seconds=None,
+    )
+    _figure(curves, profiles, args.out / "theory.png")
+    summary["seconds"] = time.perf_counter() - t0
+    (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"x0 = {th.x0():.15f}  Lambda_c = {th.Lambda_c():.15f}  "
+          f"N lambda_c = {th.N_lambda_c():.12f}")
+    for lv, e in dep.items():
+        where = "never (ratio -> 1/x0 = %.5f)" % (1 / th.x0()) if e is None else f"{e:.4g}"
+        print(f"eq. (3) departs from exact max slack by {float(lv):.0%}: epsilon = {where}")
+    with pd.option_context("display.width", 120, "display.precision", 6):
+        sel = curves[curves.scenario.isin(["max_slack", "stretch_slip"])]
+        print(sel.iloc[:: max(1, len(sel) // 16)].to_string(index=False))
+    print(f"wrote {args.out} in {summary['seconds']:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

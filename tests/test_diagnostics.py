@@ -1,0 +1,153 @@
+"""Tests of the Monte Carlo error estimators on chains with known autocorrelation."""
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from ensembles.diagnostics import (
+    ChainSummary,
+    autocovariance,
+    ess_bulk,
+    ess_mean,
+    mcse_mean,
+    rank_normalize,
+    split_rhat,
+    stuck_chains,
+    summarize,
+)
+
+
+def ar1(rng: np.random.Generator, phi: float, n_chains: int, n_draws: int) -> np.ndarray:
+    """Stationary AR(1) chains x_t = phi x_{t-1} + e_t with unit innovations."""
+    e = rng.standard_normal((n_chains, n_draws))
+    e[:, 0] /= np.sqrt(1.0 - phi**2)  # start in the stationary law N(0, 1/(1-phi^2))
+    return lfilter([1.0], [1.0, -phi], e, axis=1)
+
+
+@pytest.mark.parametrize(("phi", "n_draws"), [(0.0, 5000), (0.5, 10000), (0.9, 40000)])
+def test_ess_of_ar1_matches_integrated_autocorrelation_time(phi, n_draws):
+    rng = np.random.default_rng(1234)
+    x = ar1(rng, phi, 4, n_draws)
+    total = x.size
+    tau = (1.0 + phi) / (1.0 - phi)
+    # Sokal's variance of a windowed tau estimate, 2 (2M + 1) / N relative, with a
+    # generous window M = 5 tau (Geyer's truncation lands at a few tau)
+    rel_sd = np.sqrt(2.0 * (2.0 * 5.0 * tau + 1.0) / total)
+    expected = total / tau
+    for name, ess in [("bulk", ess_bulk(x)), ("mean", ess_mean(x))]:
+        print(f"phi={phi} ESS_{name}={ess:.0f} expected={expected:.0f} rel_sd={rel_sd:.3f}")
+        assert abs(ess / expected - 1.0) < 4.0 * rel_sd
+
+
+def test_antithetic_chain_gives_ess_above_n():
+    rng = np.random.default_rng(7)
+    x = ar1(rng, -0.5, 4, 5000)
+    assert ess_mean(x) > 2.0 * x.size  # tau = 1/3
+
+
+def test_mcse_covers_true_mean():
+    rng = np.random.default_rng(2024)
+    n_runs, phi = 400, 0.7
+    hits = 0
+    for _ in range(n_runs):
+        x = ar1(rng, phi, 4, 500)
+        s = summarize(x)
+        hits += abs(s.mean) <= 1.96 * s.mcse
+    coverage = hits / n_runs
+    print(f"MCSE coverage over {n_runs} AR(1) runs (phi={phi}): {coverage:.3f}")
+    assert 0.90 <= coverage <= 0.99
+
+
+def test_mcse_equals_sd_over_sqrt_ess():
+    rng = np.random.default_rng(3)
+    x = ar1(rng, 0.3, 3, 2000)
+    assert mcse_mean(x) == pytest.approx(np.std(x, ddof=1) / np.sqrt(ess_mean(x)))
+
+
+def test_rhat_near_one_for_identical_chains():
+    rng = np.random.default_rng(11)
+    x = ar1(rng, 0.5, 4, 20000)
+    r = split_rhat(x)
+    print(f"R-hat of identical chains: {r:.5f}")
+    assert 0.99 < r < 1.01
+
+
+def test_rhat_large_for_shifted_chains():
+    rng = np.random.default_rng(12)
+    x = ar1(rng, 0.5, 4, 2000)
+    x[0] += 2.0
+    assert split_rhat(x) > 1.1
+
+
+def test_rhat_detects_a_drifting_chain():
+    # split R-hat sees a trend inside one chain even with a single chain
+    rng = np.random.default_rng(13)
+    x = rng.standard_normal((1, 4000)) + np.linspace(0.0, 3.0, 4000)
+    assert split_rhat(x) > 1.1
+
+
+def test_rhat_folded_detects_scale_difference():
+    rng = np.random.default_rng(14)
+    x = rng.standard_normal((4, 4000))
+    x[0] *= 4.0
+    assert split_rhat(x) > 1.05
+
+
+def test_stuck_chain_is_failure_not_huge_ess():
+    s = summarize(np.full((4, 1000), 0.25))
+    assert s.failed and s.ess == 0.0 and s.ess_mean == 0.0
+    assert np.isnan(s.rhat) and np.isnan(s.mcse)
+    assert "never move" in s.note
+    rng = np.random.default_rng(5)
+    x = rng.standard_normal((3, 1000))
+    x[2] = 1.5
+    s = summarize(x)
+    assert s.failed and s.ess == 0.0 and np.isnan(s.rhat)
+    assert stuck_chains(x).tolist() == [2]
+    assert ess_bulk(np.zeros((2, 10))) == 0.0
+
+
+def test_summary_record():
+    rng = np.random.default_rng(6)
+    s = summarize(rng.standard_normal((2, 100)))
+    assert isinstance(s, ChainSummary)
+    assert (s.n_chains, s.n_draws, s.failed) == (2, 100, False)
+    with pytest.raises(AttributeError):
+        s.mean = 0.0  # frozen
+    one = summarize(rng.standard_normal(50))  # a 1-D array is one chain
+    assert one.n_chains == 1
+
+
+def test_autocovariance_matches_direct_sum():
+    rng = np.random.default_rng(8)
+    x = rng.standard_normal(37)
+    c = x - x.mean()
+    direct = np.array([np.dot(c[: 37 - t], c[t:]) / 37 for t in range(37)])
+    np.testing.assert_allclose(autocovariance(x), direct, atol=1e-12)
+
+
+def test_rank_normalize_ties_and_range():
+    z = rank_normalize(np.array([[1.0, 1.0, 2.0, 3.0]]))
+    assert z[0, 0] == z[0, 1] and z[0, 0] < z[0, 2] < z[0, 3]
+    np.testing.assert_allclose(rank_normalize(np.ones((2, 3))), 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "bad", [np.ones((2, 2, 2)), np.ones((2, 3)), np.array([[0.0, np.nan, 1.0, 2.0]])]
+)
+def test_bad_input_raises(bad):
+    with pytest.raises(ValueError, match="x "):
+        summarize(bad)
+
+
+def test_agrees_with_arviz_stats():
+    az = pytest.importorskip("arviz_stats.base")
+    rng = np.random.default_rng(9)
+    for phi in (0.0, 0.6, 0.95):
+        x = ar1(rng, phi, 4, 3000)
+        x[1] += 0.05  # a slight offset so R-hat is not trivially 1
+        ref = az.array_stats
+        assert ess_bulk(x) == pytest.approx(ref.ess(x, method="bulk"), rel=1e-8)
+        assert ess_mean(x) == pytest.approx(ref.ess(x, method="mean"), rel=1e-8)
+        assert split_rhat(x) == pytest.approx(ref.rhat(x, method="rank"), rel=1e-10)
+        assert mcse_mean(x) == pytest.approx(ref.mcse(x, method="mean"), rel=1e-8)
