@@ -1,0 +1,24 @@
+"""``python -m studies NAME [options]``: run one study (``--help`` for its options)."""
+
+import importlib
+import sys
+
+STUDIES = {
+    "threshold": "N<lambda_c> against N for the yarn models (paper Fig. 3c)",
+    "theory": "mean-field curves: critical profile, max slack, stretch and slip",
+    "paper": "the paper's studies in order (quick mode: --quick)",
+}
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in STUDIES:
+        print(__doc__)
+        for name, what in STUDIES.items():
+            print(f"  {name:10s} {what}")
+        sys.exit(0 if not argv or argv[0] in ("-h", "--help") else 2)
+    importlib.import_module(f"studies.{argv[0]}").main(argv[1:])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,145 @@
+"""Study: the critical ``N<lambda>`` of the abstract yarn model against N (paper Fig. 3c).
+
+For each point (N, m, r, sigma, distribution, variant, symmetrized) it runs
+per-sample thresholds through :func:`ensembles.run_ensemble` (resumable: samples
+are kept in ``--out/samples/*.jsonl`` as they finish) and writes to ``--out``
+(default ``results/threshold``):
+
+* ``samples.parquet``: one row per sample (parameters, seed, ``N_lam``, LP solves, seconds);
+* ``summary.parquet``: per point, the mean over locked samples with its standard error,
+  the median with a bootstrap error, the 1/2 crossing of the locking probability with a
+  95% interval, the fraction that never lock, sample count and wall seconds;
+* ``threshold.png``: the statistics against N with the paper's 7.3 +- 0.2 and the
+  mean-field ``N lambda_c = 6.83``; the distribution of per-sample thresholds; the
+  locking probability curves.
+
+Run as ``python -m studies threshold [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ensembles import locking_curve, run_ensemble, summarize_thresholds
+from ensembles.tasks import yarn_threshold
+
+__all__ = ["main", "points"]
+
+PAPER = (7.3, 0.2)
+
+
+def points(quick: bool, Ns: list[int] | None, samples: int | None, m: int, r: int,
+           sigma: float, distribution: str) -> list[dict]:
+    """The parameter points of the study: baseline over N, variants at N = 32, 64."""
+    Ns = Ns or ([4, 8, 16, 32, 64] if quick else [4, 8, 16, 32, 64, 128])
+    base = {"m": m, "r": r, "sigma": sigma, "distribution": distribution,
+            "variant": "baseline", "symmetrized": False}
+    out = []
+    for N in Ns:
+        n = samples or (150 if quick else (1000 if N <= 64 else 300))
+        out.append({**base, "N": N, "n": n})
+    for N in ([32] if quick else [32, 64]):
+        n = samples or (100 if quick else 1000)
+        out.append({**base, "N": N, "variant": "uniform", "n": n})
+        out.append({**base, "N": N, "symmetrized": True, "n": n})
+        out.append({**base, "N": N, "sigma": 0.3, "n": n})
+        out.append({**base, "N": N, "m": 2 * m, "n": n})
+    return out
+
+
+def _label(p: dict) -> str:
+    tags = [p["variant"]] + (["symmetrized"] if p["symmetrized"] else [])
+    return f"m={p['m']} r={p['r']} sigma={p['sigma']:g} " + " ".join(tags)
+
+
+def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import seaborn as sns
+
+    sns.set_theme(style="ticks")
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
+    ax = axes[0]
+    for (lab, stat), sub in summary.groupby(["label", "statistic"]):
+        sub = sub.sort_values("N")
+        ax.errorbar(sub.N, sub.value, yerr=sub.error, marker="o", capsize=3, ls="-" if
+                    stat == "median" else ":", label=f"{lab}: {stat}", alpha=0.85)
+    ax.axhspan(PAPER[0] - PAPER[1], PAPER[0] + PAPER[1], color="grey", alpha=0.25,
+               label="paper 7.3 +- 0.2")
+    ax.axhline(6.832, color="k", ls="--", lw=1, label="mean field 6.83")
+    ax.set(xscale="log", xlabel="N", ylabel=r"$N\langle\lambda\rangle_c$",
+           title="critical N<lambda> (locked samples: mean; all: median)")
+    ax.legend(fontsize=6)
+    base = samples[(samples.variant == "baseline") & ~samples.symmetrized
+                   & (samples.sigma == samples.sigma.min()) & (samples.m == samples.m.min())]
+    fin = base[np.isfinite(base.N_lam)]
+    sns.histplot(data=fin, x="N_lam", hue="N", log_scale=True, element="step", fill=False,
+                 stat="density", common_norm=False, ax=axes[1], palette="viridis")
+    axes[1].set(title="per-sample thresholds (baseline)", xlabel=r"$N\lambda_c$ per sample")
+    grid = np.linspace(0, 20, 401)
+    for N, sub in base.groupby("N"):
+        lc = locking_curve(sub.N_lam.to_numpy(), grid)
+        axes[2].plot(lc.N_lam, lc.P, label=f"N={N}")
+    axes[2].axhline(0.5, color="k", lw=0.8)
+    axes[2].set(xlabel=r"$N\langle\lambda\rangle$", ylabel="P(locked)",
+                title="locking probability (baseline)")
+    axes[2].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    ap = argparse.ArgumentParser(prog="python -m studies threshold", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/threshold"))
+    ap.add_argument("--quick", action="store_true", help="fewer N and samples (minutes)")
+    ap.add_argument("--N", type=int, nargs="+", help="fiber lengths (default by mode)")
+    ap.add_argument("--samples", type=int, help="samples per point (default by mode)")
+    ap.add_argument("--m", type=int, default=6)
+    ap.add_argument("--r", type=int, default=2)
+    ap.add_argument("--sigma", type=float, default=0.0)
+    ap.add_argument("--distribution", default="uniform")
+    ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    (args.out / "samples").mkdir(parents=True, exist_ok=True)
+    tables, rows = [], []
+    for p in points(args.quick, args.N, args.samples, args.m, args.r, args.sigma,
+                    args.distribution):
+        n = p.pop("n")
+        key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
+        t1 = time.perf_counter()
+        df = run_ensemble(yarn_threshold, p, n, args.seed, path=args.out / "samples" /
+                          f"{key}.jsonl", workers=args.workers, desc=f"N={p['N']} {_label(p)}")
+        wall = time.perf_counter() - t1
+        tables.append(df)
+        s = summarize_thresholds(df.N_lam.to_numpy(), seed=args.seed)
+        common = {**p, "label": _label(p), "n": s.n, "never": s.never,
+                  "cpu_seconds": float(df.seconds.sum()), "wall_seconds": wall}
+        rows.append({**common, "statistic": "mean", "value": s.mean, "error": s.se})
+        rows.append({**common, "statistic": "median", "value": s.median, "error": s.median_se,
+                     "lo95": s.crossing_lo, "hi95": s.crossing_hi})
+    samples = pd.concat(tables, ignore_index=True)
+    summary = pd.DataFrame(rows)
+    samples.to_parquet(args.out / "samples.parquet", index=False)
+    summary.to_parquet(args.out / "summary.parquet", index=False)
+    _figure(summary, samples, args.out / "threshold.png")
+    cols = ["N", "label", "statistic", "value", "error", "n", "never", "cpu_seconds"]
+    with pd.option_context("display.width", 160, "display.precision", 4):
+        print(summary[cols].to_string(index=False))
+    print(f"paper: N<lambda_c> = {PAPER[0]} +- {PAPER[1]} for N >~ 30; "
+          f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
