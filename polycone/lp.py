@@ -363,6 +363,11 @@ def threshold(
 
     def done(lower: float, best: _Trial | None, status: str) -> ThresholdResult:
         lam = best.own_lam if best is not None else math.inf
+        if best is not None and lower > lam:
+            # a certificate below the proven bound only by its tolerance (e.g. at a
+            # breakpoint): caps loosen with lam, so it certifies the bound as well
+            lam = lower
+            best.check = cone.check(best.T, lam, cert_rtol)
         return ThresholdResult(
             lam=lam, T=None if best is None else best.T, status=status,
             lower=lower, upper=lam, n_solves=lp.n_solves,

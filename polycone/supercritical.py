@@ -1,0 +1,682 @@
+"""Supercritical states of the tension cone by LP: max slack and random extreme rays.
+
+Above a sample's threshold the cone at ``lam`` holds many tension states; this module
+picks two kinds of them (paper Fig. 5, MODEL.md), both on the slice
+``P(lam) = cone(lam) ∩ {sum T = n_elements}`` (``<T> = 1``):
+
+* **max slack** (:func:`max_slack`, :class:`MaxSlackLP`): the LP
+
+      max sum_c S_c   s.t.   E T = 0,   S_c <= lam M_c T -+ D_c T,   S >= 0,
+                             sum T = n_elements,   T >= 0 (0 on forced zeros),
+
+  one slack column per contact; at the optimum ``S_c = lam xi_c T_m,c - |D_c T|``, and
+  ``S >= 0`` is what enforces the caps;
+* **random extreme rays** (:func:`random_edges`): optimal vertices of ``P(lam)`` under
+  random linear objectives ``min c . T``. A vertex of the slice of a pointed cone is a
+  point on one of its extreme rays, and every extreme ray meets the slice in a vertex.
+
+Which rays are drawn
+--------------------
+Vertex ``v`` is optimal for ``c`` exactly when ``-c`` lies in the normal cone of ``P``
+at ``v``. With the default ``objective='gaussian'`` (i.i.d. standard normal costs, an
+isotropic direction) each vertex is drawn with probability equal to the *solid angle*
+of its normal cone (as a fraction of the sphere of directions in the polytope's affine
+hull). That is **not** the uniform distribution over rays: sharp vertices, whose
+normal cones are wide, are favoured; in a thin polytope near criticality the few
+vertices at its far ends take most of the mass. Pass a callable to choose another
+distribution of objectives. The paper's "random edge" is not pinned down further.
+
+Numerics
+--------
+* Rows are scaled: cap rows of contact ``c`` are divided by ``1 + lam xi_c`` and its
+  slack column multiplied by the same factor (``u_c = S_c / (1 + lam xi_c)``), so that
+  every matrix entry is at most 1 in magnitude from ``lam xi ~ 1e-3`` (near threshold at
+  ``N = 4000``) to ``lam xi ~ 1e4`` (``epsilon = 1e6``); the objective is divided by its
+  largest coefficient.
+* HiGHS tolerances (primal and dual feasibility ``1e-10``, on the scaled rows where
+  tensions are ``O(1)``) are chosen below the independent check's ``1e-9`` (relative to
+  each contact's largest tension, :meth:`Cone.check`), which every returned state must
+  pass; presolve is off so that bases carry over between solves.
+* Elements that every cone member has at zero (:meth:`Cone.forced_zeros`) are fixed to
+  zero, and returned tensions below ``zero_rtol * max(T)`` are set to zero: a solver
+  tolerance would otherwise seed spurious tension that contacts with ``lam xi`` near 2
+  amplify.
+* Extremality of each ray is checked independently of the solver (:func:`edge_rank`):
+  the constraints active at ``T`` (balance, caps with residual at most
+  ``active_rtol`` times the contact's largest tension, and ``T_j = 0`` off the support)
+  must have rank ``n_free - 1``; singular values below ``rank_rtol * sigma_max`` count
+  as zero. Rays that fail are counted (``EdgeSample.n_failed``), never averaged in.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
+from .lp import LPError
+from .networks import ContactNetwork
+
+__all__ = [
+    "EdgeSample",
+    "MaxSlackLP",
+    "MaxSlackResult",
+    "SliceLP",
+    "edge_rank",
+    "max_slack",
+    "random_edges",
+    "slack_bound",
+]
+
+#: Returned tensions below this fraction of ``max(T)`` are solver round-off, set to 0.
+ZERO_RTOL = 1e-11
+#: A cap counts as active when its residual is below this fraction of the contact's
+#: largest tension (well above the solver's 1e-10, well below any real slack).
+ACTIVE_RTOL = 1e-8
+#: Singular values of the active constraints below this fraction of the largest count
+#: as zero in the extremality test.
+RANK_RTOL = 1e-7
+
+Objective = Callable[[np.random.Generator, int], np.ndarray]
+
+
+def _default_options() -> dict:
+    return {
+        "output_flag": False,
+        "presolve": "off",  # keeps bases valid between solves (warm starts)
+        "primal_feasibility_tolerance": 1e-10,
+        "dual_feasibility_tolerance": 1e-10,
+        "simplex_strategy": 1,  # dual simplex for cold solves
+    }
+
+
+# ---------------------------------------------------------------------------------------
+# The slice polytope in one highspy model
+# ---------------------------------------------------------------------------------------
+
+
+class SliceLP:
+    """``cone(lam) ∩ {sum T = n_elements}`` in one highspy model (module docstring).
+
+    Columns: the ``n_elements`` tensions, then (``with_slack``) one scaled slack column
+    ``u_c = S_c / (1 + lam xi_c)`` per contact. Rows: balance (``n_c``), ``+`` caps
+    (``n_c``), ``-`` caps (``n_c``), the normalization ``sum T = n_elements``. The
+    sparsity pattern is fixed; :meth:`set_lam` passes new values and keeps the basis.
+
+    Parameters
+    ----------
+    cone : Cone
+    with_slack : bool
+        Add the slack columns (the max-slack LP); without them the caps are plain rows.
+    options : dict, optional
+        HiGHS options overriding the defaults (feasibility tolerances 1e-10, presolve
+        off, dual simplex).
+    time_limit : float, optional
+        Seconds per solve; hitting it raises :class:`LPError`.
+    """
+
+    def __init__(self, cone: Cone, with_slack: bool = False, options: dict | None = None,
+                 time_limit: float | None = None) -> None:
+        import highspy  # deferred: keeps `import polycone` light
+
+        self._hs = highspy
+        self.cone = cone
+        self.with_slack = bool(with_slack)
+        nc, ne = cone.n_contacts, cone.n_elements
+        self.n_T = ne
+        E, D, M = (x.tocoo() for x in (cone.E, cone.D, cone.M))
+        rows = [E.row, nc + D.row, nc + M.row, 2 * nc + D.row, 2 * nc + M.row,
+                np.full(ne, 3 * nc)]
+        cols = [E.col, D.col, M.col, D.col, M.col, np.arange(ne)]
+        v0 = [E.data, D.data, 0 * M.data, -D.data, 0 * M.data, np.ones(ne)]
+        v1 = [0 * E.data, 0 * D.data, -M.data, 0 * D.data, -M.data, np.zeros(ne)]
+        n_col = ne + (nc if self.with_slack else 0)
+        if self.with_slack:
+            cidx = np.arange(nc)
+            rows += [nc + cidx, 2 * nc + cidx]
+            cols += [ne + cidx, ne + cidx]
+            v0 += [np.ones(nc), np.ones(nc)]
+            v1 += [np.zeros(nc), np.zeros(nc)]
+        n_row = 3 * nc + 1
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        key, inv = np.unique(c.astype(np.int64) * n_row + r, return_inverse=True)
+        self._v0, self._v1 = np.zeros(key.size), np.zeros(key.size)
+        np.add.at(self._v0, inv, np.concatenate(v0))
+        np.add.at(self._v1, inv, np.concatenate(v1))
+        self._index = (key % n_row).astype(np.int32)
+        col_of = key // n_row
+        self._start = np.searchsorted(col_of, np.arange(n_col + 1)).astype(np.int32)
+        # row scaling applies to tension entries of cap rows; slack entries stay 1
+        self._cap_contact = np.where((self._index >= nc) & (self._index < 3 * nc) &
+                                     (col_of < ne), self._index % nc, -1)
+        self.n_row, self.n_col = n_row, n_col
+        self._row_lower = np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf), [ne]])
+        self._row_upper = np.concatenate([np.zeros(nc), np.zeros(2 * nc), [ne]])
+        self.h = highspy.Highs()
+        opts = _default_options()
+        opts.update(options or {})
+        if time_limit is not None:
+            opts["time_limit"] = float(time_limit)
+        self.options = opts
+        for k, val in opts.items():
+            self.h.setOptionValue(k, val)
+        self.lam = math.nan
+        self.zero = np.zeros(ne, dtype=bool)
+        self._cost = np.zeros(n_col)
+        self._maximize = False
+        self.n_solves = 0
+
+    def row_scale(self, lam: float) -> np.ndarray:
+        """Per-contact divisor ``1 + lam xi_c`` of the cap rows."""
+        return 1.0 + float(lam) * self.cone.net.xi
+
+    def set_lam(self, lam: float, cost: np.ndarray | None = None,
+                maximize: bool = False, keep_basis: bool = True) -> None:
+        """Pass the model at ``lam`` (forced zeros fixed), warm from the last basis."""
+        hs = self._hs
+        lam = float(lam)
+        if not (lam > 0 and math.isfinite(lam)):
+            raise ValueError(f"lam must be finite and > 0, got {lam!r}")
+        basis = self.h.getBasis() if keep_basis and self.n_solves else None
+        self.lam = lam
+        self.zero = self.cone.forced_zeros(lam)
+        scale = np.ones(self._v0.size)
+        cap = self._cap_contact >= 0
+        scale[cap] = 1.0 / self.row_scale(lam)[self._cap_contact[cap]]
+        if cost is not None:
+            self._cost = np.asarray(cost, dtype=float).copy()
+        self._maximize = bool(maximize)
+        lp = hs.HighsLp()
+        lp.num_col_, lp.num_row_ = self.n_col, self.n_row
+        lp.col_cost_ = self._cost
+        upper = np.full(self.n_col, np.inf)
+        upper[:self.n_T][self.zero] = 0.0
+        lp.col_lower_ = np.zeros(self.n_col)
+        lp.col_upper_ = upper
+        lp.row_lower_ = self._row_lower
+        lp.row_upper_ = self._row_upper
+        lp.sense_ = hs.ObjSense.kMaximize if self._maximize else hs.ObjSense.kMinimize
+        lp.a_matrix_.format_ = hs.MatrixFormat.kColwise
+        lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = self.n_col, self.n_row
+        lp.a_matrix_.start_ = self._start
+        lp.a_matrix_.index_ = self._index
+        lp.a_matrix_.value_ = scale * (self._v0 + lam * self._v1)
+        self.h.passModel(lp)
+        if basis is not None and basis.valid:
+            self.h.setBasis(basis)
+
+    def set_cost(self, cost: np.ndarray) -> None:
+        """New objective on the same constraints; the current basis is kept (warm)."""
+        cost = np.asarray(cost, dtype=float)
+        self._cost = cost.copy()
+        self.h.changeColsCost(self.n_col, np.arange(self.n_col, dtype=np.int32), cost)
+
+    def cold(self) -> None:
+        """Forget the basis: the next :meth:`run` starts from scratch."""
+        self.h.clearSolver()
+
+    def run(self, strategy: int | None = None) -> tuple[np.ndarray, int]:
+        """Solve; return the column values and the simplex iteration count.
+
+        ``strategy`` overrides the simplex strategy for this run (1 dual, 4 primal).
+        Raises :class:`LPError` (naming the network) unless HiGHS reports optimal.
+        """
+        hs = self._hs
+        if strategy is not None:
+            self.h.setOptionValue("simplex_strategy", int(strategy))
+        status = self.h.run()
+        self.n_solves += 1
+        st = self.h.getModelStatus()
+        if status != hs.HighsStatus.kOk or st != hs.HighsModelStatus.kOptimal:
+            # a warm basis HiGHS could not use: one cold retry before giving up
+            self.h.clearSolver()
+            self.h.setOptionValue("simplex_strategy", 1)
+            self.h.run()
+            self.n_solves += 1
+            st = self.h.getModelStatus()
+        if strategy is not None:
+            self.h.setOptionValue("simplex_strategy", self.options["simplex_strategy"])
+        if st != hs.HighsModelStatus.kOptimal:
+            what = self.h.modelStatusToString(st)
+            hint = (" (the cone is {0} here: lam below the sample's threshold?)"
+                    if st == hs.HighsModelStatus.kInfeasible else "")
+            raise LPError(f"HiGHS returned '{what}' at lam = {self.lam!r}{hint}; "
+                          f"network: {self.cone.net.identity()}")
+        x = np.asarray(self.h.getSolution().col_value)
+        return x, int(self.h.getInfo().simplex_iteration_count)
+
+    def tensions(self, x: np.ndarray, zero_rtol: float = ZERO_RTOL) -> np.ndarray:
+        """The tension part of ``x``, cleaned: forced zeros and round-off set to 0."""
+        T = np.array(x[:self.n_T], dtype=float)
+        T[self.zero] = 0.0
+        T[T < zero_rtol * max(float(np.max(T)), 0.0)] = 0.0
+        return T
+
+
+# ---------------------------------------------------------------------------------------
+# Max slack
+# ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class MaxSlackResult:
+    """Outcome of :func:`max_slack`.
+
+    Attributes
+    ----------
+    lam : float
+        Mean transfer coefficient of the cone.
+    T : ndarray
+        The max-slack tensions, normalized to ``<T> = 1``.
+    S : ndarray
+        Per-contact slack ``S_c`` of ``T`` (recomputed from ``T``, not the LP's columns).
+    slack : float
+        ``N<S>/<T>`` of ``T`` (:meth:`Cone.order_parameter`).
+    lp_slack : float
+        The same from the LP objective; ``|lp_slack - slack|`` measures solver error.
+    bound : float
+        :func:`slack_bound` at ``lam``, an upper bound on ``slack``.
+    status : str
+        HiGHS model status (always ``'Optimal'``: anything else raises).
+    check : ConeCheck
+        Independent residuals of ``T`` against the cone at ``lam``.
+    mean_error : float
+        ``|<T> - 1|`` of the returned ``T`` before renormalization.
+    iterations : int
+        Simplex iterations of this solve.
+    seconds : float
+        Wall time of this solve.
+    network : str
+        ``net.identity()``.
+    """
+
+    lam: float
+    T: np.ndarray
+    S: np.ndarray
+    slack: float
+    lp_slack: float
+    bound: float
+    status: str
+    check: ConeCheck
+    mean_error: float
+    iterations: int
+    seconds: float
+    network: str
+
+    @property
+    def max_residual(self) -> float:
+        return self.check.max_residual
+
+
+def slack_bound(cone: Cone, lam: float) -> float:
+    """Upper bound on ``N<S>/<T>`` over the cone at ``lam``, from ``S_c <= lam xi_c T_m,c``.
+
+    ``N<S>/<T> <= N lam n_el max_j w_j / (2 n_c)`` with ``w_j`` the column sum of ``M``
+    over elements not forced to zero: all tension piled on the element whose fiber is
+    over-wrapped at the most (largest ``xi``) contacts. For the self-coupled fiber with
+    ``sigma = 0`` and an element over-wrapped at both its contacts this is
+    ``lam (N + 1) = 2 Lambda (N + 1) / N``, twice the mean-field asymptote ``Lambda``.
+    """
+    free = ~cone.forced_zeros(lam)
+    if not np.any(free):
+        return 0.0
+    w = np.asarray(cone.M.sum(axis=0)).ravel()[free]
+    return float(cone.net.N_mean * lam * cone.n_elements * w.max() / (2 * cone.n_contacts))
+
+
+class MaxSlackLP:
+    """The max-slack LP of one network, re-solved warm at each ``lam`` (a sweep).
+
+    Parameters
+    ----------
+    net : ContactNetwork or Cone
+    cert_rtol : float
+        Tolerance of the independent check of each answer (default ``CERT_RTOL = 1e-9``,
+        relative to each contact's largest tension).
+    zero_rtol : float
+        Returned tensions below ``zero_rtol * max(T)`` are set to 0 (default 1e-11).
+    options : dict, optional
+        HiGHS options (see :class:`SliceLP`).
+    time_limit : float, optional
+        Seconds per solve.
+    """
+
+    def __init__(self, net: ContactNetwork | Cone, cert_rtol: float = CERT_RTOL,
+                 zero_rtol: float = ZERO_RTOL, options: dict | None = None,
+                 time_limit: float | None = None) -> None:
+        self.cone = net if isinstance(net, Cone) else tension_cone(_as_net(net))
+        self.cert_rtol = float(cert_rtol)
+        self.zero_rtol = float(zero_rtol)
+        self.lp = SliceLP(self.cone, with_slack=True, options=options, time_limit=time_limit)
+
+    def solve(self, lam: float, warm: bool = True, strict: bool = True) -> MaxSlackResult:
+        """Max-slack state at ``lam``; warm from the previous ``lam``'s basis if ``warm``.
+
+        Raises
+        ------
+        LPError
+            HiGHS did not report optimal (e.g. ``lam`` below the threshold), or
+            (``strict``) the returned tensions fail the independent check; the message
+            names the network.
+        """
+        t0 = time.perf_counter()
+        cone, lp = self.cone, self.lp
+        nc, ne = cone.n_contacts, cone.n_elements
+        scale = lp.row_scale(lam)
+        cost = np.zeros(lp.n_col)
+        cost[ne:] = scale / scale.max()
+        lp.set_lam(lam, cost=cost, maximize=True, keep_basis=warm)
+        if not warm:
+            lp.cold()
+        x, iters = lp.run()
+        T = lp.tensions(x, self.zero_rtol)
+        mean_err = abs(float(T.mean()) - 1.0)
+        if not T.mean() > 0:
+            raise LPError(f"max slack LP returned T = 0 at lam = {lam!r}; "
+                          f"network: {cone.net.identity()}")
+        T = T / T.mean()
+        chk = cone.check(T, lam, self.cert_rtol)
+        if strict and not chk.ok:
+            raise LPError(
+                f"max slack tensions fail the independent check at lam = {lam!r} "
+                f"(rtol {self.cert_rtol:g}): {chk.worst}; network: {cone.net.identity()}")
+        S_lp = float(np.sum(x[ne:] * scale))
+        return MaxSlackResult(
+            lam=float(lam), T=T, S=cone.slack(T, lam), slack=cone.order_parameter(T, lam),
+            lp_slack=cone.net.N_mean * S_lp / (2 * nc), bound=slack_bound(cone, lam),
+            status="Optimal", check=chk, mean_error=mean_err, iterations=iters,
+            seconds=time.perf_counter() - t0, network=cone.net.identity(),
+        )
+
+    def sweep(self, lams: Sequence[float], strict: bool = True) -> list[MaxSlackResult]:
+        """Solve at each ``lam`` in turn, each warm from the previous basis."""
+        return [self.solve(lam, warm=True, strict=strict) for lam in lams]
+
+
+def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
+              zero_rtol: float = ZERO_RTOL, options: dict | None = None,
+              time_limit: float | None = None, strict: bool = True) -> MaxSlackResult:
+    """The state of maximal total slack ``sum_c S_c`` in the cone at ``lam``, ``<T> = 1``.
+
+    Parameters
+    ----------
+    net : ContactNetwork
+    lam : float
+        Mean transfer coefficient; must be above the network's threshold (else the
+        cone is {0} and :class:`LPError` is raised). Tested from ``lam = (1 + 1e-6)
+        lam_c`` to ``(1 + 1e6) lam_c``.
+    cert_rtol, zero_rtol, options, time_limit, strict
+        See :class:`MaxSlackLP` and :meth:`MaxSlackLP.solve`.
+
+    Returns
+    -------
+    MaxSlackResult
+    """
+    return MaxSlackLP(net, cert_rtol, zero_rtol, options, time_limit).solve(
+        lam, warm=False, strict=strict)
+
+
+# ---------------------------------------------------------------------------------------
+# Random extreme rays
+# ---------------------------------------------------------------------------------------
+
+
+def _active(cone: Cone, T: np.ndarray, lam: float, zero_rtol: float,
+            active_rtol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, bytes]:
+    """Support of ``T``, its active ``+`` and ``-`` caps, and their signature."""
+    supp = T > zero_rtol * float(np.max(T))
+    a0, b0 = cone._a0, cone._b0
+    local = np.maximum.reduce([T[a0], T[a0 + 1], T[b0], T[b0 + 1]])
+    dT, mT = cone.D @ T, lam * (cone.M @ T)
+    act_p = mT - dT <= active_rtol * local
+    act_m = mT + dT <= active_rtol * local
+    sig = np.packbits(np.concatenate([supp, act_p, act_m])).tobytes()
+    return supp, act_p, act_m, sig
+
+
+def _rank(cone: Cone, lam: float, supp: np.ndarray, act_p: np.ndarray, act_m: np.ndarray,
+          rank_rtol: float) -> int:
+    if supp.sum() <= 1:
+        return 0
+    r = 1.0 / (1.0 + lam * cone.net.xi)  # the LP's row scaling: entries <= 1
+    Dm, Mm = cone.D[:, supp], cone.M[:, supp]
+    A = np.vstack([
+        cone.E[:, supp].toarray(),
+        (Dm - lam * Mm)[act_p].toarray() * r[act_p, None],
+        (-Dm - lam * Mm)[act_m].toarray() * r[act_m, None],
+    ])
+    A = A[np.any(A != 0, axis=1)]
+    if A.shape[0] == 0:
+        return 0
+    sv = np.linalg.svd(A, compute_uv=False)
+    return int(np.sum(sv > rank_rtol * sv[0]))
+
+
+def edge_rank(cone: Cone, T: np.ndarray, lam: float, zero_rtol: float = ZERO_RTOL,
+              active_rtol: float = ACTIVE_RTOL,
+              rank_rtol: float = RANK_RTOL) -> tuple[int, int, bytes]:
+    """Rank of the constraints active at ``T`` on its support, independently of any solver.
+
+    ``T`` spans an extreme ray of the cone iff ``rank == n_support - 1`` (the active
+    constraints of all ``n_free`` free elements then have rank ``n_free - 1``: the
+    bounds ``T_j = 0`` off the support contribute one each). Active: every balance row,
+    caps with residual ``<= active_rtol`` (default 1e-8) times the contact's largest
+    tension, and ``T_j = 0`` for ``T_j <= zero_rtol * max(T)`` (default 1e-11).
+    Singular values below ``rank_rtol * sigma_max`` (default 1e-7) count as zero; cap
+    rows are divided by ``1 + lam xi_c`` first, as in the LP.
+
+    Returns
+    -------
+    rank, n_support, signature
+        ``signature`` (support and active caps as bytes) identifies the ray's face:
+        draws of the same ray have the same signature.
+    """
+    T = np.asarray(T, dtype=float)
+    lam = float(lam)
+    supp, act_p, act_m, sig = _active(cone, T, lam, zero_rtol, active_rtol)
+    return _rank(cone, lam, supp, act_p, act_m, rank_rtol), int(supp.sum()), sig
+
+
+@dataclass(frozen=True)
+class EdgeSample:
+    """Outcome of :func:`random_edges`: ``n`` draws of extreme rays at one ``lam``.
+
+    Attributes
+    ----------
+    lam : float
+    slack : ndarray, (n,)
+        ``N<S>/<T>`` of each draw's ray.
+    ray : ndarray of int, (n,)
+        Index of each draw's distinct ray (0..n_distinct-1, in order of first draw).
+    extreme : ndarray of bool, (n,)
+        The draw's ray passed the extremality test and the cone check.
+    residual : ndarray, (n,)
+        Largest residual of the draw's tensions against the cone (:meth:`Cone.check`).
+    iterations : ndarray of int, (n,)
+        Simplex iterations of each draw.
+    support : ndarray of int, (n,)
+        Number of elements with tension on the draw's ray.
+    tensions : ndarray or None, (n_distinct, n_elements)
+        The distinct rays at ``<T> = 1`` (float32 to save memory), if kept.
+    seconds : float
+        Wall time, extremality tests included; ``solve_seconds`` is HiGHS alone.
+    warm : bool
+        Each draw was warm-started from the previous basis.
+    objective : str
+    network : str
+    """
+
+    lam: float
+    slack: np.ndarray
+    ray: np.ndarray
+    extreme: np.ndarray
+    residual: np.ndarray
+    iterations: np.ndarray
+    support: np.ndarray
+    tensions: np.ndarray | None
+    seconds: float
+    solve_seconds: float
+    warm: bool
+    objective: str
+    network: str
+
+    @property
+    def n(self) -> int:
+        return int(self.slack.size)
+
+    @property
+    def n_failed(self) -> int:
+        """Draws whose ray failed the extremality test or the cone check."""
+        return int(np.sum(~self.extreme))
+
+    @property
+    def n_distinct(self) -> int:
+        return int(self.ray.max()) + 1 if self.ray.size else 0
+
+    @property
+    def mean(self) -> float:
+        """Mean ``N<S>/<T>`` over the draws that passed (each draw counts, repeats too)."""
+        ok = self.slack[self.extreme]
+        return float(ok.mean()) if ok.size else math.nan
+
+    @property
+    def se(self) -> float:
+        """Standard error of :attr:`mean` (draws are independent given the sample)."""
+        ok = self.slack[self.extreme]
+        return float(ok.std(ddof=1) / math.sqrt(ok.size)) if ok.size > 1 else math.nan
+
+    @property
+    def rays_per_second(self) -> float:
+        return self.n / self.seconds if self.seconds > 0 else math.inf
+
+
+def _gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
+    return rng.standard_normal(n)
+
+
+def random_edges(
+    net: ContactNetwork | Cone,
+    lam: float,
+    n: int,
+    seed: int | np.random.SeedSequence | np.random.Generator | None = None,
+    objective: str | Objective = "gaussian",
+    warm: bool = True,
+    keep_tensions: bool = True,
+    verify: bool = True,
+    cert_rtol: float = CERT_RTOL,
+    zero_rtol: float = ZERO_RTOL,
+    active_rtol: float = ACTIVE_RTOL,
+    rank_rtol: float = RANK_RTOL,
+    options: dict | None = None,
+    time_limit: float | None = None,
+) -> EdgeSample:
+    """Draw ``n`` extreme rays of the cone at ``lam`` as optimal vertices of its slice.
+
+    Each draw minimizes ``c . T`` over ``cone(lam) ∩ {sum T = n_elements}`` for a fresh
+    random ``c``; with ``warm`` the costs are changed in place and the primal simplex
+    restarts from the previous optimal basis (still primal feasible), otherwise each
+    draw is solved cold by the dual simplex. See the module docstring for which
+    distribution over rays this gives.
+
+    Parameters
+    ----------
+    net : ContactNetwork or Cone
+    lam : float
+        Above the network's threshold.
+    n : int
+        Number of draws.
+    seed : int, SeedSequence or Generator, optional
+    objective : 'gaussian' or callable
+        ``'gaussian'``: i.i.d. N(0, 1) costs (isotropic: rays drawn with the solid angle
+        of their normal cones). A callable ``objective(rng, n_elements) -> costs`` sets
+        another distribution.
+    warm : bool
+        Warm starts (default) or cold solves (for benchmarks).
+    keep_tensions : bool
+        Keep each distinct ray's tensions (float32) in the result.
+    verify : bool
+        Run the extremality test (:func:`edge_rank`, dense SVD on the support:
+        ``O(n_support^3)`` per distinct ray). If False every draw passing the cone check
+        is counted extreme.
+    cert_rtol : float
+        Tolerance of the cone check (default 1e-9, per contact).
+    zero_rtol, active_rtol, rank_rtol : float
+        Tolerances of the extremality test (defaults 1e-11, 1e-8, 1e-7; see
+        :func:`edge_rank`).
+    options : dict, optional
+        HiGHS options (see :class:`SliceLP`).
+    time_limit : float, optional
+        Seconds per solve.
+
+    Returns
+    -------
+    EdgeSample
+    """
+    t0 = time.perf_counter()
+    n = int(n)
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n!r}")
+    if isinstance(objective, str):
+        if objective != "gaussian":
+            raise ValueError(f"objective must be 'gaussian' or a callable, got {objective!r}")
+        draw, obj_name = _gaussian, "gaussian"
+    elif callable(objective):
+        draw, obj_name = objective, getattr(objective, "__name__", repr(objective))
+    else:
+        raise TypeError(f"objective must be 'gaussian' or a callable, got {objective!r}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    cone = net if isinstance(net, Cone) else tension_cone(_as_net(net))
+    lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit)
+    ne = cone.n_elements
+    lp.set_lam(lam, cost=np.zeros(ne), keep_basis=False)
+    slack = np.empty(n)
+    ray = np.empty(n, dtype=np.int64)
+    ok = np.empty(n, dtype=bool)
+    resid = np.empty(n)
+    iters = np.empty(n, dtype=np.int64)
+    supp = np.empty(n, dtype=np.int64)
+    seen: dict[bytes, tuple[int, bool]] = {}
+    kept: list[np.ndarray] = []
+    t_solve = 0.0
+    for i in range(n):
+        c = np.asarray(draw(rng, ne), dtype=float)
+        if c.shape != (ne,):
+            raise ValueError(f"objective returned shape {c.shape}, need ({ne},)")
+        t1 = time.perf_counter()
+        if not warm or i == 0:
+            lp.cold()
+        lp.set_cost(c)
+        x, iters[i] = lp.run(strategy=4 if warm and i > 0 else 1)
+        t_solve += time.perf_counter() - t1
+        T = lp.tensions(x, zero_rtol)
+        T = T / T.mean()
+        chk = cone.check(T, lam, cert_rtol)
+        resid[i] = chk.max_residual
+        supp_i, act_p, act_m, sig = _active(cone, T, float(lam), zero_rtol, active_rtol)
+        supp[i] = int(supp_i.sum())
+        if sig not in seen:
+            # the (dense) rank test runs once per distinct ray
+            extreme = (not verify or _rank(cone, float(lam), supp_i, act_p, act_m, rank_rtol)
+                       == supp[i] - 1)
+            seen[sig] = (len(seen), extreme)
+            if keep_tensions:
+                kept.append(T.astype(np.float32))
+        ray[i], extreme = seen[sig]
+        ok[i] = extreme and chk.ok
+        slack[i] = cone.order_parameter(T, lam)
+    return EdgeSample(
+        lam=float(lam), slack=slack, ray=ray, extreme=ok, residual=resid, iterations=iters,
+        support=supp, tensions=np.array(kept) if keep_tensions else None,
+        seconds=time.perf_counter() - t0, solve_seconds=t_solve, warm=bool(warm),
+        objective=obj_name, network=cone.net.identity(),
+    )
+
+
+def _as_net(net: ContactNetwork) -> ContactNetwork:
+    if not isinstance(net, ContactNetwork):
+        raise TypeError(f"net must be a ContactNetwork or Cone, got {type(net).__name__}")
+    return net

@@ -1,0 +1,70 @@
+"""Benchmark: the toolkit's threshold against cold linprog bisection, same samples.
+
+For each network family it draws samples from one seed, times ``polycone.threshold``
+and ``polycone.naive_threshold`` (cold ``scipy.optimize.linprog`` bisection at the same
+``rtol``) on each sample in one run, and prints per-sample medians, their ratio and
+the largest relative disagreement. Run as ``python -m studies.bench_threshold``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import pandas as pd
+
+from polycone import naive_threshold, self_coupled_fiber, threshold, yarn
+
+FAMILIES = {
+    "yarn N=32 m=6 r=2": lambda s: yarn(32, 6, 2, seed=s),
+    "yarn N=128 m=6 r=2": lambda s: yarn(128, 6, 2, seed=s),
+    "self-coupled N=128": lambda s: self_coupled_fiber(128, seed=s),
+    "self-coupled N=2000": lambda s: self_coupled_fiber(2000, seed=s),
+}
+
+
+def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
+    ours, ref, solves, diffs = [], [], [], []
+    for s in range(seed, seed + n):
+        net = FAMILIES[name](s)
+        t = time.perf_counter()
+        r = threshold(net, rtol=rtol)
+        ours.append(time.perf_counter() - t)
+        solves.append(r.n_solves)
+        if naive:
+            t = time.perf_counter()
+            nv = naive_threshold(net, rtol=rtol)
+            ref.append(time.perf_counter() - t)
+            if np.isfinite(r.lam) and r.lam < 1.0:  # away from local locks (see README)
+                diffs.append(abs(r.lam - nv["lam"]) / nv["lam"])
+    row = {"family": name, "samples": n, "toolkit_median_s": float(np.median(ours)),
+           "median_solves": float(np.median(solves))}
+    if naive:
+        row.update(naive_median_s=float(np.median(ref)),
+                   ratio=float(np.median(ref) / np.median(ours)),
+                   max_rel_diff=float(max(diffs)) if diffs else float("nan"))
+    return row
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m studies.bench_threshold", description=__doc__)
+    ap.add_argument("--samples", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--rtol", type=float, default=1e-9)
+    ap.add_argument("--quick", action="store_true", help="fewer samples, skip N = 2000 naive")
+    args = ap.parse_args(argv)
+    threshold(yarn(8, 6, 2, seed=0))  # load highspy before timing
+    rows = []
+    for name in FAMILIES:
+        big = "2000" in name
+        n = max(2, args.samples // (5 if big else 1) // (2 if args.quick else 1))
+        rows.append(bench(name, n, args.seed, naive=not (big and args.quick), rtol=args.rtol))
+        print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
+    print()
+    with pd.option_context("display.width", 160, "display.precision", 4):
+        print(pd.DataFrame(rows).to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
