@@ -134,9 +134,12 @@ class Cone:
             return 0.0
         return float(max(0.0, np.max(d[pos] / m[pos])))
 
-    def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL) -> ConeCheck:
+    def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL,
+              local_floor: float = 1e-6) -> ConeCheck:
         """Check ``T`` against every constraint of the cone at ``lam``, independently of
-        any solver; residuals are relative to ``max(T)`` (see :class:`ConeCheck`)."""
+        any solver (see :class:`ConeCheck`). Contact residuals are relative to the
+        contact's largest tension, floored at ``local_floor * max(T)`` so that solver
+        round-off on nearly unloaded contacts is not mistaken for a violation."""
         T = self._as_tensions(T)
         scale = float(np.max(T)) if T.size else 0.0
         if scale <= 0:
@@ -144,7 +147,7 @@ class Cone:
         # residuals relative to the contact's own largest tension: a tolerance relative
         # to max(T) would pass seeds of 1e-12 max(T) that caps near lam xi = 2 amplify
         local = np.maximum.reduce([T[self._a0], T[self._a0 + 1], T[self._b0], T[self._b0 + 1]])
-        local = np.where(local > 0, local, scale)
+        local = np.maximum(local, local_floor * scale)
         bal = np.abs(self.E @ T) / local
         cap = (np.abs(self.D @ T) - float(lam) * (self.M @ T)) / local
         neg = -T / scale

@@ -61,8 +61,13 @@ class ThresholdResult:
     check : ConeCheck or None
         The independent check of ``T`` at ``lam``.
     n_unproven : int
-        Trials where the LP found a near-feasible point that failed the check and
-        no dual proof of infeasibility: counted as infeasible (conservative).
+        Trials the LP could neither certify nor prove infeasible (the optimum
+        ``s*`` below ``s_clear`` yet the tensions fail the check), and trials taken as
+        infeasible on the solver's word (``s* > s_clear``) without a dual proof.
+    resolved : bool
+        True when the proven bracket ``[lower, lam]`` is within ``rtol``; False when
+        it was closed against an unproven trial (a root where ``s*`` vanishes to
+        second order): ``lam`` is still certified, ``lower`` still proven.
     """
 
     lam: float
@@ -75,6 +80,7 @@ class ThresholdResult:
     check: ConeCheck | None
     n_unproven: int = 0
     network: str = ""
+    resolved: bool = True
     trials: list[tuple[float, str]] = field(default_factory=list, repr=False)
 
 
@@ -100,13 +106,38 @@ class _Solve:
     proof: float = -math.inf
 
 
+_BANNER_SHOWN = False
+
+
+def _new_highs(highspy):
+    """A Highs object; the first in a process is made with stdout muted, since HiGHS
+    prints its banner there (once per worker process otherwise, over progress bars)."""
+    global _BANNER_SHOWN
+    if _BANNER_SHOWN:
+        return highspy.Highs()
+    import os
+    import sys
+
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 1)
+            h = highspy.Highs()
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+    _BANNER_SHOWN = True
+    return h
+
+
 def _default_options() -> dict:
     return {
         "output_flag": False,
         "presolve": "off",
         "primal_feasibility_tolerance": 1e-10,
         "dual_feasibility_tolerance": 1e-10,
-        "simplex_strategy": 1,  # dual simplex: the warm basis stays dual feasible
+        "simplex_strategy": 4,  # primal simplex: measured fastest, cold and warm (bench_threshold)
         "run_crossover": "on",
     }
 
@@ -167,7 +198,7 @@ class ViolationLP:
         self._cost[s_col] = 1.0
         # lam-independent pieces of the dual bound: alpha uses A0, beta uses A1
         self._is_T = col_of < ne
-        self.h = highspy.Highs()
+        self.h = _new_highs(highspy)
         opts = _default_options()
         opts.update(options or {})
         if time_limit is not None:
@@ -279,6 +310,7 @@ def threshold(
     cert_rtol: float = CERT_RTOL,
     max_solves: int = 200,
     s_tol: float = 1e-11,
+    s_clear: float = 1e-7,
     zero_floor: float = 1e-12,
     time_limit: float | None = None,
     options: dict | None = None,
@@ -354,10 +386,11 @@ def threshold(
                     own = min(lam, cone.own_lam(T, atol=1e-3 * cert_rtol * chk.scale))
                     tr = _Trial(lam, "feasible", T=T, own_lam=own,
                                 check=cone.check(T, own, cert_rtol), newton=newton, s=sol.s)
-                elif sol.s > s_tol:
+                elif sol.s > s_clear:
                     tr = _Trial(lam, "trusted", proof=lam, newton=min(newton, bp), s=sol.s)
                 else:
-                    tr = _Trial(lam, "unproven", proof=lam)
+                    # near the root: neither certified nor proven; no bound is taken
+                    tr = _Trial(lam, "unproven", s=sol.s)
         trials.append((lam, tr.kind))
         return tr
 
@@ -375,6 +408,7 @@ def threshold(
             check=None if best is None else best.check,
             n_unproven=sum(k in ("unproven", "trusted") for _, k in trials),
             network=net.identity(), trials=trials,
+            resolved=best is None or lam - lower <= rtol * lam,
         )
 
     # Above the top breakpoint 2/min(xi) no cap binds, so the cone is {0} there iff
@@ -384,40 +418,53 @@ def threshold(
     lower = 0.0
     lam = 0.5 * min(top, 7.3 / net.N_mean)
     n_down = 0  # feasible trials in a row just below the certified end
+    n_unproven = 0  # unproven trials in a row
+    # Highest trial below the certificate that the LP could neither certify nor prove
+    # infeasible: near a root where s* vanishes to second order no proof is possible
+    # in floating point, and the bracket is closed against this one instead.
+    soft = 0.0
     while len(trials) < max_solves:
         tr = evaluate(lam)
         if tr.kind == "feasible":
             best = tr if best is None or tr.own_lam < best.own_lam else best
-        else:
+        elif tr.kind != "unproven":
             lower = max(lower, tr.proof)
             if lam >= top:
                 return done(top, None, "never_locks")
         upper = top if best is None else best.own_lam
-        if best is not None and upper - lower <= rtol * upper:
+        if tr.kind == "unproven" and tr.lam < upper:
+            soft = max(soft, tr.lam)
+        floor = max(lower, soft)
+        if best is not None and upper - floor <= rtol * upper:
             return done(lower, best, "locked")
         # Newton on s*(1/lam) from the infeasible side converges quadratically (the
         # optimum there is non-degenerate: s > 0 is basic). Each Newton point is
         # nudged up by rtol/4 so that a converged one certifies; then one trial
         # rtol/2 below the certificate closes the bracket with a dual proof.
         bp = next_breakpoint(tr.lam)
-        if tr.kind == "feasible":
+        n_unproven = n_unproven + 1 if tr.kind == "unproven" else 0
+        if tr.kind == "unproven":
+            # step up, ever wider, until a trial certifies (or proves)
+            lam = tr.lam * (1 + max(rtol, 1e-9 * 10.0 ** n_unproven))
+        elif tr.kind == "feasible":
             n_down += 1
-            if lower == 0.0:
+            if floor == 0.0:
                 lam = 0.5 * upper  # not yet below the threshold
             elif n_down <= 2:
                 lam = upper * (1 - 0.5 * rtol)
             else:
-                lam = 0.5 * (lower + upper)
+                lam = 0.5 * (floor + upper)
         else:
             n_down = 0
             if tr.proof >= bp or tr.newton >= bp:
                 lam = _first_open(cone, bps, bp) if np.isinf(tr.s) else bp
             else:
                 lam = tr.newton * (1 + 0.25 * rtol)
-        if best is None and (lam >= top or not lam == lam or lower >= top * (1 - rtol)):
+        floor = max(lower, soft)
+        if best is None and (lam >= top or not lam == lam or floor >= top * (1 - rtol)):
             lam = top
-        elif not lower < lam < upper:
-            lam = 0.5 * upper if lower == 0.0 else 0.5 * (lower + upper)
+        elif not floor < lam < upper:
+            lam = 0.5 * upper if floor == 0.0 else 0.5 * (floor + upper)
     raise LPError(
         f"threshold did not converge in {max_solves} LP solves (bracket [{lower!r}, "
         f"{top if best is None else best.own_lam!r}]; network: {net.identity()})"

@@ -50,6 +50,7 @@ Numerics
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -73,7 +74,10 @@ __all__ = [
 ]
 
 #: Returned tensions below this fraction of ``max(T)`` are solver round-off, set to 0.
-ZERO_RTOL = 1e-11
+ZERO_RTOL = 1e-9
+#: Free tensions below this fraction of ``max(T)`` are fixed at zero when polishing an
+#: answer that fails the independent check (:meth:`SliceLP.solve_checked`).
+POLISH_RTOL = 1e-8
 #: A cap counts as active when its residual is below this fraction of the contact's
 #: largest tension (well above the solver's 1e-10, well below any real slack).
 ACTIVE_RTOL = 1e-8
@@ -249,6 +253,54 @@ class SliceLP:
         x = np.asarray(self.h.getSolution().col_value)
         return x, int(self.h.getInfo().simplex_iteration_count)
 
+    def solve_checked(self, cert_rtol: float = CERT_RTOL, zero_rtol: float = ZERO_RTOL,
+                      polish_rtol: float = POLISH_RTOL, max_polish: int = 3,
+                      strategy: int | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, ConeCheck, int, int]:
+        """Solve, clean and check; polish answers that fail the independent check.
+
+        A basic solution within HiGHS's feasibility tolerance may carry tension of order
+        1e-10 where the exact vertex has none; relative to the contact's own (tiny)
+        tensions such seeds break the check. Then every free element below
+        ``polish_rtol * max(T)`` is fixed at zero and the LP re-solved (dual simplex
+        from the current basis), up to ``max_polish`` times; the bounds are restored
+        afterwards.
+
+        Returns
+        -------
+        x, T, check, iterations, polish_rounds
+            Raw column values, tensions at ``<T> = 1`` (cleaned), their
+            :meth:`Cone.check` at ``self.lam``, simplex iterations (all rounds), rounds.
+        """
+        x, iters = self.run(strategy)
+        fixed = self.zero.copy()
+        rounds = 0
+        try:
+            while True:
+                T = self.tensions(x, zero_rtol)
+                T = T / T.mean() if T.mean() > 0 else T
+                chk = self.cone.check(T, self.lam, cert_rtol)
+                if chk.ok or rounds >= max_polish:
+                    return x, T, chk, iters, rounds
+                small = (x[:self.n_T] < polish_rtol * float(np.max(x[:self.n_T]))) & ~fixed
+                if not np.any(small):
+                    return x, T, chk, iters, rounds
+                fixed |= small
+                idx = np.flatnonzero(small).astype(np.int32)
+                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
+                rounds += 1
+                try:
+                    x, it = self.run(strategy=1)
+                except LPError as exc:
+                    raise LPError(f"{exc} (after fixing {int(fixed.sum() - self.zero.sum())} "
+                                  f"near-zero tensions to polish an answer)") from None
+                iters += it
+        finally:
+            extra = np.flatnonzero(fixed & ~self.zero).astype(np.int32)
+            if extra.size:
+                self.h.changeColsBounds(extra.size, extra, np.zeros(extra.size),
+                                        np.full(extra.size, np.inf))
+
     def tensions(self, x: np.ndarray, zero_rtol: float = ZERO_RTOL) -> np.ndarray:
         """The tension part of ``x``, cleaned: forced zeros and round-off set to 0."""
         T = np.array(x[:self.n_T], dtype=float)
@@ -285,9 +337,11 @@ class MaxSlackResult:
     check : ConeCheck
         Independent residuals of ``T`` against the cone at ``lam``.
     mean_error : float
-        ``|<T> - 1|`` of the returned ``T`` before renormalization.
+        ``|<T> - 1|`` of the LP's tensions (before cleaning and renormalization).
     iterations : int
         Simplex iterations of this solve.
+    polish_rounds : int
+        Re-solves with near-zero tensions fixed at 0 (:meth:`SliceLP.solve_checked`).
     seconds : float
         Wall time of this solve.
     network : str
@@ -304,6 +358,7 @@ class MaxSlackResult:
     check: ConeCheck
     mean_error: float
     iterations: int
+    polish_rounds: int
     seconds: float
     network: str
 
@@ -338,7 +393,10 @@ class MaxSlackLP:
         Tolerance of the independent check of each answer (default ``CERT_RTOL = 1e-9``,
         relative to each contact's largest tension).
     zero_rtol : float
-        Returned tensions below ``zero_rtol * max(T)`` are set to 0 (default 1e-11).
+        Returned tensions below ``zero_rtol * max(T)`` are set to 0 (default 1e-9).
+    polish_rtol, max_polish : float, int
+        Polishing of answers that fail the check (defaults 1e-8, 3 rounds; see
+        :meth:`SliceLP.solve_checked`).
     options : dict, optional
         HiGHS options (see :class:`SliceLP`).
     time_limit : float, optional
@@ -346,11 +404,14 @@ class MaxSlackLP:
     """
 
     def __init__(self, net: ContactNetwork | Cone, cert_rtol: float = CERT_RTOL,
-                 zero_rtol: float = ZERO_RTOL, options: dict | None = None,
+                 zero_rtol: float = ZERO_RTOL, polish_rtol: float = POLISH_RTOL,
+                 max_polish: int = 3, options: dict | None = None,
                  time_limit: float | None = None) -> None:
         self.cone = net if isinstance(net, Cone) else tension_cone(_as_net(net))
         self.cert_rtol = float(cert_rtol)
         self.zero_rtol = float(zero_rtol)
+        self.polish_rtol = float(polish_rtol)
+        self.max_polish = int(max_polish)
         self.lp = SliceLP(self.cone, with_slack=True, options=options, time_limit=time_limit)
 
     def solve(self, lam: float, warm: bool = True, strict: bool = True) -> MaxSlackResult:
@@ -372,14 +433,12 @@ class MaxSlackLP:
         lp.set_lam(lam, cost=cost, maximize=True, keep_basis=warm)
         if not warm:
             lp.cold()
-        x, iters = lp.run()
-        T = lp.tensions(x, self.zero_rtol)
-        mean_err = abs(float(T.mean()) - 1.0)
+        x, T, chk, iters, rounds = lp.solve_checked(self.cert_rtol, self.zero_rtol,
+                                                    self.polish_rtol, self.max_polish)
+        mean_err = abs(float(np.sum(x[:ne])) / ne - 1.0)
         if not T.mean() > 0:
             raise LPError(f"max slack LP returned T = 0 at lam = {lam!r}; "
                           f"network: {cone.net.identity()}")
-        T = T / T.mean()
-        chk = cone.check(T, lam, self.cert_rtol)
         if strict and not chk.ok:
             raise LPError(
                 f"max slack tensions fail the independent check at lam = {lam!r} "
@@ -389,16 +448,24 @@ class MaxSlackLP:
             lam=float(lam), T=T, S=cone.slack(T, lam), slack=cone.order_parameter(T, lam),
             lp_slack=cone.net.N_mean * S_lp / (2 * nc), bound=slack_bound(cone, lam),
             status="Optimal", check=chk, mean_error=mean_err, iterations=iters,
-            seconds=time.perf_counter() - t0, network=cone.net.identity(),
+            polish_rounds=rounds, seconds=time.perf_counter() - t0, network=cone.net.identity(),
         )
 
-    def sweep(self, lams: Sequence[float], strict: bool = True) -> list[MaxSlackResult]:
-        """Solve at each ``lam`` in turn, each warm from the previous basis."""
-        return [self.solve(lam, warm=True, strict=strict) for lam in lams]
+    def sweep(self, lams: Sequence[float], warm: bool = False,
+              strict: bool = True) -> list[MaxSlackResult]:
+        """Solve at each ``lam`` in turn (``warm``: from the previous ``lam``'s basis).
+
+        Warm starts pay between close ``lam`` (measured at N = 2000: 11 iterations from
+        epsilon 1e-6 to 1e-4 against 4200 cold) but not across decades at large epsilon
+        (the basis is then neither primal nor dual feasible; the decade sweep 1e-6..1e6
+        took 6.5 s warm and 3.9 s cold), hence the default.
+        """
+        return [self.solve(lam, warm=warm, strict=strict) for lam in lams]
 
 
 def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
-              zero_rtol: float = ZERO_RTOL, options: dict | None = None,
+              zero_rtol: float = ZERO_RTOL, polish_rtol: float = POLISH_RTOL,
+              max_polish: int = 3, options: dict | None = None,
               time_limit: float | None = None, strict: bool = True) -> MaxSlackResult:
     """The state of maximal total slack ``sum_c S_c`` in the cone at ``lam``, ``<T> = 1``.
 
@@ -409,14 +476,15 @@ def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
         Mean transfer coefficient; must be above the network's threshold (else the
         cone is {0} and :class:`LPError` is raised). Tested from ``lam = (1 + 1e-6)
         lam_c`` to ``(1 + 1e6) lam_c``.
-    cert_rtol, zero_rtol, options, time_limit, strict
+    cert_rtol, zero_rtol, polish_rtol, max_polish, options, time_limit, strict
         See :class:`MaxSlackLP` and :meth:`MaxSlackLP.solve`.
 
     Returns
     -------
     MaxSlackResult
     """
-    return MaxSlackLP(net, cert_rtol, zero_rtol, options, time_limit).solve(
+    return MaxSlackLP(net, cert_rtol, zero_rtol, polish_rtol, max_polish, options,
+                      time_limit).solve(
         lam, warm=False, strict=strict)
 
 
@@ -465,7 +533,7 @@ def edge_rank(cone: Cone, T: np.ndarray, lam: float, zero_rtol: float = ZERO_RTO
     constraints of all ``n_free`` free elements then have rank ``n_free - 1``: the
     bounds ``T_j = 0`` off the support contribute one each). Active: every balance row,
     caps with residual ``<= active_rtol`` (default 1e-8) times the contact's largest
-    tension, and ``T_j = 0`` for ``T_j <= zero_rtol * max(T)`` (default 1e-11).
+    tension, and ``T_j = 0`` for ``T_j <= zero_rtol * max(T)`` (default 1e-9).
     Singular values below ``rank_rtol * sigma_max`` (default 1e-7) count as zero; cap
     rows are divided by ``1 + lam xi_c`` first, as in the LP.
 
@@ -500,6 +568,10 @@ class EdgeSample:
         Simplex iterations of each draw.
     support : ndarray of int, (n,)
         Number of elements with tension on the draw's ray.
+    solve_time : ndarray, (n,)
+        HiGHS wall seconds of each draw (polishing included).
+    mean_error : ndarray, (n,)
+        ``|<T> - 1|`` of each draw's LP tensions before cleaning and renormalization.
     tensions : ndarray or None, (n_distinct, n_elements)
         The distinct rays at ``<T> = 1`` (float32 to save memory), if kept.
     seconds : float
@@ -517,6 +589,8 @@ class EdgeSample:
     residual: np.ndarray
     iterations: np.ndarray
     support: np.ndarray
+    solve_time: np.ndarray
+    mean_error: np.ndarray
     tensions: np.ndarray | None
     seconds: float
     solve_seconds: float
@@ -569,6 +643,7 @@ def random_edges(
     verify: bool = True,
     cert_rtol: float = CERT_RTOL,
     zero_rtol: float = ZERO_RTOL,
+    polish_rtol: float = POLISH_RTOL,
     active_rtol: float = ACTIVE_RTOL,
     rank_rtol: float = RANK_RTOL,
     options: dict | None = None,
@@ -605,8 +680,11 @@ def random_edges(
     cert_rtol : float
         Tolerance of the cone check (default 1e-9, per contact).
     zero_rtol, active_rtol, rank_rtol : float
-        Tolerances of the extremality test (defaults 1e-11, 1e-8, 1e-7; see
+        Tolerances of the extremality test (defaults 1e-9, 1e-8, 1e-7; see
         :func:`edge_rank`).
+    polish_rtol : float
+        Near-zero level for polishing draws that fail the check (default 1e-8; see
+        :meth:`SliceLP.solve_checked`).
     options : dict, optional
         HiGHS options (see :class:`SliceLP`).
     time_limit : float, optional
@@ -639,41 +717,54 @@ def random_edges(
     resid = np.empty(n)
     iters = np.empty(n, dtype=np.int64)
     supp = np.empty(n, dtype=np.int64)
+    times = np.empty(n)
+    merr = np.empty(n)
     seen: dict[bytes, tuple[int, bool]] = {}
     kept: list[np.ndarray] = []
-    t_solve = 0.0
-    for i in range(n):
-        c = np.asarray(draw(rng, ne), dtype=float)
-        if c.shape != (ne,):
-            raise ValueError(f"objective returned shape {c.shape}, need ({ne},)")
-        t1 = time.perf_counter()
-        if not warm or i == 0:
-            lp.cold()
-        lp.set_cost(c)
-        x, iters[i] = lp.run(strategy=4 if warm and i > 0 else 1)
-        t_solve += time.perf_counter() - t1
-        T = lp.tensions(x, zero_rtol)
-        T = T / T.mean()
-        chk = cone.check(T, lam, cert_rtol)
-        resid[i] = chk.max_residual
-        supp_i, act_p, act_m, sig = _active(cone, T, float(lam), zero_rtol, active_rtol)
-        supp[i] = int(supp_i.sum())
-        if sig not in seen:
-            # the (dense) rank test runs once per distinct ray
-            extreme = (not verify or _rank(cone, float(lam), supp_i, act_p, act_m, rank_rtol)
-                       == supp[i] - 1)
-            seen[sig] = (len(seen), extreme)
-            if keep_tensions:
-                kept.append(T.astype(np.float32))
-        ray[i], extreme = seen[sig]
-        ok[i] = extreme and chk.ok
-        slack[i] = cone.order_parameter(T, lam)
+    with _one_blas_thread():
+        for i in range(n):
+            c = np.asarray(draw(rng, ne), dtype=float)
+            if c.shape != (ne,):
+                raise ValueError(f"objective returned shape {c.shape}, need ({ne},)")
+            t1 = time.perf_counter()
+            if not warm or i == 0:
+                lp.cold()
+            lp.set_cost(c)
+            x, T, chk, iters[i], _ = lp.solve_checked(cert_rtol, zero_rtol, polish_rtol,
+                                                      strategy=4 if warm and i > 0 else 1)
+            times[i] = time.perf_counter() - t1
+            merr[i] = abs(float(np.sum(x[:ne])) / ne - 1.0)
+            resid[i] = chk.max_residual
+            supp_i, act_p, act_m, sig = _active(cone, T, float(lam), zero_rtol, active_rtol)
+            supp[i] = int(supp_i.sum())
+            if sig not in seen:
+                # the (dense) rank test runs once per distinct ray
+                extreme = (not verify or _rank(cone, float(lam), supp_i, act_p, act_m, rank_rtol)
+                           == supp[i] - 1)
+                seen[sig] = (len(seen), extreme)
+                if keep_tensions:
+                    kept.append(T.astype(np.float32))
+            ray[i], extreme = seen[sig]
+            ok[i] = extreme and chk.ok
+            slack[i] = cone.order_parameter(T, lam)
     return EdgeSample(
         lam=float(lam), slack=slack, ray=ray, extreme=ok, residual=resid, iterations=iters,
-        support=supp, tensions=np.array(kept) if keep_tensions else None,
-        seconds=time.perf_counter() - t0, solve_seconds=t_solve, warm=bool(warm),
+        support=supp, solve_time=times, mean_error=merr,
+        tensions=np.array(kept) if keep_tensions else None,
+        seconds=time.perf_counter() - t0, solve_seconds=float(times.sum()), warm=bool(warm),
         objective=obj_name, network=cone.net.identity(),
     )
+
+
+def _one_blas_thread() -> contextlib.AbstractContextManager:
+    """Limit BLAS to one thread for the small dense SVDs of the extremality test: on a
+    shared machine a multi-threaded LAPACK is 5-20x slower on these sizes (measured,
+    400 x 320: 9 ms single-threaded, 55 ms with 2 threads under load)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # optional: only speed is at stake
+        return contextlib.nullcontext()
+    return threadpool_limits(1, user_api="blas")
 
 
 def _as_net(net: ContactNetwork) -> ContactNetwork:

@@ -1,0 +1,81 @@
+"""The main job: the paper's studies in order, with a short markdown report.
+
+``python -m studies paper [--quick] [--only NAME,...] [--out DIR]`` runs each part
+into ``DIR/NAME`` (default ``results/paper``); every part is resumable (rerun the
+same command after an interruption) and computes only what its own outputs need.
+The report ``DIR/report.md`` sets each number beside the paper's, with its error
+and the seconds it took.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import time
+from pathlib import Path
+
+import pandas as pd
+
+__all__ = ["PARTS", "main"]
+
+#: part name -> (study module, extra arguments, what it reproduces)
+PARTS: dict[str, tuple[str, list[str], str]] = {
+    "theory": ("theory", [], "mean-field theory: Lambda_c, critical profile, Fig. 5 curves"),
+    "threshold": ("threshold", [], "Fig. 3c: critical N<lambda> against N"),
+}
+
+
+def _threshold_lines(out: Path) -> list[str]:
+    s = pd.read_parquet(out / "summary.parquet")
+    base = s[(s.label == s.label.iloc[0]) & (s.N >= 30)]
+    lines = ["| N | statistic | N<lambda_c> | error | samples | never lock | paper |",
+             "|---|---|---|---|---|---|---|"]
+    for r in base.itertuples():
+        lines.append(f"| {r.N} | {r.statistic} | {r.value:.3f} | {r.error:.3f} | {r.n} | "
+                     f"{r.never:.3f} | 7.3 +- 0.2 |")
+    return lines
+
+
+def _theory_lines(out: Path) -> list[str]:
+    s = json.loads((out / "summary.json").read_text())
+    dep = s["eq3_departure_epsilon"]
+    return [f"- x0 = {s['x0']:.12f} (paper 0.924); Lambda_c = {s['Lambda_c']:.12f} (paper "
+            f"3.416); N lambda_c = {s['N_lambda_c']:.10f} (paper 6.83)",
+            f"- eq. (3) departs from the exact max-slack curve by 1% at epsilon = "
+            f"{dep['0.01']:.3g}; by 10%: {dep['0.1']} (the ratio tends to 1/x0 = "
+            f"{s['eq3_over_exact_limit']:.5f})"]
+
+
+REPORTERS = {"threshold": _threshold_lines, "theory": _theory_lines}
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m studies paper", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/paper"))
+    ap.add_argument("--quick", action="store_true", help="about ten minutes on a laptop")
+    ap.add_argument("--only", default="", help=f"comma-separated subset of {list(PARTS)}")
+    args = ap.parse_args(argv)
+    only = [p for p in args.only.split(",") if p] or list(PARTS)
+    bad = [p for p in only if p not in PARTS]
+    if bad:
+        ap.error(f"--only: unknown part(s) {bad}; choose from {list(PARTS)}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    report = [f"# Paper studies ({'quick' if args.quick else 'full'} mode)", ""]
+    for name in only:
+        module, extra, what = PARTS[name]
+        out = args.out / name
+        t0 = time.perf_counter()
+        print(f"== {name}: {what}", flush=True)
+        flags = ["--out", str(out)] + (["--quick"] if args.quick else []) + extra
+        importlib.import_module(f"studies.{module}").main(flags)
+        secs = time.perf_counter() - t0
+        report += [f"## {name}: {what}", "", *REPORTERS[name](out), "",
+                   f"({secs:.0f} s; tables and figures in `{out}`)", ""]
+        (args.out / "report.md").write_text("\n".join(report))
+    print(f"report: {args.out / 'report.md'}")
+
+
+if __name__ == "__main__":
+    main()
