@@ -159,9 +159,10 @@ def test_loaded_ends_network_from_frames():
 def test_second_order_root_is_certified_from_above():
     """A sample whose violation s*(lam) vanishes to second order at the root: no
     floating-point proof exists just below it, so the bracket is closed against the
-    unproven trials; the certified lam still meets the exact value 2 (sqrt 5 - 2)."""
+    unproven trials. A residual tolerance delta then moves lam by O(sqrt(delta)), not
+    O(delta): the certified lam meets the exact value 2 (sqrt 5 - 2) to 1e-7."""
     r = threshold(self_coupled_fiber(32, sigma=0.0, seed=25))
     exact = 2 * (math.sqrt(5) - 2)
-    assert abs(r.lam - exact) <= 2e-9 * exact
+    assert abs(r.lam - exact) <= 1e-7 * exact
     assert r.check.ok and r.lower <= exact
     assert not r.resolved and r.n_unproven > 0
