@@ -1,7 +1,8 @@
 """Geometry of feasible-tension cones of friction-held fiber assemblies.
 
 Contact networks and their builders (:mod:`polycone.networks`), the tension cone
-(:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), a plain baseline
+(:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), supercritical states
+by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — a plain baseline
 (:mod:`polycone.naive`) and the mean-field theory (:mod:`polycone.theory`).
 Importing this package loads neither numba, dask nor seaborn.
 """
@@ -19,18 +20,36 @@ from .networks import (
     write_network,
     yarn,
 )
+from .supercritical import (
+    EdgeSample,
+    MaxSlackLP,
+    MaxSlackResult,
+    SliceLP,
+    edge_rank,
+    max_slack,
+    random_edges,
+    slack_bound,
+)
 
 __all__ = [
     "Cone",
     "ConeCheck",
     "ContactNetwork",
+    "EdgeSample",
     "LPError",
+    "MaxSlackLP",
+    "MaxSlackResult",
     "NetworkError",
+    "SliceLP",
     "ThresholdResult",
     "draw_xi",
+    "edge_rank",
+    "max_slack",
     "naive_threshold",
+    "random_edges",
     "read_network",
     "self_coupled_fiber",
+    "slack_bound",
     "splice",
     "tension_cone",
     "threshold",

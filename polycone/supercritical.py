@@ -261,10 +261,12 @@ class SliceLP:
 
         A basic solution within HiGHS's feasibility tolerance may carry tension of order
         1e-10 where the exact vertex has none; relative to the contact's own (tiny)
-        tensions such seeds break the check. Then every free element below
-        ``polish_rtol * max(T)`` is fixed at zero and the LP re-solved (dual simplex
-        from the current basis), up to ``max_polish`` times; the bounds are restored
-        afterwards.
+        tensions such seeds break the check, and contacts with ``lam xi`` near 2 amplify
+        them along chains. Then the elements below ``polish_rtol * max(T)`` at the
+        contacts that fail are fixed at zero and the LP re-solved (dual simplex from the
+        current basis), up to ``max_polish`` times; the bounds are restored afterwards.
+        If a polished LP fails, the unpolished answer is returned with its failed check
+        (the caller raises or counts it).
 
         Returns
         -------
@@ -277,12 +279,18 @@ class SliceLP:
         rounds = 0
         try:
             while True:
-                T = self.tensions(x, zero_rtol)
-                T = T / T.mean() if T.mean() > 0 else T
+                T = self._normalized(x, zero_rtol)
                 chk = self.cone.check(T, self.lam, cert_rtol)
                 if chk.ok or rounds >= max_polish:
                     return x, T, chk, iters, rounds
-                small = (x[:self.n_T] < polish_rtol * float(np.max(x[:self.n_T]))) & ~fixed
+                # only elements at the contacts that fail, and only near-zero ones
+                c = self.cone
+                bad = self._failing_contacts(T, cert_rtol)
+                at_bad = np.zeros(self.n_T, dtype=bool)
+                for arr in (c._a0, c._a0 + 1, c._b0, c._b0 + 1):
+                    at_bad[arr[bad]] = True
+                xT = x[:self.n_T]
+                small = at_bad & (xT < polish_rtol * float(np.max(xT))) & ~fixed
                 if not np.any(small):
                     return x, T, chk, iters, rounds
                 fixed |= small
@@ -290,16 +298,30 @@ class SliceLP:
                 self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
                 rounds += 1
                 try:
-                    x, it = self.run(strategy=1)
-                except LPError as exc:
-                    raise LPError(f"{exc} (after fixing {int(fixed.sum() - self.zero.sum())} "
-                                  f"near-zero tensions to polish an answer)") from None
-                iters += it
+                    x_new, it = self.run(strategy=1)
+                except LPError:
+                    # the near-zero tensions were needed (or HiGHS gave up): keep the
+                    # unpolished answer; its failed check is reported, never hidden
+                    return x, T, chk, iters, rounds
+                x, iters = x_new, iters + it
         finally:
             extra = np.flatnonzero(fixed & ~self.zero).astype(np.int32)
             if extra.size:
                 self.h.changeColsBounds(extra.size, extra, np.zeros(extra.size),
                                         np.full(extra.size, np.inf))
+
+    def _normalized(self, x: np.ndarray, zero_rtol: float) -> np.ndarray:
+        T = self.tensions(x, zero_rtol)
+        return T / T.mean() if T.mean() > 0 else T
+
+    def _failing_contacts(self, T: np.ndarray, rtol: float) -> np.ndarray:
+        """Contacts whose balance or cap residual (as in :meth:`Cone.check`) exceeds rtol."""
+        c = self.cone
+        local = np.maximum.reduce([T[c._a0], T[c._a0 + 1], T[c._b0], T[c._b0 + 1]])
+        local = np.where(local > 0, local, max(float(np.max(T)), 1e-300))
+        bal = np.abs(c.E @ T) / local
+        cap = (np.abs(c.D @ T) - self.lam * (c.M @ T)) / local
+        return (bal > rtol) | (cap > rtol)
 
     def tensions(self, x: np.ndarray, zero_rtol: float = ZERO_RTOL) -> np.ndarray:
         """The tension part of ``x``, cleaned: forced zeros and round-off set to 0."""
@@ -559,7 +581,8 @@ class EdgeSample:
     slack : ndarray, (n,)
         ``N<S>/<T>`` of each draw's ray.
     ray : ndarray of int, (n,)
-        Index of each draw's distinct ray (0..n_distinct-1, in order of first draw).
+        Index of each draw's distinct ray (0..n_distinct-1, in order of first draw);
+        -1 where HiGHS failed on that draw's objective (counted in ``n_failed``).
     extreme : ndarray of bool, (n,)
         The draw's ray passed the extremality test and the cone check.
     residual : ndarray, (n,)
@@ -654,8 +677,11 @@ def random_edges(
     Each draw minimizes ``c . T`` over ``cone(lam) ∩ {sum T = n_elements}`` for a fresh
     random ``c``; with ``warm`` the costs are changed in place and the primal simplex
     restarts from the previous optimal basis (still primal feasible), otherwise each
-    draw is solved cold by the dual simplex. See the module docstring for which
-    distribution over rays this gives.
+    draw is solved cold by the dual simplex. Warm starts pay near criticality, where
+    successive vertices are close (measured, ``studies/bench_edges.py``: 4-13x at
+    ``epsilon = 0.01``), about break even at ``epsilon = 1``, and can lose far above it
+    (0.26x on the self-coupled N = 500 at ``epsilon = 100``). See the module docstring
+    for which distribution over rays this gives.
 
     Parameters
     ----------
@@ -730,8 +756,19 @@ def random_edges(
             if not warm or i == 0:
                 lp.cold()
             lp.set_cost(c)
-            x, T, chk, iters[i], _ = lp.solve_checked(cert_rtol, zero_rtol, polish_rtol,
-                                                      strategy=4 if warm and i > 0 else 1)
+            try:
+                x, T, chk, iters[i], _ = lp.solve_checked(
+                    cert_rtol, zero_rtol, polish_rtol, strategy=4 if warm and i > 0 else 1)
+            except LPError:
+                if i == 0:
+                    raise  # the cone itself is the problem (e.g. {0} below threshold)
+                # HiGHS gave up on this objective: a failed draw, counted, not averaged
+                lp.cold()
+                times[i] = time.perf_counter() - t1
+                slack[i], ray[i], ok[i], resid[i], supp[i], merr[i] = (
+                    np.nan, -1, False, np.inf, 0, np.nan)
+                iters[i] = -1
+                continue
             times[i] = time.perf_counter() - t1
             merr[i] = abs(float(np.sum(x[:ne])) / ne - 1.0)
             resid[i] = chk.max_residual

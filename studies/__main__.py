@@ -6,6 +6,10 @@ import sys
 STUDIES = {
     "threshold": "N<lambda_c> against N for the yarn models (paper Fig. 3c)",
     "theory": "mean-field curves: critical profile, max slack, stretch and slip",
+    "profile": "mean tension along a fiber just above threshold (paper Fig. 4)",
+    "slack": "max slack and random-edge slack vs epsilon (paper Fig. 5, LP parts)",
+    "bench_edges": "random extreme rays per second, warm vs cold",
+    "bench_threshold": "toolkit threshold against cold linprog bisection",
     "paper": "the paper's studies in order (quick mode: --quick)",
 }
 

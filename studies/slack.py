@@ -1,0 +1,276 @@
+"""Study: supercritical slack by LP against departure from criticality (paper Fig. 5).
+
+Two LP scenarios, written to ``--out`` (default ``results/slack``):
+
+* **max slack** for ``--samples`` (default 3) self-coupled fibers (``N = 2000``; quick:
+  500) at ``epsilon = 1e-6 .. 1e6``, ``epsilon`` relative to each sample's *own*
+  ``Lambda_c = N lam_c / 2``; each sweep is one :class:`polycone.supercritical.MaxSlackLP`;
+* **random edges** (extreme rays under Gaussian objectives, :func:`random_edges`) of
+  abstract yarns (baseline, m = 6, r = 2) at several N, through the resumable
+  :func:`ensembles.run_ensemble` (samples in ``--out/samples/*.jsonl``).
+
+Outputs: ``slack.parquet`` (one row per sample and epsilon; per-row LP quality: the
+largest constraint residual of that answer relative to the contact's largest tension,
+its ``<T>`` error, and for edges the failed and distinct counts), ``summary.parquet``
+(means over samples: edges with the standard error over edges and over samples),
+``slack.png`` (log-log) and a printed ratio table.
+
+Columns
+-------
+``Lambda_c``: the sample's own; ``eps_mf = Lambda / 3.416 - 1`` (the mean-field Lambda_c;
+NaN where not positive); ``mf``: the exact mean-field max-slack curve
+(:func:`polycone.theory.max_slack_curve`) at the own epsilon, ``mf_3416`` at ``eps_mf``
+(cubic spline in log-log through 4 points per decade, quick: 1; measured largest
+relative interpolation error 3e-5, quick 3e-3; ``mf`` is exact, its epsilons are grid
+points); ``eq3``: paper eq. (3) at the own
+epsilon; ``bound``: :func:`slack_bound`, ``N lam n_el max_j w_j / (2 n_c)``, which for a
+self-coupled fiber with ``sigma = 0`` is ``2 Lambda (N+1) / N``.
+
+Why the LP leaves the mean-field curve at both ends
+---------------------------------------------------
+* epsilon -> 0: at finite N the critical state already has slack on the contacts that
+  do not bind, so ``N<S>/<T>`` tends to a positive constant of order ``N^-1/2`` (0.01 at
+  N = 2000) instead of vanishing like ``sqrt(epsilon)``; and the sample's own
+  ``Lambda_c`` differs from 3.416 by a few percent, which shifts the curve: at fixed
+  ``Lambda`` the two epsilons differ (``eps_mf`` column). Both are finite-N effects.
+* epsilon -> inf: every cap is loose (``lam xi >= 2``). Mean field spreads tension
+  evenly, ``N<S> -> Lambda <T>``; the LP instead piles tension on elements whose fiber
+  is over-wrapped at *both* contacts, where it counts in two caps, approaching the bound
+  ``2 Lambda (N+1)/N`` (ratio to the mean-field curve -> about 1.8, ``slack / bound``
+  about 0.9 at N = 2000).
+
+Run as ``python -m studies slack [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["edge_task", "main", "mean_field_table", "self_coupled_sweep"]
+
+LAMBDA_C_MF = 3.416  # rounded value of the paper; the exact one is theory.Lambda_c()
+
+
+def self_coupled_sweep(N: int, sigma: float, eps: np.ndarray,
+                       seed: np.random.SeedSequence, sample: int) -> list[dict]:
+    """Max slack of one self-coupled fiber over ``eps`` (own Lambda_c); one row each."""
+    from polycone import self_coupled_fiber, threshold
+    from polycone.supercritical import MaxSlackLP
+
+    net = self_coupled_fiber(N, sigma=sigma, seed=seed)
+    th = threshold(net)
+    lp = MaxSlackLP(net)
+    Lc = N * th.lam / 2
+    rows = []
+    for e in eps:
+        r = lp.solve((1 + e) * th.lam, warm=False)
+        rows.append({
+            "scenario": "max_slack", "model": "self_coupled", "N": N, "sigma": sigma,
+            "sample": sample, "eps": float(e), "Lambda_c": Lc, "Lambda": Lc * (1 + e),
+            "slack": r.slack, "se": np.nan, "n_edges": 1, "n_failed": 0, "n_distinct": 1,
+            "max_residual": r.max_residual, "mean_error": r.mean_error, "bound": r.bound,
+            "iterations": r.iterations, "seconds": r.seconds, "network": r.network,
+        })
+    return rows
+
+
+def edge_task(params: dict, seed: np.random.SeedSequence) -> dict:
+    """One yarn sample: random-edge average at one epsilon (own lam_c); for run_ensemble."""
+    from polycone import tension_cone, threshold, yarn
+    from polycone.supercritical import random_edges, slack_bound
+
+    keys = ("N", "m", "r", "sigma", "variant")
+    ss_net, ss_obj = seed.spawn(2)
+    net = yarn(**{k: params[k] for k in keys}, seed=ss_net)
+    th = threshold(net)
+    if th.status != "locked":
+        return {"Lambda_c": np.inf, "slack": np.nan, "se": np.nan, "n_ok": 0,
+                "n_failed": 0, "n_distinct": 0, "max_residual": np.nan, "mean_error": np.nan,
+                "bound": np.nan}
+    lam = (1 + params["eps"]) * th.lam
+    r = random_edges(net, lam, params["n_edges"], seed=ss_obj, keep_tensions=False)
+    ok = r.extreme
+    return {"Lambda_c": net.N_mean * th.lam / 2, "slack": r.mean, "se": r.se,
+            "slack_sd": float(np.std(r.slack[ok], ddof=1)) if ok.sum() > 1 else np.nan,
+            "n_ok": int(ok.sum()), "n_failed": r.n_failed, "n_distinct": r.n_distinct,
+            "max_residual": float(r.residual.max()),
+            "mean_error": float(r.mean_error.max()),
+            "bound": slack_bound(tension_cone(net), lam), "rays_per_second": r.rays_per_second}
+
+
+def mean_field_table(eps_lo: float, eps_hi: float, per_decade: int,
+                     p: int = 8) -> pd.DataFrame:
+    """The exact mean-field max-slack curve and eq. (3) on a log grid.
+
+    ``p = 8`` nodes per panel agrees with the default ``p = 16`` to about 1e-9 relative
+    (measured at epsilon = 1e-6, 1, 1e6) at a quarter of the cost.
+    """
+    from polycone.theory import eq3_max_slack, max_slack_curve
+
+    n = int(round(np.log10(eps_hi / eps_lo) * per_decade)) + 1
+    e = np.logspace(np.log10(eps_lo), np.log10(eps_hi), n)
+    return pd.DataFrame({"eps": e, "mf": max_slack_curve(e, p=p), "eq3": eq3_max_slack(e)})
+
+
+def _interp_loglog(x: np.ndarray, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Cubic spline in log-log inside ``[xs[0], xs[-1]]``, NaN outside."""
+    from scipy.interpolate import CubicSpline
+
+    out = np.full(np.shape(x), np.nan)
+    ok = (x >= xs[0]) & (x <= xs[-1])
+    out[ok] = np.exp(CubicSpline(np.log(xs), np.log(ys))(np.log(x[ok])))
+    return out
+
+
+def _annotate(df: pd.DataFrame, mf: pd.DataFrame) -> pd.DataFrame:
+    from polycone.theory import eq3_max_slack
+
+    df = df.copy()
+    df["eps_mf"] = np.where(df.Lambda / LAMBDA_C_MF - 1 > 0, df.Lambda / LAMBDA_C_MF - 1,
+                            np.nan)
+    df["mf"] = _interp_loglog(df.eps.to_numpy(), mf.eps.to_numpy(), mf.mf.to_numpy())
+    df["mf_3416"] = _interp_loglog(df.eps_mf.to_numpy(), mf.eps.to_numpy(), mf.mf.to_numpy())
+    df["eq3"] = eq3_max_slack(df.eps.to_numpy())
+    df["ratio_mf"] = df.slack / df.mf
+    df["ratio_mf_3416"] = df.slack / df.mf_3416
+    df["slack_over_Lambda"] = df.slack / df.Lambda
+    df["bound_over_Lambda"] = df.bound / df.Lambda
+    df["slack_over_bound"] = df.slack / df.bound
+    return df
+
+
+def _figure(df: pd.DataFrame, mf: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import seaborn as sns
+
+    sns.set_theme(style="ticks")
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    ax = axes[0]
+    ax.plot(mf.eps, mf.mf, "k-", lw=1.5, label="mean field, max slack (exact)")
+    ax.plot(mf.eps, mf.eq3, "k--", lw=1, label="paper eq. (3)")
+    ax.plot(mf.eps, LAMBDA_C_MF * (1 + mf.eps), ":", color="grey",
+            label=r"asymptote $\Lambda$")
+    ms = df[df.scenario == "max_slack"]
+    for s, sub in ms.groupby("sample"):
+        ax.plot(sub.eps, sub.slack, "o", ms=4, alpha=0.8,
+                label=f"LP max slack, N={sub.N.iloc[0]}, sample {s}")
+    if len(ms):
+        b = ms.groupby("eps").bound.mean()
+        ax.plot(b.index, b.values, "-.", color="C3", lw=1,
+                label=r"bound $2\Lambda(N+1)/N$ (self-coupled)")
+    ed = df[df.scenario == "random_edges"]
+    if len(ed):
+        g = ed.groupby(["N", "eps"]).agg(slack=("slack", "mean"), se=("slack", "sem"))
+        for N, sub in g.groupby(level=0):
+            sub = sub.droplevel(0)
+            ax.errorbar(sub.index, sub.slack, yerr=sub.se, marker="s", ms=3, capsize=2,
+                        ls="-", lw=0.8, label=f"yarn random edges, N={N}")
+    ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon = (\Lambda-\Lambda_c)/\Lambda_c$"
+           " (own $\\Lambda_c$)", ylabel=r"$N\langle S\rangle/\langle T\rangle$",
+           title="supercritical slack")
+    ax.legend(fontsize=6)
+    ax = axes[1]
+    for s, sub in ms.groupby("sample"):
+        ax.plot(sub.eps, sub.ratio_mf, "o-", ms=3, label=f"sample {s}: / mf(own eps)")
+        ax.plot(sub.eps, sub.ratio_mf_3416, "x:", ms=4, label=f"sample {s}: / mf(eps vs 3.416)")
+    if len(ms):
+        g = ms.groupby("eps")
+        ax.plot(g.eps.first(), g.bound.mean() / g.mf.mean(), "-.", color="C3",
+                label="bound / mf")
+    ax.axhline(1, color="k", lw=0.8)
+    ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon$", ylabel="LP / mean field",
+           title="max slack against the mean-field curve")
+    ax.legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    from ensembles import run_ensemble
+
+    ap = argparse.ArgumentParser(prog="python -m studies slack", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/slack"))
+    ap.add_argument("--quick", action="store_true",
+                    help="N = 500, two epsilons per two decades, small yarns (about a minute)")
+    ap.add_argument("--N", type=int, default=None, help="self-coupled fiber length "
+                    "(default 2000; quick 500)")
+    ap.add_argument("--samples", type=int, default=3, help="self-coupled samples")
+    ap.add_argument("--sigma", type=float, default=0.0)
+    ap.add_argument("--yarn-N", type=int, nargs="*", default=None,
+                    help="yarn fiber lengths for random edges (default 8 16 32 64; quick 8 16)")
+    ap.add_argument("--yarn-samples", type=int, default=None, help="default 6; quick 2")
+    ap.add_argument("--edges", type=int, default=None, help="edges per yarn sample "
+                    "(default 40; quick 12)")
+    ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--workers", type=int, default=1, help="processes for the yarn edges")
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    N = args.N or (500 if args.quick else 2000)
+    eps = np.logspace(-6, 6, 7 if args.quick else 13)
+    rows: list[dict] = []
+    for i, ss in enumerate(np.random.SeedSequence(args.seed).spawn(args.samples)):
+        rows += self_coupled_sweep(N, args.sigma, eps, ss, i)
+        print(f"max slack: sample {i} done ({time.perf_counter() - t0:.1f} s)", flush=True)
+    yarn_N = args.yarn_N if args.yarn_N is not None else ([8, 16] if args.quick
+                                                          else [8, 16, 32, 64])
+    y_eps = [1e-2, 1.0, 1e2] if args.quick else [1e-3, 1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3]
+    n_y = args.yarn_samples or (2 if args.quick else 6)
+    n_e = args.edges or (12 if args.quick else 40)
+    (args.out / "samples").mkdir(exist_ok=True)
+    for Ny in yarn_N:
+        for e in y_eps:
+            p = {"N": Ny, "m": 6, "r": 2, "sigma": args.sigma, "variant": "baseline",
+                 "eps": e, "n_edges": n_e}
+            key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
+            df = run_ensemble(edge_task, p, n_y, args.seed + 1, workers=args.workers,
+                              path=args.out / "samples" / f"{key}.jsonl", progress=False)
+            for j, rec in enumerate(df.to_dict("records")):
+                rows.append({
+                    "scenario": "random_edges", "model": "yarn m=6 r=2 baseline", "N": Ny,
+                    "sigma": args.sigma, "sample": j, "eps": e, "Lambda_c": rec["Lambda_c"],
+                    "Lambda": rec["Lambda_c"] * (1 + e), "n_edges": rec["n_ok"],
+                    **{k: rec[k] for k in ("slack", "se", "n_failed", "n_distinct",
+                                           "max_residual", "mean_error", "bound")},
+                    "seconds": rec["seconds"],
+                })
+        print(f"random edges: yarn N={Ny} done ({time.perf_counter() - t0:.1f} s)", flush=True)
+    # the grid reaches 1e7 so that eps_mf (a few percent above eps) stays inside it
+    mf = mean_field_table(1e-6, 1e7, 1 if args.quick else 4)
+    table = _annotate(pd.DataFrame(rows), mf)
+    table.to_parquet(args.out / "slack.parquet", index=False)
+    ms = table[table.scenario == "max_slack"]
+    cols = ["eps", "Lambda_c", "slack", "mf", "eq3", "ratio_mf", "ratio_mf_3416",
+            "slack_over_Lambda", "bound_over_Lambda", "slack_over_bound", "max_residual",
+            "mean_error"]
+    ed = table[table.scenario == "random_edges"]
+    summ = ed.groupby(["N", "eps"]).agg(
+        slack=("slack", "mean"), se_samples=("slack", "sem"),
+        se_edges=("se", lambda s: float(np.sqrt(np.nansum(s**2))) / max(len(s), 1)),
+        n_samples=("slack", "size"), n_edges=("n_edges", "sum"),
+        n_failed=("n_failed", "sum"), n_distinct=("n_distinct", "sum"),
+        max_residual=("max_residual", "max")).reset_index()
+    summ.to_parquet(args.out / "summary.parquet", index=False)
+    _figure(table, mf, args.out / "slack.png")
+    with pd.option_context("display.width", 200, "display.precision", 4,
+                           "display.max_columns", 30):
+        print(f"max slack, self-coupled N={N} (each sample's own Lambda_c):")
+        print(ms[["sample"] + cols].to_string(index=False))
+        print("\nrandom edges, yarn (mean over samples; se over samples and over edges):")
+        print(summ.to_string(index=False))
+    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,280 @@
+"""Supercritical states by LP: max slack and random extreme rays.
+
+Cross-checks against exact enumeration by pycddlib (test-only dependency) on small cones,
+against mean-field theory on long fibers, and stiff cases at both ends of epsilon.
+
+Tolerances: LP rays are stored as float32, so they match cdd's rays (both at
+``<T> = 1``) to ``RAY_RTOL = 1e-5`` of ``max(T)``; slack values from the LP match exact
+vertex enumeration to ``SLACK_RTOL = 1e-7`` (HiGHS feasibility tolerance 1e-10 on rows
+with O(1) tensions, summed over ~10 contacts).
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from polycone import LPError, self_coupled_fiber, tension_cone, threshold, yarn
+from polycone.supercritical import (
+    EdgeSample,
+    MaxSlackLP,
+    edge_rank,
+    max_slack,
+    random_edges,
+    slack_bound,
+)
+from polycone.theory import max_slack_curve
+
+cdd = pytest.importorskip("cdd")
+
+RAY_RTOL = 1e-5
+SLACK_RTOL = 1e-7
+
+
+def _cdd_generators(rows_eq: np.ndarray, rows_ineq: np.ndarray, b_eq: np.ndarray,
+                    b_ineq: np.ndarray) -> np.ndarray:
+    """Generators of ``{x : b_eq + A_eq x = 0, b_ineq + A_ineq x >= 0}`` (cdd rows)."""
+    arr = np.vstack([np.column_stack([b_eq, rows_eq]), np.column_stack([b_ineq, rows_ineq])])
+    mat = cdd.matrix_from_array(arr.tolist(), lin_set=set(range(rows_eq.shape[0])),
+                                rep_type=cdd.RepType.INEQUALITY)
+    gen = cdd.copy_generators(cdd.polyhedron_from_matrix(mat))
+    assert not gen.lin_set  # the cone is pointed, the slice bounded
+    return np.array(gen.array, dtype=float)
+
+
+def cdd_rays(cone, lam: float) -> np.ndarray:
+    """All extreme rays of the cone at ``lam``, exactly enumerated, at ``<T> = 1``."""
+    free = np.flatnonzero(~cone.forced_zeros(lam))
+    E, D, M = (x[:, free].toarray() for x in (cone.E, cone.D, cone.M))
+    ineq = np.vstack([np.eye(free.size), lam * M - D, lam * M + D])
+    G = _cdd_generators(E, ineq, np.zeros(E.shape[0]), np.zeros(ineq.shape[0]))
+    assert np.all(G[:, 0] == 0)  # rays only (the apex 0 is implicit)
+    R = np.zeros((G.shape[0], cone.n_elements))
+    R[:, free] = G[:, 1:]
+    return R / R.mean(axis=1, keepdims=True)
+
+
+def cdd_max_slack(cone, lam: float) -> float:
+    """Largest ``N<S>/<T>`` over the vertices of the lifted polytope
+    ``{(T, S): T in cone, sum T = n_el, 0 <= S_c <= lam M_c T -+ D_c T}``."""
+    free = np.flatnonzero(~cone.forced_zeros(lam))
+    nf, nc = free.size, cone.n_contacts
+    E, D, M = (x[:, free].toarray() for x in (cone.E, cone.D, cone.M))
+    eye_c = np.eye(nc)
+    eq = np.vstack([np.hstack([E, np.zeros((nc, nc))]), np.hstack([np.ones(nf), np.zeros(nc)])])
+    ineq = np.vstack([
+        np.hstack([np.eye(nf), np.zeros((nf, nc))]),
+        np.hstack([np.zeros((nc, nf)), eye_c]),
+        np.hstack([lam * M - D, -eye_c]),
+        np.hstack([lam * M + D, -eye_c]),
+    ])
+    b_eq = np.concatenate([np.zeros(nc), [-cone.n_elements]])
+    G = _cdd_generators(eq, ineq, b_eq, np.zeros(ineq.shape[0]))
+    assert np.all(G[:, 0] == 1)  # vertices only: the slice is bounded
+    total = G[:, 1 + nf:].sum(axis=1).max()
+    return cone.net.N_mean * total / (2 * nc)
+
+
+SMALL = [
+    ("self_coupled N=8", lambda: self_coupled_fiber(8, seed=4)),
+    ("self_coupled N=12 sigma=0.3", lambda: self_coupled_fiber(12, sigma=0.3, seed=2)),
+    ("self_coupled N=14", lambda: self_coupled_fiber(14, seed=3)),
+    ("yarn N=4 m=4 r=1", lambda: yarn(4, 4, 1, seed=3)),
+]
+
+
+def _locked(make):
+    net = make()
+    th = threshold(net)
+    assert th.status == "locked", net.identity()
+    return net, th.lam
+
+
+@pytest.mark.parametrize("name,make", SMALL, ids=[s[0] for s in SMALL])
+@pytest.mark.parametrize("eps", [0.01, 0.5, 5.0])
+def test_random_edges_are_exact_extreme_rays(name, make, eps):
+    net, lam_c = _locked(make)
+    lam = (1 + eps) * lam_c
+    cone = tension_cone(net)
+    exact = cdd_rays(cone, lam)
+    r = random_edges(net, lam, 150, seed=7)
+    assert r.n_failed == 0
+    assert np.all(r.residual <= 1e-9)
+    found = r.tensions.astype(float)
+    scale = exact.max(axis=1)
+    dist = np.abs(found[:, None, :] - exact[None, :, :]).max(axis=2) / scale[None, :]
+    match = dist.argmin(axis=1)
+    # every LP ray is one of the exact rays, and distinct LP rays are distinct exact rays
+    assert np.all(dist[np.arange(len(found)), match] <= RAY_RTOL), dist.min(axis=1).max()
+    assert len(set(match.tolist())) == r.n_distinct <= len(exact)
+    # the per-draw slack is that of the matching exact ray
+    exact_slack = np.array([cone.order_parameter(x, lam) for x in exact])
+    assert np.allclose(r.slack, exact_slack[match[r.ray]], rtol=1e-5, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,make", SMALL, ids=[s[0] for s in SMALL])
+@pytest.mark.parametrize("eps", [1e-3, 0.5, 5.0, 100.0])
+def test_max_slack_equals_exact_vertex_enumeration(name, make, eps):
+    """The LP optimum is the best vertex of the lifted polytope (T, S). It is at least
+    the best extreme ray's slack, and can be strictly more: sum_c S_c is concave in T,
+    so its maximum may lie inside a face (where some D_c T = 0), not at a ray."""
+    net, lam_c = _locked(make)
+    lam = (1 + eps) * lam_c
+    cone = tension_cone(net)
+    r = max_slack(net, lam)
+    assert r.check.ok and r.max_residual <= 1e-9
+    assert abs(r.T.mean() - 1) <= 1e-12 and r.mean_error <= 1e-9
+    exact = cdd_max_slack(cone, lam)
+    assert abs(r.slack - exact) <= SLACK_RTOL * max(exact, 1.0)
+    assert abs(r.lp_slack - r.slack) <= SLACK_RTOL * max(exact, 1.0)
+    ray_best = max(cone.order_parameter(x, lam) for x in cdd_rays(cone, lam))
+    assert r.slack >= ray_best - SLACK_RTOL * max(exact, 1.0)
+    assert r.slack <= r.bound * (1 + 1e-12)
+
+
+def test_max_slack_can_beat_every_extreme_ray():
+    """A case where the optimum is not at an extreme ray (cf. the test above)."""
+    net, lam_c = _locked(SMALL[2][1])
+    lam = 1.5 * lam_c
+    cone = tension_cone(net)
+    ray_best = max(cone.order_parameter(x, lam) for x in cdd_rays(cone, lam))
+    assert max_slack(net, lam).slack > 1.5 * ray_best
+
+
+#: ``polycone.theory.max_slack_curve(1.0)`` (30 s to recompute on a loaded machine)
+MF_AT_EPS1 = 5.099798
+
+
+@pytest.mark.slow
+def test_mean_field_reference_value():
+    assert float(max_slack_curve(1.0)) == pytest.approx(MF_AT_EPS1, abs=1e-5)
+
+
+def test_max_slack_near_mean_field_at_moderate_epsilon():
+    """N = 500: N<S>/<T> at epsilon = 1 (own Lambda_c) is the mean-field 5.100 to 10%
+    per sample and 3% on average over 3 samples (measured: 4.79, 5.50, 5.26)."""
+    ref = MF_AT_EPS1
+    vals = []
+    for seed in range(3):
+        net = self_coupled_fiber(500, seed=seed)
+        lam_c = threshold(net).lam
+        vals.append(max_slack(net, 2 * lam_c).slack)
+    ratio = np.array(vals) / ref
+    assert np.all(np.abs(ratio - 1) < 0.10), ratio
+    assert abs(ratio.mean() - 1) < 0.03, ratio
+
+
+def test_slack_bound_at_large_lambda():
+    """At epsilon = 1e6 every cap is loose: the LP piles tension on elements over-wrapped
+    at both ends, beating the mean-field asymptote Lambda, within 2 Lambda (N+1)/N."""
+    N = 500
+    net = self_coupled_fiber(N, seed=1)
+    lam = (1 + 1e6) * threshold(net).lam
+    Lam = N * lam / 2
+    cone = tension_cone(net)
+    # some element is over-wrapped at both its contacts (so the bound is 2 Lambda (N+1)/N)
+    assert np.asarray(cone.M.sum(axis=0)).max() == pytest.approx(1.0)
+    assert slack_bound(cone, lam) == pytest.approx(2 * Lam * (N + 1) / N, rel=1e-12)
+    r = max_slack(net, lam)
+    assert r.check.ok
+    assert 1.5 * Lam < r.slack <= r.bound
+    assert r.slack / Lam == pytest.approx(1.8370, abs=1e-3)  # measured: 6.89928e6
+
+
+def test_sweep_warm_equals_cold():
+    net = self_coupled_fiber(200, sigma=0.2, seed=5)
+    lam_c = threshold(net).lam
+    lams = [(1 + e) * lam_c for e in (1e-4, 1e-2, 1.0, 1e2)]
+    warm = MaxSlackLP(net).sweep(lams, warm=True)
+    cold = [max_slack(net, lam) for lam in lams]
+    for a, b in zip(warm, cold, strict=True):
+        assert a.slack == pytest.approx(b.slack, rel=1e-8)
+        assert a.check.ok and b.check.ok
+    assert [a.slack for a in warm] == sorted(a.slack for a in warm)  # monotone in lam
+
+
+@pytest.mark.parametrize("net_fn,sigma", [
+    (lambda s: self_coupled_fiber(1000, sigma=s, seed=11), 0.5),
+    (lambda s: yarn(32, 6, 2, sigma=s, seed=12), 0.5),
+    (lambda s: yarn(16, 6, 2, sigma=s, seed=13, symmetrized=True), 0.0),
+])
+@pytest.mark.parametrize("eps", [1e-6, 1e6])
+def test_stiff_ends_solve_and_check(net_fn, sigma, eps):
+    net = net_fn(sigma)
+    lam_c = threshold(net).lam
+    r = max_slack(net, (1 + eps) * lam_c)
+    assert r.check.ok and r.max_residual <= 1e-9, r.check.worst
+    assert r.mean_error <= 1e-9
+    assert 0 < r.slack <= r.bound
+    assert abs(r.lp_slack - r.slack) <= 1e-7 * max(r.slack, 1.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sigma", [0.0, 0.5])
+@pytest.mark.parametrize("eps", [1e-6, 1e6])
+def test_stiff_self_coupled_N4000(sigma, eps):
+    net = self_coupled_fiber(4000, sigma=sigma, seed=3)
+    lam_c = threshold(net).lam
+    r = max_slack(net, (1 + eps) * lam_c)
+    assert r.check.ok and r.max_residual <= 1e-9, r.check.worst
+    assert r.mean_error <= 1e-9
+
+
+def test_below_threshold_raises_naming_network():
+    net = self_coupled_fiber(40, seed=2)
+    lam_c = threshold(net).lam
+    with pytest.raises(LPError, match="self_coupled_fiber") as exc:
+        max_slack(net, 0.9 * lam_c)
+    assert "infeasible" in str(exc.value).lower()
+    with pytest.raises(LPError, match="N=40"):
+        random_edges(net, 0.9 * lam_c, 2, seed=0)
+
+
+def test_warm_and_cold_find_the_same_rays():
+    net = yarn(8, 6, 2, sigma=0.3, seed=5)
+    lam = 1.2 * threshold(net).lam
+    w = random_edges(net, lam, 40, seed=3, warm=True)
+    c = random_edges(net, lam, 40, seed=3, warm=False)
+    assert w.n_failed == c.n_failed == 0
+    np.testing.assert_array_equal(w.ray, c.ray)
+    np.testing.assert_allclose(w.slack, c.slack, rtol=1e-7)
+    assert w.n_distinct == c.n_distinct > 5
+
+
+def test_objective_callable_and_dedup():
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    fixed_cost = np.random.default_rng(0).standard_normal(net.n_elements)
+
+    def same(rng, n):
+        return fixed_cost
+
+    r = random_edges(net, lam, 5, seed=0, objective=same)
+    assert r.n_distinct == 1 and r.n == 5 and np.all(r.ray == 0)
+    assert r.objective == "same" and r.tensions.shape == (1, net.n_elements)
+    with pytest.raises(ValueError, match="gaussian"):
+        random_edges(net, lam, 2, objective="uniform")
+
+
+def test_edge_rank_rejects_non_extreme_points():
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    cone = tension_cone(net)
+    rays = cdd_rays(cone, lam)
+    for x in rays:
+        rank, n_s, _ = edge_rank(cone, x, lam)
+        assert rank == n_s - 1
+    mid = 0.5 * (rays[0] + rays[1])
+    rank, n_s, _ = edge_rank(cone, mid, lam)
+    assert rank < n_s - 1
+
+
+def test_failed_draws_are_not_averaged():
+    s = EdgeSample(lam=1.0, slack=np.array([1.0, 3.0, 100.0]), ray=np.array([0, 1, 2]),
+                   extreme=np.array([True, True, False]), residual=np.zeros(3),
+                   iterations=np.zeros(3, int), support=np.ones(3, int),
+                   solve_time=np.ones(3), mean_error=np.zeros(3), tensions=None,
+                   seconds=1.0, solve_seconds=1.0, warm=True, objective="gaussian",
+                   network="x")
+    assert s.n_failed == 1 and s.n_distinct == 3
+    assert s.mean == 2.0 and s.se == pytest.approx(math.sqrt(2) / math.sqrt(2))
