@@ -21,7 +21,12 @@ def main(argv: list[str] | None = None) -> None:
         for name, what in STUDIES.items():
             print(f"  {name:10s} {what}")
         sys.exit(0 if not argv or argv[0] in ("-h", "--help") else 2)
-    importlib.import_module(f"studies.{argv[0]}").main(argv[1:])
+    # The studies do many small dense solves (theory eigenproblems, SVDs); multithreaded
+    # BLAS only adds contention there (measured: theory --quick 6 s vs 40 s on 2 cores).
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        importlib.import_module(f"studies.{argv[0]}").main(argv[1:])
 
 
 if __name__ == "__main__":

@@ -23,6 +23,8 @@ __all__ = ["PARTS", "main"]
 PARTS: dict[str, tuple[str, list[str], str]] = {
     "theory": ("theory", [], "mean-field theory: Lambda_c, critical profile, Fig. 5 curves"),
     "threshold": ("threshold", [], "Fig. 3c: critical N<lambda> against N"),
+    "profile": ("profile", [], "Fig. 4: mean tension along a fiber just above threshold"),
+    "slack": ("slack", [], "Fig. 5, LP scenarios: max slack and random edges vs epsilon"),
 }
 
 
@@ -47,7 +49,27 @@ def _theory_lines(out: Path) -> list[str]:
             f"{s['eq3_over_exact_limit']:.5f})"]
 
 
-REPORTERS = {"threshold": _threshold_lines, "theory": _theory_lines}
+def _profile_lines(out: Path) -> list[str]:
+    p = pd.read_parquet(out / "profile.parquet")
+    diff = (p.T_mean - p.mean_field).abs()
+    return [f"- N = {p.N.iloc[0]}, {p.n_samples.iloc[0]} samples, state {p.state.iloc[0]}: "
+            f"largest |T - mean field| = {diff.max():.3f} (both at unit mean), rms "
+            f"{(diff ** 2).mean() ** 0.5:.3f}, largest standard error {p.T_se.max():.3f}"]
+
+
+def _slack_lines(out: Path) -> list[str]:
+    d = pd.read_parquet(out / "slack.parquet")
+    ms = d[d.scenario == "max_slack"]
+    lines = ["| epsilon (own Lambda_c) | max slack / exact mean field (per sample) | "
+             "largest residual |", "|---|---|---|"]
+    for eps, g in ms.groupby("eps"):
+        ratios = ", ".join(f"{r:.3f}" for r in g.ratio_mf)
+        lines.append(f"| {eps:.0e} | {ratios} | {g.max_residual.max():.1e} |")
+    return lines
+
+
+REPORTERS = {"threshold": _threshold_lines, "theory": _theory_lines,
+             "profile": _profile_lines, "slack": _slack_lines}
 
 
 def main(argv: list[str] | None = None) -> None:
