@@ -68,6 +68,17 @@ def _slack_lines(out: Path) -> list[str]:
     return lines
 
 
+def _table1_lines() -> list[str]:
+    from polycone.helix import table1
+
+    t = table1()
+    k, th = t["kappa_p10_p90"], t["Theta_corners"]
+    return [f"- helix model (ply centerline of diameter d/2, pitch 3 lambda): yarn curvature "
+            f"kappa = {k[0]:.2f}-{k[1]:.2f} /mm (10-90 percentiles; paper 1.7-2.5); fiber "
+            f"turning angle Theta = kappa l = {th[0]:.0f}-{th[1]:.0f} rad over the ranges' "
+            f"corners (paper 30-70), against the locking bound mu Theta >~ 7"]
+
+
 REPORTERS = {"threshold": _threshold_lines, "theory": _theory_lines,
              "profile": _profile_lines, "slack": _slack_lines}
 
@@ -84,7 +95,8 @@ def main(argv: list[str] | None = None) -> None:
     if bad:
         ap.error(f"--only: unknown part(s) {bad}; choose from {list(PARTS)}")
     args.out.mkdir(parents=True, exist_ok=True)
-    report = [f"# Paper studies ({'quick' if args.quick else 'full'} mode)", ""]
+    report = [f"# Paper studies ({'quick' if args.quick else 'full'} mode)", "",
+              "## Table I: fiber turning angle", "", *_table1_lines(), ""]
     for name in only:
         module, extra, what = PARTS[name]
         out = args.out / name
