@@ -1,20 +1,51 @@
 """Statistics on feasible-tension cones: ensembles of disorder samples, chains, fits.
 
 ``runner`` spreads samples over workers with per-sample seeds and resumable
-files; ``quenched`` summarizes per-sample thresholds; ``diagnostics`` gives ESS,
+files; ``quenched`` summarizes per-sample thresholds; ``fitting`` fits exponents
+with errors; ``scaling`` does finite-size scaling; ``diagnostics`` gives ESS,
 MCSE and R-hat; ``hitrun`` holds the numba hit-and-run kernels (imported on first
 use, so that ``import ensembles`` does not load numba).
 """
 
 from .diagnostics import ChainSummary, ess_bulk, ess_mean, mcse_mean, split_rhat, summarize
+from .fitting import BootstrapFit, PowerLawFit, bootstrap_power_law, fit_power_law, window_scan
 from .quenched import ThresholdSummary, locking_curve, summarize_thresholds
 from .runner import read_results, run_ensemble
+from .scaling import (
+    CollapseResult,
+    Comparison,
+    ExtrapolationResult,
+    WidthFit,
+    collapse,
+    collapse_quality,
+    collapsed_frame,
+    compare,
+    extrapolate,
+    fit_width,
+    threshold_widths,
+)
 
 _LAZY = {"ChebyshevCenter", "HitRunResult", "chebyshev_center", "sample_exponential",
          "sample_uniform"}
 
 __all__ = [
+    "BootstrapFit",
     "ChainSummary",
+    "CollapseResult",
+    "Comparison",
+    "ExtrapolationResult",
+    "PowerLawFit",
+    "WidthFit",
+    "bootstrap_power_law",
+    "collapse",
+    "collapse_quality",
+    "collapsed_frame",
+    "compare",
+    "extrapolate",
+    "fit_power_law",
+    "fit_width",
+    "threshold_widths",
+    "window_scan",
     "ThresholdSummary",
     "ess_bulk",
     "ess_mean",

@@ -1,0 +1,490 @@
+"""Finite-size scaling: extrapolation in N, threshold widths, scaling collapse.
+
+* ``extrapolate``: ``value = a + b N^-omega [+ c N^-2 omega]`` with errors, omega
+  fixed or fitted; ``a`` is the N -> infinity limit; ``compare`` puts it against a
+  reference (e.g. ``polycone.theory``'s ``Lambda_c``) in units of its error.
+* ``threshold_widths`` and ``fit_width``: the spread of per-sample thresholds
+  against N, fitted as ``width ~ N^p`` with ``p = -1/nu``.
+* ``collapse``: exponents ``a, b`` that put ``y N^a`` against ``x N^b`` from
+  several N onto one curve, by a Houdayer-Hartmann quality ``S`` (PRB 70,
+  014418, 2004): each point is compared with the master curve that the other
+  sizes covering it give there; ``S`` is the mean of the normalized squared
+  deviations, about 1 for a collapse consistent with the errors. The master
+  curve is a local-linear kernel smooth of each size, not HH's line through the
+  bracketing points (see ``_quality_terms`` for why). Errors on the exponents:
+  the ``Delta chi2 = 1`` criterion on the total ``n_terms * S`` from its
+  curvature (optimistic), or a bootstrap over points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+from scipy.optimize import minimize
+
+from .fitting import (
+    DEFAULT_OMEGA_BOUNDS,
+    Omega,
+    PowerLawFit,
+    _check_omega,
+    _nls,
+    _p_value,
+    _profile_start,
+    _wls,
+    fit_power_law,
+)
+
+__all__ = [
+    "CollapseResult",
+    "Comparison",
+    "ExtrapolationResult",
+    "WidthFit",
+    "collapse",
+    "collapse_quality",
+    "collapsed_frame",
+    "compare",
+    "extrapolate",
+    "fit_width",
+    "threshold_widths",
+]
+
+
+# ---------------------------------------------------------------- comparison
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """``estimate - reference`` in units of ``se``; ``p_value``: two-sided, normal."""
+
+    estimate: float
+    se: float
+    reference: float
+    difference: float
+    z: float
+    p_value: float
+
+
+def compare(estimate: float, se: float, reference: float) -> Comparison:
+    """How many standard errors ``estimate`` lies from ``reference``."""
+    if not (np.isfinite(se) and se > 0):
+        raise ValueError(f"se must be finite and > 0, got {se}")
+    d = float(estimate - reference)
+    z = d / se
+    return Comparison(float(estimate), float(se), float(reference), d, z,
+                      float(2 * stats.norm.sf(abs(z))))
+
+
+# ---------------------------------------------------------------- extrapolation
+
+
+@dataclass(frozen=True, eq=False)
+class ExtrapolationResult:
+    """Result of ``extrapolate``: ``covariance`` over ``params`` in that order;
+    ``c`` is NaN for ``model='power'``; ``omega_se`` is NaN when omega was fixed."""
+
+    a: float
+    a_se: float
+    b: float
+    b_se: float
+    omega: float
+    omega_se: float
+    chi2: float
+    dof: int
+    p_value: float
+    n_points: int
+    model: str
+    covariance: np.ndarray
+    params: tuple[str, ...]
+    c: float = np.nan
+    c_se: float = np.nan
+
+    @property
+    def chi2_dof(self) -> float:
+        return self.chi2 / self.dof if self.dof > 0 else np.nan
+
+    def predict(self, N: np.ndarray) -> np.ndarray:
+        t = np.asarray(N, dtype=float) ** -self.omega
+        return self.a + self.b * t + (0.0 if np.isnan(self.c) else self.c * t * t)
+
+    def compare(self, reference: float) -> Comparison:
+        """``a`` against ``reference`` in units of ``a_se``."""
+        return compare(self.a, self.a_se, reference)
+
+
+def extrapolate(
+    N: np.ndarray,
+    value: np.ndarray,
+    se: np.ndarray,
+    model: Literal["power", "power2"] = "power",
+    omega: float | None = None,
+    *,
+    omega_bounds: tuple[float, float] = DEFAULT_OMEGA_BOUNDS,
+) -> ExtrapolationResult:
+    """Fit ``value = a + b N^-omega`` (``'power'``) or ``+ c N^-2omega``
+    (``'power2'``) with weights ``1/se^2``.
+
+    ``omega``: fixed exponent, or None to fit it within ``omega_bounds``. Fixed
+    omega is a linear fit (exact errors); fitted omega is nonlinear, started from
+    the best of a grid of fixed-omega fits, errors from the Jacobian.
+    """
+    if model not in ("power", "power2"):
+        raise ValueError(f"model must be 'power' or 'power2', got {model!r}")
+    _check_omega(omega)
+    n_lin = 2 if model == "power" else 3
+    Nv, v, s = (np.asarray(u, dtype=float).ravel() for u in (N, value, se))
+    if not (Nv.size == v.size == s.size):
+        raise ValueError(f"N, value, se differ in length: {Nv.size}, {v.size}, {s.size}")
+    for name, u, positive in (("N", Nv, True), ("value", v, False), ("se", s, True)):
+        if not np.all(np.isfinite(u)) or (positive and np.any(u <= 0)):
+            raise ValueError(f"{name} must be finite{' and > 0' if positive else ''}")
+    k = n_lin + (omega is None)
+    if Nv.size < k:
+        raise ValueError(f"{Nv.size} sizes in N, fewer than the {k} parameters")
+    lnN = np.log(Nv)
+
+    def design(om: float) -> np.ndarray:
+        t = Nv**-om
+        return np.column_stack([np.ones_like(t), t, t * t][:n_lin])
+
+    w = s**-2.0
+
+    def lin(om: float) -> tuple[np.ndarray, float]:
+        coef, _, chi2 = _wls(design(om), v, w)
+        return coef, float(chi2)
+
+    names = ("a", "b", "c")[:n_lin]
+    if omega is not None:
+        coef, cov, chi2 = _wls(design(float(omega)), v, w)
+        p, params, om = coef, names, float(omega)
+    else:
+        def fun(p: np.ndarray) -> np.ndarray:
+            return (v - design(p[-1]) @ p[:-1]) / s
+
+        def jac(p: np.ndarray) -> np.ndarray:
+            D = design(p[-1])
+            # d/d omega of b N^-w + c N^-2w
+            dm = -lnN * (D[:, 1:] * p[1:-1] * np.arange(1, n_lin)).sum(axis=1)
+            return -np.column_stack([D, dm]) / s[:, None]
+
+        p0, _ = _profile_start(lin, omega_bounds)
+        lo = np.r_[np.full(n_lin, -np.inf), omega_bounds[0]]
+        hi = np.r_[np.full(n_lin, np.inf), omega_bounds[1]]
+        p, cov, chi2 = _nls(fun, jac, p0, lo, hi)
+        params, om = (*names, "omega"), float(p[-1])
+    se_p = np.sqrt(np.diag(cov))
+    dof = Nv.size - len(params)
+    return ExtrapolationResult(
+        a=float(p[0]), a_se=float(se_p[0]), b=float(p[1]), b_se=float(se_p[1]), omega=om,
+        omega_se=float(se_p[-1]) if omega is None else np.nan, chi2=float(chi2), dof=dof,
+        p_value=_p_value(float(chi2), dof), n_points=Nv.size, model=model, covariance=cov,
+        params=params, c=float(p[2]) if n_lin == 3 else np.nan,
+        c_se=float(se_p[2]) if n_lin == 3 else np.nan,
+    )
+
+
+# ---------------------------------------------------------------- widths
+
+
+@dataclass(frozen=True, eq=False)
+class WidthFit:
+    """``width = A N^exponent``; ``nu = -1/exponent`` with its delta-method error."""
+
+    fit: PowerLawFit
+    exponent: float
+    exponent_se: float
+    nu: float
+    nu_se: float
+
+
+def threshold_widths(
+    N: np.ndarray, values: np.ndarray, *, seed: int | np.random.Generator, n_boot: int = 400,
+) -> pd.DataFrame:
+    """Standard deviation of the finite per-sample thresholds at each N, with a
+    bootstrap error. Columns: N, n (finite samples), n_inf, width, se."""
+    Nv = np.asarray(N, dtype=float).ravel()
+    x = np.asarray(values, dtype=float).ravel()
+    if Nv.size != x.size:
+        raise ValueError(f"N and values differ in length: {Nv.size}, {x.size}")
+    if np.isnan(x).any() or np.isnan(Nv).any():
+        raise ValueError("N or values hold NaN: a failed sample must be raised, not averaged")
+    rng = np.random.default_rng(seed)
+    rows = []
+    for n in np.unique(Nv):
+        xs = x[(Nv == n) & np.isfinite(x)]
+        if xs.size < 3:
+            raise ValueError(f"N = {n:g} has {xs.size} finite values; need >= 3 for a width")
+        boot = np.std(rng.choice(xs, size=(n_boot, xs.size)), axis=1, ddof=1)
+        rows.append(dict(N=n, n=xs.size, n_inf=int(np.sum(Nv == n) - xs.size),
+                         width=float(np.std(xs, ddof=1)), se=float(np.std(boot, ddof=1))))
+    return pd.DataFrame(rows)
+
+
+def fit_width(
+    N: np.ndarray,
+    width: np.ndarray,
+    se: np.ndarray,
+    window: tuple[float, float] = (0.0, np.inf),
+    *,
+    omega: Omega = None,
+) -> WidthFit:
+    """Fit ``width = A N^exponent [1 + B N^omega]`` (``exponent = -1/nu``) on the
+    sizes in ``window`` (default: all)."""
+    f = fit_power_law(N, width, se, window, omega=omega, names=("N", "width", "se"))
+    p, p_se = f.beta, f.beta_se
+    return WidthFit(fit=f, exponent=p, exponent_se=p_se, nu=-1.0 / p, nu_se=p_se / p**2)
+
+
+# ---------------------------------------------------------------- collapse
+
+
+def _curves(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray):
+    Nv, xv, yv, sv = (np.asarray(v, dtype=float).ravel() for v in (N, x, y, se))
+    if not (Nv.size == xv.size == yv.size == sv.size):
+        raise ValueError("N, x, y, se differ in length")
+    for name, v in (("N", Nv), ("x", xv), ("y", yv), ("se", sv)):
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"{name} must be finite (no NaN or inf)")
+    if np.any(Nv <= 0) or np.any(sv <= 0):
+        raise ValueError("N and se must be > 0")
+    sizes = np.unique(Nv)
+    if sizes.size < 2:
+        raise ValueError(f"need >= 2 sizes to collapse, got {sizes.size}")
+    return Nv, xv, yv, sv, sizes
+
+
+def _quality_terms(Nv, xv, yv, sv, sizes, a: float, b: float,
+                   bandwidth: float) -> tuple[np.ndarray, np.ndarray]:
+    """Normalized squared deviations of points from the master curve of the other
+    sizes, and their weights in ``S`` (0 for points no other size covers).
+
+    The master curve at a point is the inverse-variance mean, over the other sizes
+    that cover it, of a kernel-weighted local-linear fit to that size's points
+    (Gaussian kernel, width ``bandwidth`` times the size's scaled x range), with
+    its variance propagated from the points' errors. Houdayer and Hartmann use the
+    two bracketing points of each size; on scattered noisy data that makes ``S``
+    jump whenever a bracket changes and rough on the scale of the point spacing,
+    so its minimum wanders and its curvature means little. The kernel keeps
+    ``S`` smooth; each size's weight also tapers linearly to 0 across its first
+    and last interval, so that points entering or leaving its range do not make
+    ``S`` jump either.
+    """
+    X, Y, dY = xv * Nv**b, yv * Nv**a, sv * Nv**a
+    sw = np.zeros_like(X)  # sum of taper * w
+    swy = np.zeros_like(X)
+    sw2 = np.zeros_like(X)  # sum of taper^2 * w, for the variance of the mean
+    cover = np.zeros_like(X)
+    for n in sizes:
+        on = Nv == n
+        Xq, Yq, vq = X[on], Y[on], dY[on] ** 2
+        if Xq.size < 3:
+            continue
+        xs = np.sort(Xq)
+        h = bandwidth * (xs[-1] - xs[0])
+        D = Xq[None, :] - X[:, None]
+        K = np.exp(-0.5 * (D / h) ** 2) / vq
+        s0, s1, s2 = K.sum(1), (K * D).sum(1), (K * D * D).sum(1)
+        L = K * (s2[:, None] - D * s1[:, None])
+        det = s0 * s2 - s1 * s1
+        good = det > 1e-12 * s0 * s2
+        L[good] /= det[good, None]
+        yi = L @ Yq
+        var = (L * L) @ vq
+        first, last = max(xs[1] - xs[0], 1e-300), max(xs[-1] - xs[-2], 1e-300)
+        taper = np.clip((X - xs[0]) / first, 0, 1) * np.clip((xs[-1] - X) / last, 0, 1)
+        taper[on | ~good] = 0.0
+        w = np.where(taper > 0, 1.0 / np.where(taper > 0, var, 1.0), 0.0)
+        sw += taper * w
+        swy += taper * w * np.where(taper > 0, yi, 0.0)
+        sw2 += taper**2 * w
+        cover += taper
+    ok = sw > 0
+    terms = np.zeros_like(X)
+    Yhat = swy[ok] / sw[ok]
+    terms[ok] = (Y[ok] - Yhat) ** 2 / (dY[ok] ** 2 + sw2[ok] / sw[ok] ** 2)
+    return terms, np.minimum(cover, 1.0)
+
+
+def collapse_quality(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
+                     a: float, b: float, bandwidth: float = 0.02) -> tuple[float, float]:
+    """Houdayer-Hartmann ``S`` of ``y N^a`` against ``x N^b``, and the number of
+    terms it averages (points covered by another size, fractional near the
+    ends of a size's range)."""
+    t, c = _quality_terms(*_curves(N, x, y, se), a, b, bandwidth)
+    n = float(c.sum())
+    return (float(c @ t / n) if n > 0 else np.inf), n
+
+
+def collapsed_frame(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
+                    a: float, b: float) -> pd.DataFrame:
+    """Data in collapse coordinates, for plotting: N, x, y, se, X = x N^b,
+    Y = y N^a, Y_se = se N^a."""
+    Nv, xv, yv, sv, _ = _curves(N, x, y, se)
+    return pd.DataFrame(dict(N=Nv, x=xv, y=yv, se=sv, X=xv * Nv**b, Y=yv * Nv**a,
+                             Y_se=sv * Nv**a))
+
+
+@dataclass(frozen=True, eq=False)
+class CollapseResult:
+    """Result of ``collapse``: exponents with curvature errors (NaN for fixed ones),
+    ``S`` at the optimum and its (fractional) number of terms; ``covariance`` over
+    the fitted exponents in ``params`` order; bootstrap errors and replicates
+    (columns a, b) when asked for."""
+
+    a: float
+    a_se: float
+    b: float
+    b_se: float
+    S: float
+    n_terms: float
+    covariance: np.ndarray
+    params: tuple[str, ...]
+    success: bool
+    a_boot_se: float = np.nan
+    b_boot_se: float = np.nan
+    boot: np.ndarray = field(default_factory=lambda: np.empty((0, 2)), repr=False)
+
+    def frame(self, N: np.ndarray, x: np.ndarray, y: np.ndarray,
+              se: np.ndarray) -> pd.DataFrame:
+        return collapsed_frame(N, x, y, se, self.a, self.b)
+
+
+def collapse(
+    N: np.ndarray,
+    x: np.ndarray,
+    y: np.ndarray,
+    se: np.ndarray,
+    a0: float,
+    b0: float,
+    *,
+    fit_a: bool = True,
+    fit_b: bool = True,
+    min_overlap: float = 0.3,
+    bandwidth: float = 0.02,
+    n_boot: int = 0,
+    seed: int | np.random.Generator | None = None,
+) -> CollapseResult:
+    """Exponents ``a, b`` minimizing the collapse quality of ``y N^a`` vs ``x N^b``.
+
+    Parameters
+    ----------
+    N, x, y, se : one row per point (each may have its own x), ``se`` the error of y.
+    a0, b0 : starting values; with ``fit_a=False`` (``fit_b=False``) ``a`` (``b``)
+        stays fixed there.
+    min_overlap : exponents for which fewer than this fraction of points are
+        covered by another size are rejected (``S = inf``): without it the
+        optimizer could shrink the overlap to a few lucky points.
+    bandwidth : kernel width of the master curve, as a fraction of each size's
+        scaled x range (smaller: less bias, rougher ``S``).
+    n_boot, seed : bootstrap replicates (points resampled with replacement within
+        each size, each refitted) for ``a_boot_se, b_boot_se``; ``seed`` required then.
+
+    Errors ``a_se, b_se``: ``cov = 2 H^-1`` with ``H`` the Hessian of the total
+    ``n_terms * S`` (the ``Delta chi2 = 1`` criterion), by central differences with
+    steps set to the error itself (one refinement). Every point enters ``S`` both
+    as data and through the master curve of the others, so the terms are
+    correlated and these errors are optimistic (by about 1.5x on synthetic data);
+    prefer the bootstrap ones.
+    """
+    data = _curves(N, x, y, se)
+    free = [i for i, f in enumerate((fit_a, fit_b)) if f]
+    if not free:
+        raise ValueError("nothing to fit: fit_a and fit_b are both False")
+    if n_boot and seed is None:
+        raise ValueError("n_boot > 0 needs an explicit seed")
+    p0 = np.array([a0, b0], dtype=float)
+
+    def full(q: np.ndarray) -> np.ndarray:
+        p = p0.copy()
+        p[free] = q
+        return p
+
+    def objective(d, mean: bool):
+        def f(q: np.ndarray) -> float:
+            t, c = _quality_terms(*d, *full(q), bandwidth)
+            n = c.sum()
+            if n < min_overlap * d[0].size:
+                return np.inf
+            return float(c @ t / n) if mean else float(c @ t)
+        return f
+
+    if not np.isfinite(objective(data, True)(p0[free])):
+        raise ValueError(f"at the start (a0, b0) = ({a0}, {b0}) fewer than {min_overlap:.0%} of "
+                         "the points overlap another size")
+    # the mean S is minimized (not the total), so that a move that changes how many
+    # points overlap is not rewarded for dropping terms
+    q, success = _nelder_mead(objective(data, True), p0[free],
+                              0.05 * np.maximum(np.abs(p0[free]), 0.2))
+    h = np.full(q.size, 1e-3)
+    cov = np.full((q.size, q.size), np.nan)
+    for _ in range(2):
+        try:
+            c = 2.0 * np.linalg.inv(_hessian(objective(data, False), q, h))
+        except np.linalg.LinAlgError:
+            break
+        if not np.all(np.isfinite(np.diag(c)) & (np.diag(c) > 0)):
+            break
+        cov, h = c, np.sqrt(np.diag(c))
+    good_cov = bool(np.all(np.isfinite(cov)))
+    p = full(q)
+    se_full = np.full(2, np.nan)
+    se_full[free] = np.sqrt(np.diag(cov))
+    boot = np.empty((0, 2))
+    if n_boot:
+        rng = np.random.default_rng(seed)
+        Nv = data[0]
+        groups = [np.flatnonzero(Nv == n) for n in data[4]]
+        step = 2.0 * (se_full[free] if good_cov else 0.05 * np.maximum(np.abs(q), 0.2))
+        rows = []
+        for _ in range(n_boot):
+            idx = np.concatenate([g[rng.integers(0, g.size, g.size)] for g in groups])
+            d = tuple(v[idx] for v in data[:4]) + (data[4],)
+            # replicates start at the optimum; a tolerance of 1% of the error suffices
+            qb, _ = _nelder_mead(objective(d, True), q, step, restarts=2,
+                                 xatol=0.005 * float(step.min()))
+            rows.append(full(qb))
+        boot = np.asarray(rows)
+    bse = np.std(boot, axis=0, ddof=1) if n_boot > 1 else np.full(2, np.nan)
+    bse[[i for i in range(2) if i not in free]] = np.nan
+    S, n_terms = collapse_quality(*data[:4], *p, bandwidth)
+    return CollapseResult(
+        a=float(p[0]), a_se=float(se_full[0]), b=float(p[1]), b_se=float(se_full[1]),
+        S=S, n_terms=n_terms, covariance=cov, params=tuple("ab"[i] for i in free),
+        success=success and good_cov, a_boot_se=float(bse[0]), b_boot_se=float(bse[1]),
+        boot=boot,
+    )
+
+
+def _nelder_mead(f, q0: np.ndarray, step: np.ndarray, restarts: int = 8,
+                 xatol: float = 1e-7) -> tuple[np.ndarray, bool]:
+    """Nelder-Mead, restarted from its optimum with a smaller simplex until it stops
+    improving: one run often stalls in the long curved valley that a trade-off
+    between the exponents makes."""
+    q, best, success = np.asarray(q0, dtype=float), np.inf, True
+    for _ in range(restarts):
+        res = minimize(f, q, method="Nelder-Mead", options=dict(
+            initial_simplex=np.vstack([q, q + np.diag(step)]), xatol=xatol, fatol=1e-10,
+            maxiter=4000))
+        success &= bool(res.success)
+        if res.fun >= best - 1e-9:
+            break
+        q, best = res.x, float(res.fun)
+        step = step / 3
+    return q, success
+
+
+def _hessian(f, q: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Central-difference Hessian of ``f`` at ``q`` with per-axis steps ``h``."""
+    k = q.size
+    H = np.empty((k, k))
+    f0 = f(q)
+    E = np.diag(h)
+    for i in range(k):
+        H[i, i] = (f(q + E[i]) - 2 * f0 + f(q - E[i])) / h[i] ** 2
+        for j in range(i):
+            H[i, j] = H[j, i] = (f(q + E[i] + E[j]) - f(q + E[i] - E[j]) - f(q - E[i] + E[j])
+                                 + f(q - E[i] - E[j])) / (4 * h[i] * h[j])
+    return H
