@@ -24,6 +24,12 @@ the default). The price is that ``fn`` must be importable by module name, i.e. a
 top-level function of a module, which pickling requires anyway, and a script that
 calls `run_ensemble` with ``workers > 1`` needs an ``if __name__ == "__main__":`` guard
 (workers re-import the main script; code piped in with ``python -`` cannot be).
+
+With ``scheduler="tcp://host:8786"`` (or ``DASK_SCHEDULER_ADDRESS`` in the environment)
+the samples run on a ``dask.distributed`` cluster instead: one task per chunk, results
+stored by this process through the same file, so the table is the same sample by
+sample. The cluster's workers must be able to import ``ensembles`` and ``fn``'s module.
+Dask is imported only then: ``import ensembles`` does not load it.
 """
 
 from __future__ import annotations
@@ -164,6 +170,25 @@ def _run_chunk(
             break
         out.append((i, values, None, None))
     return out
+
+
+class _ChunkFailed(Exception):
+    """Raised by a Dask task whose chunk failed, so that Dask's ``retries`` apply.
+
+    ``args[0]`` holds the chunk's outcomes (finished samples, then the failure).
+    """
+
+
+def _run_chunk_dask(
+    fn: Callable[[dict, np.random.SeedSequence], Mapping[str, Any]],
+    params: dict[str, Scalar],
+    tasks: list[tuple[int, np.random.SeedSequence]],
+) -> list[tuple[int, dict[str, Scalar] | None, BaseException | None, str | None]]:
+    """`_run_chunk` on a Dask worker: a failure raises, so that Dask retries the task."""
+    outcomes = _run_chunk(fn, params, tasks, remote=True)
+    if outcomes and outcomes[-1][2] is not None:
+        raise _ChunkFailed(outcomes)
+    return outcomes
 
 
 class _RemoteTraceback(Exception):
@@ -366,6 +391,8 @@ def run_ensemble(
     chunksize: int = 1,
     *,
     start_method: str | None = None,
+    scheduler: str | None = None,
+    retries: int = 3,
 ) -> pd.DataFrame:
     """Evaluate ``fn`` on ``n_samples`` independent disorder samples.
 
@@ -387,6 +414,7 @@ def run_ensemble(
         ``n_samples`` extends the run) and a half-written last line is cut off.
     workers : int, optional
         Processes; ``None`` means one per available CPU, ``1`` runs in this process.
+        Ignored on a Dask cluster, whose workers run the samples.
     progress : bool
         Show a tqdm bar on stderr (counting resumed samples as done).
     desc : str, optional
@@ -395,6 +423,15 @@ def run_ensemble(
         Consecutive samples per task sent to a worker.
     start_method : str, optional
         Multiprocessing start method; default ``"forkserver"`` (``"spawn"`` if absent).
+    scheduler : str, optional
+        Address of a ``dask.distributed`` scheduler (``"tcp://host:8786"``) that runs
+        the samples. Precedence: a non-empty ``scheduler`` always uses that cluster;
+        ``None`` uses ``$DASK_SCHEDULER_ADDRESS`` if set and non-empty, unless
+        ``workers == 1``; ``""`` ignores the environment. Otherwise samples run locally.
+    retries : int
+        Dask only: times a task that raised is rerun (transient failures on a node).
+        Tasks of a worker that died are rescheduled anyway, up to Dask's
+        ``distributed.scheduler.allowed-failures``.
 
     Returns
     -------
@@ -408,6 +445,8 @@ def run_ensemble(
         Bad params, or a results file recorded with other params or root seed.
     RuntimeError
         ``fn`` failed on a sample (after every finished sample is on disk).
+    OSError
+        The Dask scheduler could not be reached (``distributed.comm.timeouts.connect``).
     """
     params = _check_params(params)
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
@@ -424,6 +463,12 @@ def run_ensemble(
     if int(chunksize) < 1:
         raise ValueError(f"chunksize must be >= 1, got {chunksize}")
     chunksize = int(chunksize)
+    if isinstance(retries, bool) or not isinstance(retries, int | np.integer) or retries < 0:
+        raise ValueError(f"retries must be a non-negative int, not {retries!r}")
+    if scheduler is None and workers != 1:
+        scheduler = os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    elif scheduler is not None and not isinstance(scheduler, str):
+        raise ValueError(f"scheduler must be an address string, not {type(scheduler).__name__}")
 
     store = _Store(Path(path)) if path is not None else None
     try:
@@ -478,7 +523,11 @@ def run_ensemble(
                     bar.update(1)
                 return None
 
-            if workers == 1 or not chunks:
+            if not chunks:
+                failure = None
+            elif scheduler:
+                failure = _run_dask(fn, params, chunks, scheduler, int(retries), record)
+            elif workers == 1:
                 failure = None
                 for chunk in chunks:
                     if failure := record(_run_chunk(fn, params, chunk, remote=False)):
@@ -541,3 +590,56 @@ def _run_pool(fn, params, chunks, workers, start_method, record):
     except BaseException:  # KeyboardInterrupt and the like: do not wait for the queue
         pool.shutdown(wait=False, cancel_futures=True)
         raise
+
+
+def _run_dask(fn, params, chunks, address, retries, record):
+    """Run ``chunks`` on the Dask cluster at ``address``, storing results as they complete."""
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_as_completed
+    except ImportError as exc:
+        raise ImportError(
+            f"scheduler={address!r} needs dask.distributed: pip install 'dask[distributed]'"
+        ) from exc
+    try:
+        pickle.dumps(fn)
+    except Exception as exc:
+        raise TypeError(f"fn must be a picklable top-level function on a cluster: {exc}") from exc
+    # our own client, not the default one: the caller may hold another client
+    client = Client(address, set_as_default=False)
+    futures: dict = {}
+    try:
+        # pure=False: tasks are never deduplicated against each other or cached results
+        futures = {
+            client.submit(_run_chunk_dask, fn, params, c, pure=False, retries=retries): c
+            for c in chunks
+        }
+        failure = None
+        for future in dask_as_completed(futures, loop=client.loop):
+            failure = _dask_outcome(future, futures.pop(future), record)
+            if failure is not None:
+                break
+        if failure is not None:
+            # keep what finished already, drop the rest (running tasks cannot be stopped)
+            for future, chunk in futures.items():
+                if future.status in ("finished", "error"):
+                    _dask_outcome(future, chunk, record)
+            client.cancel(list(futures))
+        return failure
+    except BaseException:  # KeyboardInterrupt and the like: free the cluster
+        client.cancel(list(futures))
+        raise
+    finally:
+        futures.clear()
+        client.close()
+
+
+def _dask_outcome(future, chunk, record):
+    """Store a finished Dask task's samples; return its failure, if any."""
+    try:
+        outcomes = future.result()
+    except _ChunkFailed as exc:  # fn raised, on the last try: keep the samples before it
+        outcomes = exc.args[0]
+    except Exception as exc:  # e.g. KilledWorker: the task took down too many workers
+        return chunk[0][0], exc, None
+    return record(outcomes)

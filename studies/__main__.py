@@ -10,6 +10,7 @@ STUDIES = {
     "slack": "max slack and random-edge slack vs epsilon (paper Fig. 5, LP parts)",
     "bench_edges": "random extreme rays per second, warm vs cold",
     "bench_threshold": "toolkit threshold against cold linprog bisection",
+    "fss": "finite-size scaling of thresholds; critical exponents beta with errors",
     "paper": "the paper's studies in order (quick mode: --quick)",
 }
 
@@ -19,7 +20,7 @@ def main(argv: list[str] | None = None) -> None:
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in STUDIES:
         print(__doc__)
         for name, what in STUDIES.items():
-            print(f"  {name:10s} {what}")
+            print(f"  {name:16s} {what}")
         sys.exit(0 if not argv or argv[0] in ("-h", "--help") else 2)
     # The studies do many small dense solves (theory eigenproblems, SVDs); multithreaded
     # BLAS only adds contention there (measured: theory --quick 6 s vs 40 s on 2 cores).

@@ -19,12 +19,16 @@ import pandas as pd
 
 __all__ = ["PARTS", "main"]
 
-#: part name -> (study module, extra arguments, what it reproduces)
+#: part name -> (study module, extra arguments, what it reproduces); an argument
+#: ``{out}`` is the paper job's output folder, so a part can read earlier parts
 PARTS: dict[str, tuple[str, list[str], str]] = {
     "theory": ("theory", [], "mean-field theory: Lambda_c, critical profile, Fig. 5 curves"),
     "threshold": ("threshold", [], "Fig. 3c: critical N<lambda> against N"),
     "profile": ("profile", [], "Fig. 4: mean tension along a fiber just above threshold"),
     "slack": ("slack", [], "Fig. 5, LP scenarios: max slack and random edges vs epsilon"),
+    "fss": ("fss", ["--threshold", "{out}/threshold", "--slack", "{out}/slack",
+                    "--max-entropy", "{out}/max_entropy"],
+            "threshold extrapolation N -> infinity; beta for each scenario"),
 }
 
 
@@ -79,7 +83,32 @@ def _table1_lines() -> list[str]:
             f"corners (paper 30-70), against the locking bound mu Theta >~ 7"]
 
 
-REPORTERS = {"threshold": _threshold_lines, "theory": _theory_lines,
+def _fss_lines(out: Path) -> list[str]:
+    ext = json.loads((out / "extrapolation.json").read_text())
+    lines = []
+    for key, ref in (("self_coupled", "Lambda_c = 3.416"), ("yarn", "N lambda_c = 6.83")):
+        e = ext.get(key, {})
+        if "limit" in e:
+            lines.append(f"- {key}: median threshold extrapolated to N -> infinity "
+                         f"(a + b N^-omega, omega = {e['omega']:.3f} from the width): "
+                         f"{e['limit']:.3f} +- {e['limit_se']:.3f}, mean field {ref} "
+                         f"(z = {e['z']:.2f}; sizes {e['sizes']})")
+        elif e:
+            lines.append(f"- {key}: {e.get('note')}")
+    w = ext.get("self_coupled_width")
+    if w:
+        lines.append(f"- width of the self-coupled threshold distribution ~ N^"
+                     f"({w['exponent']:.3f} +- {w['exponent_se']:.3f}), nu = {w['nu']:.2f} +- "
+                     f"{w['nu_se']:.2f}")
+    b = pd.read_parquet(out / "exponents.parquet")
+    lines += ["", "| scenario | fit window (epsilon) | beta | error | paper | data |",
+              "|---|---|---|---|---|---|"]
+    lines += [f"| {r.scenario} | {r.window} | {r.beta:.4f} | {r.beta_se:.2g} | {r.paper} | "
+              f"{r.source} |" for r in b.itertuples()]
+    return lines
+
+
+REPORTERS = {"fss": _fss_lines, "threshold": _threshold_lines, "theory": _theory_lines,
              "profile": _profile_lines, "slack": _slack_lines}
 
 
@@ -102,7 +131,8 @@ def main(argv: list[str] | None = None) -> None:
         out = args.out / name
         t0 = time.perf_counter()
         print(f"== {name}: {what}", flush=True)
-        flags = ["--out", str(out)] + (["--quick"] if args.quick else []) + extra
+        flags = (["--out", str(out)] + (["--quick"] if args.quick else [])
+                 + [a.format(out=args.out) for a in extra])
         importlib.import_module(f"studies.{module}").main(flags)
         secs = time.perf_counter() - t0
         report += [f"## {name}: {what}", "", *REPORTERS[name](out), "",

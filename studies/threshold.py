@@ -109,6 +109,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--sigma", type=float, default=0.0)
     ap.add_argument("--distribution", default="uniform")
     ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--scheduler", default=None,
+                    help="Dask scheduler address, e.g. tcp://host:8786 (default: "
+                         "$DASK_SCHEDULER_ADDRESS if set, else local processes)")
     ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
@@ -120,7 +123,8 @@ def main(argv: list[str] | None = None) -> None:
         key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
         t1 = time.perf_counter()
         df = run_ensemble(yarn_threshold, p, n, args.seed, path=args.out / "samples" /
-                          f"{key}.jsonl", workers=args.workers, desc=f"N={p['N']} {_label(p)}")
+                          f"{key}.jsonl", workers=args.workers, desc=f"N={p['N']} {_label(p)}",
+                          scheduler=args.scheduler)
         wall = time.perf_counter() - t1
         tables.append(df)
         s = summarize_thresholds(df.N_lam.to_numpy(), seed=args.seed)

@@ -18,6 +18,12 @@ TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
 
 
+@pytest.fixture(autouse=True)
+def _no_cluster(monkeypatch):
+    """Local executors only, even where the shell exports a Dask scheduler."""
+    monkeypatch.delenv("DASK_SCHEDULER_ADDRESS", raising=False)
+
+
 def toy(params: dict, seed: np.random.SeedSequence) -> dict:
     """One normal draw; optionally sleeps, logs the call, or fails on one sample."""
     i = seed.spawn_key[-1]
@@ -286,3 +292,31 @@ def test_resume_after_sigkill(tmp_path):
     pd.testing.assert_frame_equal(
         values(resumed).drop(columns="sleep"), values(clean).drop(columns="sleep")
     )
+
+
+def test_import_does_not_load_dask():
+    code = "import sys, ensembles; print(sorted({'dask', 'distributed'} & set(sys.modules)))"
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True
+    )
+    assert out.stdout.strip() == "[]"
+
+
+UNREACHABLE = "tcp://127.0.0.1:1"  # nothing listens there: using it would fail
+
+
+def test_environment_scheduler_is_ignored_in_process_or_when_empty(monkeypatch):
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", UNREACHABLE)
+    expected = run_ensemble(toy, {"scale": 1.0}, 3, seed=2, workers=1, progress=False)
+    table = run_ensemble(toy, {"scale": 1.0}, 3, seed=2, workers=2, progress=False, scheduler="")
+    pd.testing.assert_frame_equal(values(table), values(expected))
+
+
+def test_bad_scheduler_arguments(monkeypatch):
+    with pytest.raises(ValueError, match="retries"):
+        run_ensemble(toy, {"scale": 1.0}, 2, seed=0, workers=1, retries=-1)
+    with pytest.raises(ValueError, match="scheduler must be an address"):
+        run_ensemble(toy, {"scale": 1.0}, 2, seed=0, scheduler=8786)
+    monkeypatch.setitem(sys.modules, "distributed", None)  # as if dask were not installed
+    with pytest.raises(ImportError, match="pip install 'dask"):
+        run_ensemble(toy, {"scale": 1.0}, 2, seed=0, progress=False, scheduler=UNREACHABLE)

@@ -1,0 +1,193 @@
+"""Study: finite-size scaling of thresholds, and the critical exponents beta.
+
+* Self-coupled fibers: per-sample ``Lambda_c = N lam_c / 2`` over N (resumable samples
+  in ``--out/samples``), the median's extrapolation ``a + b N^-omega`` to N -> infinity
+  against the mean-field 3.416, and the width of the threshold distribution against N.
+* Yarns: the same extrapolation of the median ``N<lambda_c>`` from a threshold study's
+  ``summary.parquet`` (``--threshold DIR``), against the mean-field 6.83.
+* beta: power-law fits ``N<S>/<T> = A epsilon^beta`` with a bootstrap over samples,
+  for max slack (a slack study's ``slack.parquet``, ``--slack DIR``) and stretch and
+  slip (the exact theory curve); max entropy when ``--max-entropy DIR`` holds a table.
+
+Writes ``fss.parquet`` (per N), ``extrapolation.json``, ``exponents.parquet`` (one row
+per scenario and fit window) and ``fss.png`` to ``--out`` (default ``results/fss``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ensembles import (
+    bootstrap_power_law,
+    compare,
+    extrapolate,
+    fit_power_law,
+    fit_width,
+    run_ensemble,
+    summarize_thresholds,
+    threshold_widths,
+)
+from ensembles.tasks import self_coupled_threshold
+from polycone import theory
+
+__all__ = ["main"]
+
+
+def _self_coupled(out: Path, Ns: list[int], samples: int, seed: int, workers,
+                  scheduler: str | None) -> pd.DataFrame:
+    rows, tables = [], []
+    for N in Ns:
+        df = run_ensemble(self_coupled_threshold, {"N": N, "sigma": 0.0}, samples, seed,
+                          path=out / "samples" / f"self_coupled_N{N}.jsonl", workers=workers,
+                          desc=f"self-coupled N={N}", scheduler=scheduler)
+        tables.append(df)
+        s = summarize_thresholds(df.Lambda_c.to_numpy(), seed=seed)
+        rows.append({"model": "self_coupled", "N": N, "n": s.n, "never": s.never,
+                     "median": s.median, "median_se": s.median_se, "mean": s.mean,
+                     "se": s.se, "cpu_seconds": float(df.seconds.sum())})
+    per_n = pd.DataFrame(rows)
+    allv = pd.concat(tables)
+    w = threshold_widths(allv.N.to_numpy(), allv.Lambda_c.to_numpy(), seed=seed)
+    w = w.rename(columns={"se": "width_se", "n": "n_width"})
+    return per_n.merge(w[["N", "width", "width_se"]], on="N", how="left")
+
+
+def _fit_extrapolation(per_n: pd.DataFrame, stat: str, reference: float,
+                       omega: float | None) -> dict:
+    """``a + b N^-omega``; omega fixed (e.g. 1/nu from the width) or fitted if None."""
+    ok = per_n[np.isfinite(per_n[stat]) & (per_n[f"{stat}_se"] > 0)]
+    if len(ok) < (3 if omega is not None else 4):
+        return {"note": f"too few sizes with errors ({len(ok)})"}
+    ex = extrapolate(ok.N.to_numpy(), ok[stat].to_numpy(), ok[f"{stat}_se"].to_numpy(),
+                     omega=omega)
+    cmp = compare(ex.a, ex.a_se, reference)
+    return {"statistic": stat, "limit": ex.a, "limit_se": ex.a_se, "omega": ex.omega,
+            "omega_se": ex.omega_se, "chi2": ex.chi2, "dof": ex.dof, "p_value": ex.p_value,
+            "reference": reference, "z": cmp.z, "sizes": ok.N.tolist()}
+
+
+def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[dict]:
+    rows = []
+    # stretch and slip: the exact theory curve (its local exponent tends to 2/3)
+    eps = np.logspace(-6, -3, 13)
+    y = theory.stretch_slip_curve(eps)
+    f = fit_power_law(eps, y, 1e-9 * y, window=(1e-6, 1e-3))
+    rows.append({"scenario": "stretch_slip (theory)", "window": "1e-6..1e-3", "beta": f.beta,
+                 "beta_se": f.beta_se, "paper": "2/3", "source": "exact curve"})
+    if slack_dir is not None and (slack_dir / "slack.parquet").is_file():
+        d = pd.read_parquet(slack_dir / "slack.parquet")
+        ms = d[d.scenario == "max_slack"].rename(columns={"eps": "epsilon", "slack": "value"})
+        for lo, hi in ((1e-3, 1e-1), (1e-2, 1.0), (1e-4, 1.0)):
+            sub = ms[(ms.epsilon >= lo) & (ms.epsilon <= hi)]
+            if sub.epsilon.nunique() < 3 or sub["sample"].nunique() < 2:
+                continue
+            b = bootstrap_power_law(sub[["sample", "epsilon", "value"]], window=(lo, hi),
+                                    seed=seed, n_boot=500, pool="mean")
+            rows.append({"scenario": "max_slack (LP)", "window": f"{lo:g}..{hi:g}",
+                         "beta": b.fit.beta, "beta_se": b.beta_se, "paper": "1/2",
+                         "source": f"{sub['sample'].nunique()} samples, N={int(ms.N.iloc[0])}"})
+    if me_dir is not None:
+        for name in ("max_entropy.parquet", "slack.parquet"):
+            path = me_dir / name
+            if not path.is_file():
+                continue
+            d = pd.read_parquet(path)
+            need = {"sample", "epsilon", "value", "se"}
+            if not need <= set(d.columns):
+                continue
+            lo, hi = 1e-2, 1.0
+            sub = d[(d.epsilon >= lo) & (d.epsilon <= hi)]
+            if sub.epsilon.nunique() >= 3:
+                b = bootstrap_power_law(sub[["sample", "epsilon", "value", "se"]],
+                                        window=(lo, hi), seed=seed, n_boot=500, pool="points")
+                rows.append({"scenario": "max_entropy (hit-and-run)", "window": f"{lo:g}..{hi:g}",
+                             "beta": b.fit.beta, "beta_se": b.beta_se, "paper": "0.75 +- 0.05",
+                             "source": f"{sub['sample'].nunique()} samples"})
+    return rows
+
+
+def _figure(per_n: pd.DataFrame, ext: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    ax.errorbar(per_n.N, per_n["median"], yerr=per_n.median_se, fmt="o", label="median")
+    if "limit" in ext:
+        Ns = np.geomspace(per_n.N.min(), 1e5, 100)
+        b = (per_n["median"].iloc[-1] - ext["limit"]) * per_n.N.iloc[-1] ** ext["omega"]
+        ax.plot(Ns, ext["limit"] + b * Ns ** -ext["omega"], "-",
+                label=f"a + b N^-w: a = {ext['limit']:.3f} +- {ext['limit_se']:.3f}")
+    ax.axhline(theory.Lambda_c(), color="k", ls="--", label="mean field 3.416")
+    ax.set(xscale="log", xlabel="N", ylabel=r"$\Lambda_c$", title="self-coupled fiber")
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    ax.errorbar(per_n.N, per_n.width, yerr=per_n.width_se, fmt="o")
+    ax.set(xscale="log", yscale="log", xlabel="N", ylabel=r"width of $\Lambda_c$",
+           title="threshold distribution width")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m studies fss", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/fss"))
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--N", type=int, nargs="+", help="self-coupled sizes (default by mode)")
+    ap.add_argument("--samples", type=int, help="samples per size (default by mode)")
+    ap.add_argument("--threshold", type=Path, help="a threshold study's output folder")
+    ap.add_argument("--slack", type=Path, help="a slack study's output folder")
+    ap.add_argument("--max-entropy", type=Path, help="a max-entropy study's output folder")
+    ap.add_argument("--seed", type=int, default=2018)
+    ap.add_argument("--scheduler", default=None,
+                    help="Dask scheduler address, e.g. tcp://host:8786 (default: "
+                         "$DASK_SCHEDULER_ADDRESS if set, else local processes)")
+    ap.add_argument("--workers", type=int, default=None)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    (args.out / "samples").mkdir(parents=True, exist_ok=True)
+    Ns = args.N or ([32, 64, 128, 256, 512] if args.quick else [32, 64, 128, 256, 512, 1024])
+    samples = args.samples or (60 if args.quick else 300)
+    per_n = _self_coupled(args.out, Ns, samples, args.seed, args.workers, args.scheduler)
+    # The shift of the threshold scales like its width, N^(-1/nu): the width fit fixes
+    # the correction exponent of the extrapolation (fitting both from a few sizes is
+    # ill-conditioned).
+    ext: dict = {}
+    omega = None
+    ok = per_n[per_n.width_se > 0]
+    if len(ok) >= 3:
+        wf = fit_width(ok.N.to_numpy(), ok.width.to_numpy(), ok.width_se.to_numpy())
+        ext["self_coupled_width"] = {"exponent": wf.exponent, "exponent_se": wf.exponent_se,
+                                     "nu": wf.nu, "nu_se": wf.nu_se}
+        omega = -wf.exponent if wf.exponent < 0 else None
+    ext["self_coupled"] = _fit_extrapolation(per_n, "median", theory.Lambda_c(), omega)
+    if args.threshold is not None and (args.threshold / "summary.parquet").is_file():
+        s = pd.read_parquet(args.threshold / "summary.parquet")
+        first = s.label.iloc[0]
+        med = s[(s.label == first) & (s.statistic == "median") & (s.N >= 16)]
+        yarn = pd.DataFrame({"N": med.N, "median": med.value, "median_se": med.error})
+        ext["yarn"] = _fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega)
+    per_n.to_parquet(args.out / "fss.parquet", index=False)
+    (args.out / "extrapolation.json").write_text(json.dumps(ext, indent=2, default=float))
+    betas = pd.DataFrame(_beta_rows(args.slack, args.max_entropy, args.seed))
+    betas.to_parquet(args.out / "exponents.parquet", index=False)
+    _figure(per_n, ext["self_coupled"], args.out / "fss.png")
+    with pd.option_context("display.width", 160, "display.precision", 4):
+        print(per_n.to_string(index=False))
+        print(json.dumps(ext, indent=1, default=float))
+        print(betas.to_string(index=False))
+    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
