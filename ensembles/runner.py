@@ -343,7 +343,10 @@ def _table(params: dict, seed: int, samples: Mapping[int, dict], indices: Iterab
         columns.extend(k for k in row if k not in columns and k != "seconds")
     if any("seconds" in row for row in rows):
         columns.append("seconds")
-    return pd.DataFrame(rows, columns=columns)
+    table = pd.DataFrame(rows, columns=columns)
+    # provenance travels with the table (pandas keeps attrs in parquet metadata)
+    table.attrs.update({"root_seed": seed, "versions": _versions()})
+    return table
 
 
 def read_results(path: str | Path) -> tuple[dict, pd.DataFrame]:

@@ -34,7 +34,7 @@ PAPER = (7.3, 0.2)
 
 
 def points(quick: bool, Ns: list[int] | None, samples: int | None, m: int, r: int,
-           sigma: float, distribution: str) -> list[dict]:
+           sigma: float, distribution: str, variants: bool = True) -> list[dict]:
     """The parameter points of the study: baseline over N, variants at N = 32, 64."""
     Ns = Ns or ([4, 8, 16, 32, 64] if quick else [4, 8, 16, 32, 64, 128])
     base = {"m": m, "r": r, "sigma": sigma, "distribution": distribution,
@@ -43,7 +43,7 @@ def points(quick: bool, Ns: list[int] | None, samples: int | None, m: int, r: in
     for N in Ns:
         n = samples or (150 if quick else (1000 if N <= 64 else 300))
         out.append({**base, "N": N, "n": n})
-    for N in ([32] if quick else [32, 64]):
+    for N in ([32] if quick else [32, 64]) if variants else []:
         n = samples or (100 if quick else 1000)
         out.append({**base, "N": N, "variant": "uniform", "n": n})
         out.append({**base, "N": N, "symmetrized": True, "n": n})
@@ -109,6 +109,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--sigma", type=float, default=0.0)
     ap.add_argument("--distribution", default="uniform")
     ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--no-variants", action="store_true",
+                    help="skip the variant points (uniform, symmetrized, sigma, m) at N = 32, 64")
     ap.add_argument("--scheduler", default=None,
                     help="Dask scheduler address, e.g. tcp://host:8786 (default: "
                          "$DASK_SCHEDULER_ADDRESS if set, else local processes)")
@@ -118,7 +120,7 @@ def main(argv: list[str] | None = None) -> None:
     (args.out / "samples").mkdir(parents=True, exist_ok=True)
     tables, rows = [], []
     for p in points(args.quick, args.N, args.samples, args.m, args.r, args.sigma,
-                    args.distribution):
+                    args.distribution, variants=not args.no_variants):
         n = p.pop("n")
         key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
         t1 = time.perf_counter()
