@@ -11,6 +11,7 @@ STUDIES = {
     "bench_edges": "random extreme rays per second, warm vs cold",
     "bench_threshold": "toolkit threshold against cold linprog bisection",
     "fss": "finite-size scaling of thresholds; critical exponents beta with errors",
+    "error_time": "error reached against wall seconds, every estimator",
     "paper": "the paper's studies in order (quick mode: --quick)",
 }
 

@@ -29,6 +29,8 @@ PARTS: dict[str, tuple[str, list[str], str]] = {
     "fss": ("fss", ["--threshold", "{out}/threshold", "--slack", "{out}/slack",
                     "--max-entropy", "{out}/max_entropy"],
             "threshold extrapolation N -> infinity; beta for each scenario"),
+    "error_time": ("error_time", ["--max-entropy", "{out}/max_entropy"],
+                   "error against run time for every estimator"),
 }
 
 
@@ -108,7 +110,15 @@ def _fss_lines(out: Path) -> list[str]:
     return lines
 
 
-REPORTERS = {"fss": _fss_lines, "threshold": _threshold_lines, "theory": _theory_lines,
+def _error_time_lines(out: Path) -> list[str]:
+    t = pd.read_parquet(out / "error_time.parquet").groupby("estimator").tail(1)
+    return ["| estimator | n | seconds | error reached |", "|---|---|---|---|",
+            *[f"| {r.estimator} | {r.n} | {r.seconds:.3g} | {r.error:.2g} |"
+              for r in t.itertuples()]]
+
+
+REPORTERS = {"error_time": _error_time_lines, "fss": _fss_lines,
+             "threshold": _threshold_lines, "theory": _theory_lines,
              "profile": _profile_lines, "slack": _slack_lines}
 
 

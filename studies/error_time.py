@@ -1,0 +1,122 @@
+"""Study: error reached against wall seconds spent, for each estimator (issue 5, item 4).
+
+* quenched threshold mean (yarn N = 32, m = 6, r = 2): running standard error of the
+  median-free mean over samples against the cumulative per-sample seconds;
+* random-edge average (yarn N = 32 at epsilon = 1): running standard error over edges
+  against cumulative LP seconds;
+* max-slack LP (self-coupled N = 500 at epsilon = 1): tolerance-limited error, the
+  independent residual check of the answer, against its seconds (one point per solve);
+* theory solver (critical kernel): |Lambda - 4 x0^2| / Lambda against seconds over grids;
+* hit-and-run mean slack: when a max-entropy study table with ``error_time`` rows exists
+  (``--max-entropy DIR``), its recorded MCSE against seconds.
+
+Monte Carlo estimators should fall like ``t^(-1/2)``; the figure shows that slope.
+Writes ``error_time.parquet`` and ``error_time.png`` to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ensembles import run_ensemble
+from ensembles.tasks import yarn_threshold
+from polycone import max_slack, random_edges, self_coupled_fiber, theory, threshold, yarn
+
+__all__ = ["main", "running_se"]
+
+
+def running_se(values: np.ndarray, seconds: np.ndarray, min_n: int = 5) -> pd.DataFrame:
+    """Standard error of the running mean against cumulative seconds."""
+    x = np.asarray(values, dtype=float)
+    t = np.cumsum(np.asarray(seconds, dtype=float))
+    n = np.arange(1, x.size + 1)
+    mean = np.cumsum(x) / n
+    var = (np.cumsum(x * x) - n * mean**2) / np.maximum(n - 1, 1)
+    keep = n >= min_n
+    return pd.DataFrame({"seconds": t[keep], "error": np.sqrt(np.maximum(var, 0) / n)[keep],
+                         "n": n[keep], "value": mean[keep]})
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m studies error_time", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--out", type=Path, default=Path("results/error_time"))
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--max-entropy", type=Path, help="a max-entropy study's output folder")
+    ap.add_argument("--seed", type=int, default=2018)
+    args = ap.parse_args(argv)
+    t0 = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    frames = []
+    n_thr = 60 if args.quick else 400
+    p = {"N": 32, "m": 6, "r": 2, "sigma": 0.0, "variant": "baseline", "symmetrized": False,
+         "distribution": "uniform"}
+    df = run_ensemble(yarn_threshold, p, n_thr, args.seed, path=args.out / "thresholds.jsonl",
+                      workers=1, desc="thresholds")
+    frames.append(running_se(df.N_lam.to_numpy(), df.seconds.to_numpy())
+                  .assign(estimator="threshold mean (yarn N=32)"))
+    net = yarn(32, 6, 2, seed=args.seed)
+    lam = 2 * threshold(net).lam
+    edges = random_edges(net, lam, 60 if args.quick else 300, seed=args.seed)
+    ok = np.asarray(edges.extreme, dtype=bool)
+    frames.append(running_se(np.asarray(edges.slack)[ok], np.asarray(edges.solve_time)[ok])
+                  .assign(estimator="random-edge mean slack (yarn N=32, eps=1)"))
+    fib = self_coupled_fiber(200 if args.quick else 500, seed=args.seed)
+    lam_c = threshold(fib).lam
+    rows = []
+    for rep in range(3):
+        r = max_slack(fib, 2 * lam_c)
+        rows.append({"seconds": r.seconds, "error": max(r.max_residual, 1e-16), "n": rep + 1,
+                     "value": r.slack})
+    frames.append(pd.DataFrame(rows).assign(estimator="max-slack LP residual (self-coupled)"))
+    exact = theory.Lambda_c()
+    rows = []
+    theory.solve_mean_field(theory.critical_kernel(), p=2, panels=1, estimate_error=False)
+    for pp in (2, 3, 4, 6, 8, 12):
+        sols = [theory.solve_mean_field(theory.critical_kernel(), p=pp, panels=1,
+                                        estimate_error=False) for _ in range(5)]
+        sol = sols[0]
+        rows.append({"seconds": float(np.median([x.seconds for x in sols])),
+                     "error": max(abs(sol.Lambda - exact) / exact, 1e-17), "n": sol.n,
+                     "value": sol.Lambda})
+    frames.append(pd.DataFrame(rows).assign(estimator="theory solver (critical Lambda_c)"))
+    if args.max_entropy is not None and (args.max_entropy / "error_time.parquet").is_file():
+        me = pd.read_parquet(args.max_entropy / "error_time.parquet")
+        if {"seconds", "error"} <= set(me.columns):
+            frames.append(me.assign(estimator="hit-and-run mean slack (max entropy)"))
+    table = pd.concat(frames, ignore_index=True)
+    table.to_parquet(args.out / "error_time.parquet", index=False)
+    _figure(table, args.out / "error_time.png")
+    last = table.groupby("estimator").tail(1)
+    with pd.option_context("display.width", 160, "display.precision", 4):
+        print(last[["estimator", "n", "seconds", "error", "value"]].to_string(index=False))
+    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+
+
+def _figure(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7.5, 5))
+    for name, g in table.groupby("estimator"):
+        ax.plot(g.seconds, g.error, "o-" if len(g) < 20 else "-", ms=3, label=name)
+        if len(g) >= 20:  # a t^(-1/2) guide through the Monte Carlo curve's last point
+            t = np.geomspace(g.seconds.iloc[len(g) // 4], g.seconds.iloc[-1], 10)
+            ax.plot(t, g.error.iloc[-1] * (t / t[-1]) ** -0.5, "k:", lw=0.8)
+    ax.set(xscale="log", yscale="log", xlabel="wall seconds", ylabel="error (SE, MCSE, residual)",
+           title="error against run time (dotted: t^-1/2)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
