@@ -3,8 +3,9 @@
 ``runner`` spreads samples over workers with per-sample seeds and resumable
 files; ``quenched`` summarizes per-sample thresholds; ``fitting`` fits exponents
 with errors; ``scaling`` does finite-size scaling; ``diagnostics`` gives ESS,
-MCSE and R-hat; ``hitrun`` holds the numba hit-and-run kernels (imported on first
-use, so that ``import ensembles`` does not load numba).
+MCSE and R-hat; ``hitrun`` holds the numba hit-and-run kernels and ``polytope`` the
+max-entropy sampler on tension polytopes (both imported on first use, so that
+``import ensembles`` does not load numba).
 """
 
 from .diagnostics import ChainSummary, ess_bulk, ess_mean, mcse_mean, split_rhat, summarize
@@ -25,8 +26,13 @@ from .scaling import (
     threshold_widths,
 )
 
-_LAZY = {"ChebyshevCenter", "HitRunResult", "chebyshev_center", "sample_exponential",
-         "sample_uniform"}
+#: names of the numba-backed modules, imported on first use
+_LAZY = {
+    "hitrun": {"ChebyshevCenter", "HitRunResult", "chebyshev_center", "sample_exponential",
+               "sample_uniform"},
+    "polytope": {"MaxEntropyResult", "PolytopeError", "TensionPolytope", "max_entropy_slack",
+                 "tension_polytope"},
+}
 
 __all__ = [
     "BootstrapFit",
@@ -56,13 +62,14 @@ __all__ = [
     "split_rhat",
     "summarize",
     "summarize_thresholds",
-    *sorted(_LAZY),
+    *sorted(set().union(*_LAZY.values())),
 ]
 
 
 def __getattr__(name: str):
-    if name in _LAZY:
-        from . import hitrun
+    import importlib
 
-        return getattr(hitrun, name)
+    for module, names in _LAZY.items():
+        if name in names:
+            return getattr(importlib.import_module(f".{module}", __name__), name)
     raise AttributeError(f"module 'ensembles' has no attribute {name!r}")

@@ -10,6 +10,8 @@ STUDIES = {
     "slack": "max slack and random-edge slack vs epsilon (paper Fig. 5, LP parts)",
     "bench_edges": "random extreme rays per second, warm vs cold",
     "bench_threshold": "toolkit threshold against cold linprog bisection",
+    "max_entropy": "max-entropy N<S>/<T> vs epsilon by Gibbs hit-and-run (paper Fig. 5)",
+    "bench_sampler": "effective samples per second against hopsy",
     "fss": "finite-size scaling of thresholds; critical exponents beta with errors",
     "error_time": "error reached against wall seconds, every estimator",
     "paper": "the paper's studies in order (quick mode: --quick)",

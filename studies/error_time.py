@@ -7,8 +7,8 @@
 * max-slack LP (self-coupled N = 500 at epsilon = 1): tolerance-limited error, the
   independent residual check of the answer, against its seconds (one point per solve);
 * theory solver (critical kernel): |Lambda - 4 x0^2| / Lambda against seconds over grids;
-* hit-and-run mean slack: when a max-entropy study table with ``error_time`` rows exists
-  (``--max-entropy DIR``), its recorded MCSE against seconds.
+* hit-and-run mean slack: when a max-entropy study's ``trace.parquet`` exists
+  (``--max-entropy DIR``), the MCSE of one of its runs against seconds.
 
 Monte Carlo estimators should fall like ``t^(-1/2)``; the figure shows that slope.
 Writes ``error_time.parquet`` and ``error_time.png`` to ``--out``.
@@ -85,10 +85,13 @@ def main(argv: list[str] | None = None) -> None:
                      "error": max(abs(sol.Lambda - exact) / exact, 1e-17), "n": sol.n,
                      "value": sol.Lambda})
     frames.append(pd.DataFrame(rows).assign(estimator="theory solver (critical Lambda_c)"))
-    if args.max_entropy is not None and (args.max_entropy / "error_time.parquet").is_file():
-        me = pd.read_parquet(args.max_entropy / "error_time.parquet")
-        if {"seconds", "error"} <= set(me.columns):
-            frames.append(me.assign(estimator="hit-and-run mean slack (max entropy)"))
+    if args.max_entropy is not None and (args.max_entropy / "trace.parquet").is_file():
+        me = pd.read_parquet(args.max_entropy / "trace.parquet")
+        if len(me):  # one run: the first sample's smallest epsilon
+            one = me[(me["sample"] == me["sample"].min()) & (me.epsilon == me.epsilon.min())]
+            frames.append(pd.DataFrame({"seconds": one.seconds, "error": one.mcse,
+                                        "n": one.n_draws, "value": one.value})
+                          .assign(estimator="hit-and-run mean slack (max entropy)"))
     table = pd.concat(frames, ignore_index=True)
     table.to_parquet(args.out / "error_time.parquet", index=False)
     _figure(table, args.out / "error_time.png")

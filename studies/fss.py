@@ -92,23 +92,19 @@ def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[d
             rows.append({"scenario": "max_slack (LP)", "window": f"{lo:g}..{hi:g}",
                          "beta": b.fit.beta, "beta_se": b.beta_se, "paper": "1/2",
                          "source": f"{sub['sample'].nunique()} samples, N={int(ms.N.iloc[0])}"})
-    if me_dir is not None:
-        for name in ("max_entropy.parquet", "slack.parquet"):
-            path = me_dir / name
-            if not path.is_file():
-                continue
-            d = pd.read_parquet(path)
-            need = {"sample", "epsilon", "value", "se"}
-            if not need <= set(d.columns):
-                continue
-            lo, hi = 1e-2, 1.0
+    if me_dir is not None and (me_dir / "points.parquet").is_file():
+        d = pd.read_parquet(me_dir / "points.parquet")
+        d = d[d.status == "ok"].rename(columns={"mcse": "se"})
+        for lo, hi in ((1e-3, 1e-1), (1e-2, 1.0)):
             sub = d[(d.epsilon >= lo) & (d.epsilon <= hi)]
-            if sub.epsilon.nunique() >= 3:
-                b = bootstrap_power_law(sub[["sample", "epsilon", "value", "se"]],
-                                        window=(lo, hi), seed=seed, n_boot=500, pool="points")
-                rows.append({"scenario": "max_entropy (hit-and-run)", "window": f"{lo:g}..{hi:g}",
-                             "beta": b.fit.beta, "beta_se": b.beta_se, "paper": "0.75 +- 0.05",
-                             "source": f"{sub['sample'].nunique()} samples"})
+            if sub.epsilon.nunique() < 3:
+                continue
+            b = bootstrap_power_law(sub[["sample", "epsilon", "value", "se"]], window=(lo, hi),
+                                    seed=seed, n_boot=500, pool="points")
+            rows.append({"scenario": "max_entropy (Gibbs hit-and-run)",
+                         "window": f"{lo:g}..{hi:g}", "beta": b.fit.beta,
+                         "beta_se": b.beta_se, "paper": "0.75 +- 0.05",
+                         "source": f"{sub['sample'].nunique()} samples, N={int(d.N.iloc[0])}"})
     return rows
 
 

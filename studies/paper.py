@@ -26,6 +26,7 @@ PARTS: dict[str, tuple[str, list[str], str]] = {
     "threshold": ("threshold", [], "Fig. 3c: critical N<lambda> against N"),
     "profile": ("profile", [], "Fig. 4: mean tension along a fiber just above threshold"),
     "slack": ("slack", [], "Fig. 5, LP scenarios: max slack and random edges vs epsilon"),
+    "max_entropy": ("max_entropy", [], "Fig. 5, max-entropy scenario by hit-and-run"),
     "fss": ("fss", ["--threshold", "{out}/threshold", "--slack", "{out}/slack",
                     "--max-entropy", "{out}/max_entropy"],
             "threshold extrapolation N -> infinity; beta for each scenario"),
@@ -117,7 +118,20 @@ def _error_time_lines(out: Path) -> list[str]:
               for r in t.itertuples()]]
 
 
-REPORTERS = {"error_time": _error_time_lines, "fss": _fss_lines,
+def _max_entropy_lines(out: Path) -> list[str]:
+    p = pd.read_parquet(out / "points.parquet")
+    ok = p[p.status == "ok"]
+    lines = ["| sample | epsilon | N<S>/<T> | MCSE | ESS | R-hat | seconds |",
+             "|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.sample} | {r.epsilon:.3g} | {r.value:.5g} | {r.mcse:.2g} | {r.ess:.0f} | "
+              f"{r.rhat:.4f} | {r.seconds_total:.1f} |" for r in ok.itertuples()]
+    if len(ok) < len(p):
+        lines.append(f"- {len(p) - len(ok)} point(s) could not be sampled: "
+                     + "; ".join(p[p.status != "ok"].status.astype(str).unique()))
+    return lines
+
+
+REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines, "fss": _fss_lines,
              "threshold": _threshold_lines, "theory": _theory_lines,
              "profile": _profile_lines, "slack": _slack_lines}
 
