@@ -246,15 +246,18 @@ class ViolationLP:
             self.h.setOptionValue("solver", "simplex")
         else:
             self.h.setOptionValue("solver", "ipm" if self.n_col > self.ipm_above else "simplex")
-        run_status = self.h.run()
+        self.h.run()
         self.n_solves += 1
-        if run_status != hs.HighsStatus.kOk and self._basis is not None:
-            # a warm basis HiGHS could not use: retry cold rather than fail
+        st = self.h.getModelStatus()
+        if st not in (hs.HighsModelStatus.kOptimal, hs.HighsModelStatus.kInfeasible):
+            # a warm basis HiGHS could not use, or an interior-point run that ended
+            # unknown (seen once in 10^4 yarn samples): a second opinion, cold simplex
             self._basis = None
             self.h.clearSolver()
-            run_status = self.h.run()
+            self.h.setOptionValue("solver", "simplex")
+            self.h.run()
             self.n_solves += 1
-        st = self.h.getModelStatus()
+            st = self.h.getModelStatus()
         if st == hs.HighsModelStatus.kInfeasible:
             self._basis = None
             return _Solve("infeasible")

@@ -79,3 +79,11 @@ def test_long_fiber_N4000():
     r = threshold(self_coupled_fiber(4000, seed=8))
     assert r.status == "locked" and r.check.ok
     assert 3.0 < 4000 * r.lam / 2 < 3.8
+
+
+def test_unknown_interior_point_status_gets_a_second_opinion():
+    """This sample's cold interior-point solve ends 'Unknown' in HiGHS 1.16; the LP is
+    re-solved by cold simplex instead of failing the sample."""
+    net = yarn(64, 12, 2, seed=np.random.SeedSequence(2018).spawn(63)[62])
+    r = threshold(net)
+    assert r.status == "locked" and r.check.ok
