@@ -74,12 +74,20 @@ def _fit_extrapolation(per_n: pd.DataFrame, stat: str, reference: float,
 
 def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[dict]:
     rows = []
-    # stretch and slip: the exact theory curve (its local exponent tends to 2/3)
-    eps = np.logspace(-6, -3, 13)
+    # theory: the local exponent d log S / d log eps of the exact curves as eps -> 0; the
+    # error quoted is its change over the last decade (the approach to the limit)
+    for scenario, paper in (("stretch_slip", "2/3"), ("max_slack", "1/2")):
+        b8, b7 = (float(theory.local_exponent(scenario, e)) for e in (1e-8, 1e-7))
+        rows.append({"scenario": f"{scenario} (theory)", "window": "local at 1e-8",
+                     "beta": b8, "beta_se": abs(b8 - b7), "paper": paper,
+                     "source": "exact mean-field curve"})
+    # and a plain fit over the window a simulation would use, for comparison
+    eps = np.logspace(-3, -1, 9)
     y = theory.stretch_slip_curve(eps)
-    f = fit_power_law(eps, y, 1e-9 * y, window=(1e-6, 1e-3))
-    rows.append({"scenario": "stretch_slip (theory)", "window": "1e-6..1e-3", "beta": f.beta,
-                 "beta_se": f.beta_se, "paper": "2/3", "source": "exact curve"})
+    f = fit_power_law(eps, y, 1e-6 * y, window=(1e-3, 1e-1))
+    rows.append({"scenario": "stretch_slip (theory)", "window": "fit 1e-3..1e-1",
+                 "beta": f.beta, "beta_se": float("nan"), "paper": "2/3",
+                 "source": "exact curve: the window's own bias"})
     if slack_dir is not None and (slack_dir / "slack.parquet").is_file():
         d = pd.read_parquet(slack_dir / "slack.parquet")
         ms = d[d.scenario == "max_slack"].rename(columns={"eps": "epsilon", "slack": "value"})
