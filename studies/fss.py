@@ -5,6 +5,8 @@
   against the mean-field 3.416, and the width of the threshold distribution against N.
 * Yarns: the same extrapolation of the median ``N<lambda_c>`` from a threshold study's
   ``summary.parquet`` (``--threshold DIR``), against the mean-field 6.83.
+* Scaling collapse of the max-slack curves of self-coupled fibers over N:
+  ``N^a N<S>/<T>`` against ``epsilon N^b``, a and b fitted with errors.
 * beta: power-law fits ``N<S>/<T> = A epsilon^beta`` with a bootstrap over samples,
   for max slack (a slack study's ``slack.parquet``, ``--slack DIR``) and stretch and
   slip (the exact theory curve); max entropy when ``--max-entropy DIR`` holds a table.
@@ -25,6 +27,8 @@ import pandas as pd
 
 from ensembles import (
     bootstrap_power_law,
+    collapse,
+    collapsed_frame,
     compare,
     extrapolate,
     fit_power_law,
@@ -34,7 +38,7 @@ from ensembles import (
     threshold_widths,
 )
 from ensembles.tasks import self_coupled_threshold
-from polycone import theory
+from polycone import MaxSlackLP, self_coupled_fiber, theory, threshold
 
 __all__ = ["main"]
 
@@ -56,6 +60,32 @@ def _self_coupled(out: Path, Ns: list[int], samples: int, seed: int, workers,
     w = threshold_widths(allv.N.to_numpy(), allv.Lambda_c.to_numpy(), seed=seed)
     w = w.rename(columns={"se": "width_se", "n": "n_width"})
     return per_n.merge(w[["N", "width", "width_se"]], on="N", how="left")
+
+
+def _slack_collapse(Ns: list[int], samples: int, eps: np.ndarray, seed: int
+                    ) -> tuple[pd.DataFrame, dict]:
+    """Max slack of self-coupled fibers over N and epsilon (own threshold), averaged over
+    samples, collapsed as ``N^a <S>`` against ``epsilon N^b`` (fitted a, b with errors)."""
+    rows = []
+    for N in Ns:
+        for k, child in enumerate(np.random.SeedSequence([seed, N]).spawn(samples)):
+            net = self_coupled_fiber(N, seed=child)
+            lam_c = threshold(net).lam
+            for e, r in zip(eps, MaxSlackLP(net).sweep(lam_c * (1 + eps)), strict=True):
+                rows.append({"N": N, "sample": k, "epsilon": e, "slack": r.slack})
+    raw = pd.DataFrame(rows)
+    g = raw.groupby(["N", "epsilon"]).slack
+    mean = g.mean().reset_index()
+    # error of the sample mean, floored at 1% so that one lucky sample cannot dominate
+    mean["se"] = np.maximum(g.std(ddof=1).to_numpy() / np.sqrt(samples), 1e-2 * mean.slack)
+    res = collapse(mean.N.to_numpy(), mean.epsilon.to_numpy(), mean.slack.to_numpy(),
+                   mean.se.to_numpy(), a0=0.25, b0=0.5)
+    frame = collapsed_frame(mean.N.to_numpy(), mean.epsilon.to_numpy(), mean.slack.to_numpy(),
+                            mean.se.to_numpy(), res.a, res.b)
+    fit = {"a": res.a, "a_se": res.a_se, "b": res.b, "b_se": res.b_se, "S": res.S,
+           "beta_from_collapse": res.a / res.b if res.b else float("nan"), "sizes": Ns,
+           "samples": samples}
+    return frame, fit
 
 
 def _fit_extrapolation(per_n: pd.DataFrame, stat: str, reference: float,
@@ -116,13 +146,22 @@ def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[d
     return rows
 
 
-def _figure(per_n: pd.DataFrame, ext: dict, path: Path) -> None:
+def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
+            path: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
+    ax = axes[2]
+    for N, g in coll.groupby("N"):
+        ax.errorbar(g.X, g.Y, yerr=g.Y_se, fmt="o-", ms=3, label=f"N={int(N)}")
+    ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon N^{b}$",
+           ylabel=r"$N^{a} N\langle S\rangle$",
+           title=f"max-slack collapse: a = {cfit['a']:.3f} +- {cfit['a_se']:.3f}, "
+                 f"b = {cfit['b']:.3f} +- {cfit['b_se']:.3f}")
+    ax.legend(fontsize=8)
     ax = axes[0]
     ax.errorbar(per_n.N, per_n["median"], yerr=per_n.median_se, fmt="o", label="median")
     if "limit" in ext:
@@ -183,9 +222,15 @@ def main(argv: list[str] | None = None) -> None:
         ext["yarn"] = _fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega)
     per_n.to_parquet(args.out / "fss.parquet", index=False)
     (args.out / "extrapolation.json").write_text(json.dumps(ext, indent=2, default=float))
+    eps = np.logspace(-4, 0, 9 if args.quick else 13)
+    cNs = [100, 200, 400, 800] if args.quick else [250, 500, 1000, 2000]
+    coll, ext["max_slack_collapse"] = _slack_collapse(cNs, 2 if args.quick else 4, eps,
+                                                      args.seed)
+    coll.to_parquet(args.out / "collapse.parquet", index=False)
     betas = pd.DataFrame(_beta_rows(args.slack, args.max_entropy, args.seed))
     betas.to_parquet(args.out / "exponents.parquet", index=False)
-    _figure(per_n, ext["self_coupled"], args.out / "fss.png")
+    _figure(per_n, ext["self_coupled"], coll, ext["max_slack_collapse"],
+            args.out / "fss.png")
     with pd.option_context("display.width", 160, "display.precision", 4):
         print(per_n.to_string(index=False))
         print(json.dumps(ext, indent=1, default=float))

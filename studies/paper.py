@@ -98,6 +98,13 @@ def _fss_lines(out: Path) -> list[str]:
                          f"(z = {e['z']:.2f}; sizes {e['sizes']})")
         elif e:
             lines.append(f"- {key}: {e.get('note')}")
+    c = ext.get("max_slack_collapse")
+    if c:
+        lines.append(f"- collapse of max-slack curves (self-coupled N = {c['sizes']}, "
+                     f"{c['samples']} samples each): N^a <S> vs eps N^b with a = {c['a']:.3f} +- "
+                     f"{c['a_se']:.3f}, b = {c['b']:.3f} +- {c['b_se']:.3f} (beta = a/b = "
+                     f"{c['beta_from_collapse']:.3f}); quality S = {c['S']:.1f} (1 = consistent "
+                     f"with the errors)")
     w = ext.get("self_coupled_width")
     if w:
         lines.append(f"- width of the self-coupled threshold distribution ~ N^"
