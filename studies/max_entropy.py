@@ -26,28 +26,21 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["fit_power_law", "main"]
+__all__ = ["fit_beta", "main"]
 
 PAPER_BETA = (0.75, 0.05)
 
 
-def fit_power_law(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
-    """Weighted least squares of ``log value = log A + beta log eps``, ``sd(log) = mcse/value``.
+def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
+    """``N<S>/<T> = A epsilon^beta`` by :func:`ensembles.fitting.fit_power_law` (weighted
+    least squares in log space), errors scaled by the reduced chi-square: two disorder
+    samples differ by far more than their MCSE."""
+    from ensembles.fitting import fit_power_law
 
-    Returns ``beta``, its standard error (from the weights, inflated by the reduced
-    chi-square when that exceeds 1), ``A``, ``chi2_red`` and the number of points.
-    """
-    x, y = np.log(eps), np.log(value)
-    s = np.maximum(mcse / value, 1e-12)
-    w = 1.0 / s**2
-    X = np.column_stack([np.ones_like(x), x])
-    cov = np.linalg.inv(X.T @ (w[:, None] * X))
-    coef = cov @ (X.T @ (w * y))
-    n = x.size
-    chi2 = float(np.sum(w * (y - X @ coef) ** 2) / max(n - 2, 1))
-    se = np.sqrt(np.diag(cov) * max(chi2, 1.0))
-    return {"beta": float(coef[1]), "beta_se": float(se[1]), "A": float(np.exp(coef[0])),
-            "chi2_red": chi2, "n_points": int(n)}
+    f = fit_power_law(eps, value, mcse, window=(float(np.min(eps)), float(np.max(eps))),
+                      scale_errors=True)
+    return {"beta": f.beta, "beta_se": f.beta_se, "A": f.A, "chi2_red": f.chi2_dof,
+            "n_points": f.n_points}
 
 
 def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: Path) -> None:
@@ -149,7 +142,7 @@ def main(argv: list[str] | None = None) -> None:
     ok = points[(points.status == "ok") & (points.epsilon <= args.fit_max)]
     fit = None
     if len(ok) >= 2 and ok.epsilon.nunique() >= 2:
-        fit = {**fit_power_law(ok.epsilon.to_numpy(), ok.value.to_numpy(), ok.mcse.to_numpy()),
+        fit = {**fit_beta(ok.epsilon.to_numpy(), ok.value.to_numpy(), ok.mcse.to_numpy()),
                "fit_max": args.fit_max, "N": N, "samples": args.samples}
         pd.DataFrame([fit]).to_parquet(args.out / "fit.parquet", index=False)
         print(f"power-law fit on eps <= {args.fit_max}: beta = {fit['beta']:.3f} +- "
