@@ -221,12 +221,12 @@ def main(argv: list[str] | None = None) -> None:
         yarn = pd.DataFrame({"N": med.N, "median": med.value, "median_se": med.error})
         ext["yarn"] = _fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega)
     per_n.to_parquet(args.out / "fss.parquet", index=False)
-    (args.out / "extrapolation.json").write_text(json.dumps(ext, indent=2, default=float))
     eps = np.logspace(-4, 0, 9 if args.quick else 13)
     cNs = [100, 200, 400, 800] if args.quick else [250, 500, 1000, 2000]
     coll, ext["max_slack_collapse"] = _slack_collapse(cNs, 2 if args.quick else 4, eps,
                                                       args.seed)
     coll.to_parquet(args.out / "collapse.parquet", index=False)
+    (args.out / "extrapolation.json").write_text(json.dumps(ext, indent=2, default=float))
     betas = pd.DataFrame(_beta_rows(args.slack, args.max_entropy, args.seed))
     betas.to_parquet(args.out / "exponents.parquet", index=False)
     _figure(per_n, ext["self_coupled"], coll, ext["max_slack_collapse"],

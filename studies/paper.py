@@ -43,6 +43,9 @@ def _threshold_lines(out: Path) -> list[str]:
     for r in base.itertuples():
         lines.append(f"| {r.N} | {r.statistic} | {r.value:.3f} | {r.error:.3f} | {r.n} | "
                      f"{r.never:.3f} | 7.3 +- 0.2 |")
+        if r.statistic == "median":  # the locking probability's 1/2 crossing is the median
+            lines.append(f"| {r.N} | 1/2 crossing of P(N lam) | {r.value:.3f} | 95% "
+                         f"[{r.lo95:.3f}, {r.hi95:.3f}] | {r.n} | {r.never:.3f} | 7.3 +- 0.2 |")
     return lines
 
 
