@@ -1,25 +1,30 @@
 """Percolation thresholds by linear programming (HiGHS through highspy).
 
 The threshold of a network is ``lam_c = inf{lam : the cone at lam holds a T != 0}``.
-At each trial ``lam`` we solve the *violation LP*
+At each trial ``lam`` (``mu = 1/lam``) we solve the *violation LP*
 
-    min s   s.t.   E T = 0,   (+-D - lam M) T - s <= 0,   sum T = n_elements,
-                   T >= 0 (zero on free ends and on forced zeros),   0 <= s <= s_max,
+    min s   s.t.   E T = 0,   +-mu D T - M T - s <= 0,   sum T = n_elements,
+                   T >= 0 (zero on free ends and on exact forced zeros),   s free,
 
-whose optimum ``s*(lam)`` is positive exactly when the cone is {0}. Each solve
-gives a bound for free:
+whose optimum ``s*`` (a violation relative to ``lam xi T_m``) is positive exactly
+when the cone is {0}. Each solve gives, for free:
 
-* feasible side: the LP's tensions ``T``, checked against the cone independently
-  of the solver (:meth:`Cone.check`), certify ``lam_c <= own_lam(T) <= lam``;
-* infeasible side: the row duals ``y`` of the LP, by weak duality, bound
-  ``s*(lam') >= n_el * min_j (alpha_j + lam' beta_j)`` for every ``lam'`` up to the
-  next breakpoint ``2/xi`` (where the set of forced zeros changes); its root is a
-  Newton step from below, a proof that ``lam_c`` is at least that large.
+* feasible side: the LP's tensions, checked against every constraint independently
+  of the solver (:meth:`Cone.check`, relative to each contact's own tension), certify
+  ``lam_c <= lam`` (and ``<= own_lam(T)``);
+* infeasible side: the row duals, turned into a Farkas certificate recomputed from the
+  matrices (:meth:`ViolationLP.infeasibility_bound`), prove the cone is {0} at ``lam``
+  and up to a larger value below the next breakpoint ``2/xi``;
+* a Newton step on ``s*(mu)`` (envelope theorem: ``ds*/dmu = -y^T A1 x``), which
+  converges quadratically from the infeasible side.
 
-Trials are placed just above the Newton bound (or at the breakpoint it hits),
-with bisection as the safeguard, in one highspy model warm-started from the
-previous basis. The returned ``lam`` is the certificate's own: the tensions
-returned satisfy every constraint there to ``cert_rtol`` relative to ``max(T)``.
+Trials follow Newton, nudged by ``rtol/4`` past the root so that a converged step
+certifies, then one trial ``rtol/2`` below closes the bracket with a proof; a local
+lock is tried exactly on its breakpoint; bisection is the safeguard. The returned
+``lam`` is the certificate's own (or the proven bound, if the certificate undershoots
+it by its tolerance). Trials the LP can neither certify nor prove (a root where
+``s*`` vanishes to second order) never move the proven bound; the result then says
+``resolved=False``.
 """
 
 from __future__ import annotations
