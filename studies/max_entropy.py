@@ -31,6 +31,25 @@ __all__ = ["fit_beta", "main"]
 PAPER_BETA = (0.75, 0.05)
 
 
+def _resume(out: Path, N: int, seed: int) -> tuple[list[dict], list[pd.DataFrame]]:
+    """Points (and their traces) already finished in ``out`` for the same N and seed."""
+    pts, tr = out / "points.parquet", out / "trace.parquet"
+    if not pts.is_file():
+        return [], []
+    prev = pd.read_parquet(pts)
+    if "root_seed" not in prev or len(prev) == 0:
+        return [], []
+    keep = prev[(prev.N == N) & (prev.root_seed == seed) & (prev.status == "ok")]
+    if len(keep):
+        print(f"resuming: {len(keep)} finished point(s) kept from {pts}")
+    traces = []
+    if tr.is_file() and len(keep):
+        t = pd.read_parquet(tr)
+        idx = pd.MultiIndex.from_frame(keep[["sample", "epsilon"]])
+        traces = [t[pd.MultiIndex.from_frame(t[["sample", "epsilon"]]).isin(idx)]]
+    return keep.to_dict("records"), traces
+
+
 def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
     """``N<S>/<T> = A epsilon^beta`` by :func:`ensembles.fitting.fit_power_law` (weighted
     least squares in log space), errors scaled by the reduced chi-square: two disorder
@@ -115,15 +134,18 @@ def main(argv: list[str] | None = None) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     root = np.random.SeedSequence(args.seed)
-    rows, traces = [], []
+    rows, traces = _resume(args.out, N, args.seed)
+    done = {(r["sample"], r["epsilon"]) for r in rows}
     for s, child in enumerate(root.spawn(args.samples)):
         net_seed, run_seed = child.spawn(2)
         net = self_coupled_fiber(N, seed=net_seed)
         thr = threshold(net)
         for i, eps in enumerate(eps_grid):
             lam = thr.lam * (1 + eps)
+            if (s, eps) in done:
+                continue  # finished in an earlier, interrupted run
             base = {"sample": s, "N": N, "epsilon": eps, "lam": lam, "lam_c": thr.lam,
-                    "Lambda": N * lam / 2, "Lambda_c": N * thr.lam / 2}
+                    "Lambda": N * lam / 2, "Lambda_c": N * thr.lam / 2, "root_seed": args.seed}
             try:
                 r = max_entropy_slack(net, lam, target_rel_mcse=target, max_seconds=budget,
                                       seed=run_seed.spawn(len(eps_grid))[i])
@@ -133,6 +155,8 @@ def main(argv: list[str] | None = None) -> None:
                 continue
             rows.append({**base, **r.record(), "status": "ok"})
             traces.append(r.trace.assign(sample=s, epsilon=eps))
+            pd.concat(traces, ignore_index=True).to_parquet(args.out / "trace.parquet",
+                                                            index=False)
             print(f"sample {s} eps={eps:.3g}: N<S>/<T> = {r.value:.5g} +- {r.mcse:.2g} "
                   f"(ESS {r.ess:.0f}, R-hat {r.rhat:.4f}, {r.seconds_total:.1f} s, "
                   f"{'converged' if r.converged else 'budget'})", flush=True)
