@@ -65,7 +65,7 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     import seaborn as sns
 
     sns.set_theme(style="ticks")
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6))
+    fig, axes = plt.subplots(1, 3, figsize=(16, 6.2))
     ax = axes[0]
     for (lab, stat), sub in summary.groupby(["label", "statistic"]):
         sub = sub.sort_values("N")
@@ -76,7 +76,7 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     ax.axhline(6.832, color="k", ls="--", lw=1, label="mean field 6.83")
     ax.set(xscale="log", xlabel="N", ylabel=r"$N\langle\lambda\rangle_c$",
            title="critical N<lambda> (locked samples: mean; all: median)")
-    ax.legend(fontsize=6)
+    ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=2)
     base = samples[(samples.variant == "baseline") & ~samples.symmetrized
                    & (samples.sigma == samples.sigma.min()) & (samples.m == samples.m.min())]
     fin = base[np.isfinite(base.N_lam)]
