@@ -34,6 +34,7 @@ from numba import njit
 from scipy.optimize import linprog
 
 from ensembles.diagnostics import ChainSummary, summarize
+from ensembles.seeds import child_seed, root_seed
 
 __all__ = [
     "ChebyshevCenter",
@@ -629,20 +630,6 @@ class HitRunResult:
 Functional = np.ndarray | Callable[[np.ndarray], np.ndarray] | None
 
 
-def _root_seed(seed) -> np.random.SeedSequence:
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, np.random.Generator | np.random.RandomState):
-        raise ValueError("seed: pass an int or a SeedSequence, not a generator")
-    return np.random.SeedSequence(seed)
-
-
-def _child(root: np.random.SeedSequence, key: int) -> np.random.SeedSequence:
-    # built directly rather than by root.spawn() so that the result does not
-    # depend on how often the caller's SeedSequence was spawned before
-    return np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, key))
-
-
 def _starts(x0, n_chains: int, d: int, A, hv, interior_tol: float) -> np.ndarray:
     x = np.asarray(x0, dtype=float)
     if x.ndim == 1:
@@ -756,7 +743,7 @@ def _sample(
     if refresh_every is None:
         refresh_every = max(100, 10 * d)
     kernel_args = (random_dir, int(refresh_every), dir_tol, oob_tol, rate_tol)
-    root = _root_seed(seed)
+    root = root_seed(seed)
 
     L = None
     x_ref = None
@@ -772,7 +759,7 @@ def _sample(
             hv,
             cv,
             starts[0],
-            _child(root, _PILOT_SPAWN_KEY),
+            child_seed(root, _PILOT_SPAWN_KEY),
             n_pilot,
             int(p_thin),
             int(pilot_rounds),
@@ -796,7 +783,7 @@ def _sample(
     states = []
     t_sampling = 0.0
     for k in range(n_chains):
-        rng = np.random.default_rng(_child(root, k))
+        rng = np.random.default_rng(child_seed(root, k))
         st = _start_state(prob, prob.to_y(starts[k]), rng)
         t0 = time.perf_counter()
         if burn:

@@ -54,6 +54,7 @@ import pandas as pd
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from ensembles.seeds import child_seed, root_seed
 from polycone.cone import Cone, tension_cone
 from polycone.networks import ContactNetwork
 
@@ -730,19 +731,6 @@ class MaxEntropyResult:
         return out
 
 
-def _seed_sequence(seed: Any) -> np.random.SeedSequence:
-    if isinstance(seed, np.random.SeedSequence):
-        return seed
-    if isinstance(seed, np.random.Generator | np.random.RandomState):
-        raise ValueError("seed: pass an int or a SeedSequence, not a generator")
-    return np.random.SeedSequence(seed)
-
-
-def _child(root: np.random.SeedSequence, key: int) -> np.random.SeedSequence:
-    # built directly, not by root.spawn(), so it does not depend on earlier spawns
-    return np.random.SeedSequence(root.entropy, spawn_key=(*root.spawn_key, key))
-
-
 _STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
 
 
@@ -859,14 +847,14 @@ def max_entropy_slack(
         kernel = "generic" if poly.net.symmetrized else "blocks"
     if kernel not in ("scan", "blocks", "generic"):
         raise ValueError(f"kernel must be 'auto', 'scan', 'blocks' or 'generic', got {kernel!r}")
-    root = _seed_sequence(seed)
+    root = root_seed(seed)
     thin = poly.dim if thin is None else int(thin)
     beta = poly.dim / poly.n_elements  # E[sum T] = dim / beta = n_elements: <T> near 1
     workers = min(n_chains, os.cpu_count() or 1) if workers is None else int(workers)
 
     # -- starts ---------------------------------------------------------------------------
     t0 = time.perf_counter()
-    srng = np.random.default_rng(_child(root, _STARTS_KEY))
+    srng = np.random.default_rng(child_seed(root, _STARTS_KEY))
     if starts == "auto":
         starts = "lp" if poly.n_elements <= lp_starts_max or kernel == "generic" else "greedy"
     data = None
@@ -878,7 +866,7 @@ def max_entropy_slack(
         blk = 0 if kernel == "scan" else (default_block(data.n_slots) if block is None
                                           else int(block))
     if starts == "lp":
-        z0 = poly.starts(n_chains, seed=_child(root, _STARTS_KEY), spread=spread)
+        z0 = poly.starts(n_chains, seed=child_seed(root, _STARTS_KEY), spread=spread)
     elif starts == "greedy":
         if data is None:
             raise ValueError("starts='greedy' needs a Gibbs kernel ('scan' or 'blocks')")
@@ -889,7 +877,7 @@ def max_entropy_slack(
     t_starts = time.perf_counter() - t0
 
     # -- chains ---------------------------------------------------------------------------
-    rngs = [np.random.default_rng(_child(root, k)) for k in range(n_chains)]
+    rngs = [np.random.default_rng(child_seed(root, k)) for k in range(n_chains)]
     chunks: list[list[np.ndarray]] = [[] for _ in range(n_chains)]
     t0 = time.perf_counter()
     if kernel == "generic":
@@ -897,13 +885,13 @@ def max_entropy_slack(
 
         G, gsum = poly.inequalities()
         w_state = poly.to_w(z0)
-        kseeds = [_child(root, k) for k in range(n_chains)]
+        kseeds = [child_seed(root, k) for k in range(n_chains)]
         n_calls = [0] * n_chains
 
         def advance(k: int, n: int) -> None:
             res = sample_exponential(
                 G, np.zeros(G.shape[0]), beta * gsum, w_state[k], n, 1, thin=thin,
-                seed=_child(kseeds[k], n_calls[k]), check=False,
+                seed=child_seed(kseeds[k], n_calls[k]), check=False,
                 functional=lambda W: poly.order_parameter(poly.to_z(W)))
             n_calls[k] += 1
             w_state[k] = res.x_last[0]

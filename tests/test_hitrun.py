@@ -445,3 +445,16 @@ def test_unbounded_chord_caught_while_sampling():
         sample_exponential(G, h, np.array([1.0, 0.0]), np.ones(2), 100, 1, seed=0)
     with pytest.raises(ValueError, match="unbounded chord"):
         sample_uniform(G, h, np.ones(2), 100, 1, seed=0, check=False)
+
+
+def test_child_seed_ignores_earlier_spawns_and_generators_are_refused():
+    from ensembles.seeds import child_seed, root_seed
+
+    a = root_seed(123)
+    b = root_seed(123)
+    b.spawn(5)  # earlier spawns of the caller's sequence must not shift children
+    state = [child_seed(r, k).generate_state(4) for r, k in ((a, 3), (b, 3), (a, 4))]
+    assert np.array_equal(state[0], state[1])
+    assert not np.array_equal(state[0], state[2])
+    with pytest.raises(ValueError, match="seed"):
+        root_seed(np.random.default_rng(0))
