@@ -13,12 +13,13 @@ Run as ``python -m studies bench_edges [--quick]``; writes ``--out/bench_edges.p
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from studies._common import parser
 
 __all__ = ["main"]
 
@@ -38,8 +39,7 @@ def main(argv: list[str] | None = None) -> None:
     from polycone import threshold
     from polycone.supercritical import random_edges
 
-    ap = argparse.ArgumentParser(prog="python -m studies bench_edges", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("bench_edges", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/bench_edges"))
     ap.add_argument("--quick", action="store_true", help="fewer rays and networks")
     ap.add_argument("--rays", type=int, default=None, help="rays per mode (default 60; quick 15)")

@@ -1,6 +1,7 @@
 """Benchmark: effective samples of ``N<S>/<T>`` per second on self-coupled fibers at eps = 1.
 
-Each sampler runs 4 chains on the same polytope for a fixed sampling budget; ESS is the
+Each sampler runs 4 chains on the same polytope for a fixed sampling budget, on one core
+(``--workers`` gives the toolkit's chains more threads; hopsy runs one); ESS is the
 bulk ESS of ``N<S>/<T>`` over the chains (after 20% warm-up), and ESS/s is reported both
 per sampling second and per total second (setup: polytope, interior-point LP, starts,
 rounding, numba compilation or cache load, all included). A chain that never moved
@@ -12,7 +13,11 @@ counts as failed (ESS 0). Samplers:
   the sparse ``G`` in cycle coordinates (same target);
 * ``hopsy-*`` (optional, skipped if hopsy is missing): uniform coordinate hit-and-run
   and billiard walk on the slice (``<T> = 1`` eliminated by a dense null-space basis),
-  with and without PolyRound rounding.
+  without rounding, with ``hopsy.round`` (PolyRound: redundant-constraint removal by one
+  LP per row, then maximum-volume-ellipsoid rounding) and with the rounding alone
+  (``-nosimplify``). Both walks share one setup and each is charged all of it; each
+  setup runs in a child process stopped after ``--hopsy-limit`` seconds, and a stopped
+  setup is recorded (ESS 0, with the stage that was still running).
 
 Optional targets: ``--n2000`` (converge at N = 2000 to 0.1% in 2 minutes), ``--n20000``
 (1% at N = 20000 in 10 minutes), ``--yarn`` (N = 32, m = 6, r = 2 to 0.1%).
@@ -21,24 +26,40 @@ Writes ``bench.parquet`` to ``--out`` (default ``results/bench_sampler``).
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["main", "run_hopsy"]
+from studies._common import parser
+
+__all__ = ["main", "run_hopsy", "run_hopsy_limited"]
 
 
-def run_hopsy(poly, method: str, rounding: bool, seconds: float, n_chains: int, seed: int,
-              warmup_fraction: float = 0.2) -> dict:
-    """hopsy on the slice of ``poly``: returns ESS and timings (raises ImportError)."""
+HOPSY_METHODS = ("coordinate", "billiard")
+HOPSY_ROUNDINGS = ("none", "polyround", "polyround-nosimplify")
+
+
+def run_hopsy(poly, rounding: str, seconds: float, n_chains: int, seed: int,
+              methods=HOPSY_METHODS, warmup_fraction: float = 0.2, progress=None,
+              on_row=None) -> list[dict]:
+    """hopsy's walks on the slice of ``poly``, one setup shared by the walks.
+
+    ``rounding`` is ``"none"``, ``"polyround"`` (``hopsy.round``: PolyRound's redundant
+    constraint removal, then its maximum-volume-ellipsoid rounding) or
+    ``"polyround-nosimplify"`` (the rounding alone). Every walk is charged the whole
+    setup, and samples in chunks of draws until ``seconds`` of sampling are spent (a draw
+    is ``d`` coordinate steps, or one billiard trajectory). ``progress(stage)`` is called
+    as each stage starts and ``on_row(row)`` as each walk ends. Raises ImportError without hopsy.
+    """
     import hopsy
     import scipy.linalg
 
     from ensembles.diagnostics import summarize
 
+    progress = progress or (lambda stage: None)
+    progress("slice")
     t0 = time.perf_counter()
     G, g = poly.inequalities()
     Gd = G.toarray()
@@ -46,48 +67,145 @@ def run_hopsy(poly, method: str, rounding: bool, seconds: float, n_chains: int, 
     Ng = scipy.linalg.null_space(g[None, :])  # w = w0 + Ng u keeps sum T = n_elements
     A, b = Gd @ Ng, -Gd @ w0
     problem = hopsy.Problem(A, b)
-    if rounding:
-        problem = hopsy.round(problem)
+    t_round = 0.0
+    if rounding != "none":
+        progress(f"rounding ({rounding})")
+        t1 = time.perf_counter()
+        problem = hopsy.round(problem, simplify=(rounding == "polyround"))
+        t_round = time.perf_counter() - t1
+    progress("chebyshev centre")
     x0 = hopsy.compute_chebyshev_center(problem)
-    proposal = {"coordinate": hopsy.UniformCoordinateHitAndRunProposal,
-                "billiard": hopsy.BilliardWalkProposal}[method]
-    chains = [hopsy.MarkovChain(problem, proposal, starting_point=x0) for _ in range(n_chains)]
-    rngs = [hopsy.RandomNumberGenerator(seed, i) for i in range(n_chains)]
     t_setup = time.perf_counter() - t0
-    thin = A.shape[1]
-    _, probe = hopsy.sample(chains, rngs, n_samples=10, thinning=thin)
-    t1 = time.perf_counter()
-    _, probe = hopsy.sample(chains, rngs, n_samples=20, thinning=thin)
-    per = (time.perf_counter() - t1) / 20
-    n = max(20, int(seconds / max(per, 1e-9)))
-    t1 = time.perf_counter()
-    _, X = hopsy.sample(chains, rngs, n_samples=n, thinning=thin)
-    t_samp = time.perf_counter() - t1
-    X = np.asarray(X)
-    W = w0 + X @ Ng.T
-    R = poly.order_parameter(poly.to_z(W))
-    s = summarize(R[:, int(warmup_fraction * n):])
-    ess = 0.0 if s.failed else s.ess
-    return {"value": s.mean, "mcse": s.mcse, "ess": ess, "rhat": s.rhat,
-            "seconds_setup": t_setup, "seconds_sampling": t_samp,
-            "seconds_total": time.perf_counter() - t0, "n_draws": n}
+    rows = []
+    for method in methods:
+        progress(f"sampling ({method})")
+        proposal = {"coordinate": hopsy.UniformCoordinateHitAndRunProposal,
+                    "billiard": hopsy.BilliardWalkProposal}[method]
+        chains = [hopsy.MarkovChain(problem, proposal, starting_point=x0)
+                  for _ in range(n_chains)]
+        rngs = [hopsy.RandomNumberGenerator(seed, i) for i in range(n_chains)]
+        # a coordinate step moves one coordinate: keep one draw a sweep; a billiard
+        # step is a whole reflected trajectory: keep every one
+        thin = A.shape[1] if method == "coordinate" else 1
+        draws, chunk = [], 5
+        t1 = time.perf_counter()
+        while time.perf_counter() - t1 < seconds:
+            tc = time.perf_counter()
+            _, X = hopsy.sample(chains, rngs, n_samples=chunk, thinning=thin)
+            draws.append(np.asarray(X))
+            # aim at chunks of about a tenth of the budget, never past its end
+            left = seconds - (time.perf_counter() - t1)
+            per = (time.perf_counter() - tc) / chunk
+            chunk = int(np.clip(min(0.1 * seconds, left) / max(per, 1e-9), 1, 10_000))
+        t_samp = time.perf_counter() - t1
+        X = np.concatenate(draws, axis=1)
+        W = w0 + X @ Ng.T
+        R = poly.order_parameter(poly.to_z(W))
+        s = summarize(R[:, int(warmup_fraction * R.shape[1]):])
+        rows.append({"sampler": _hopsy_name(method, rounding), "value": s.mean,
+                     "mcse": s.mcse, "ess": 0.0 if s.failed else s.ess, "rhat": s.rhat,
+                     "seconds_rounding": t_round, "seconds_setup": t_setup,
+                     "seconds_sampling": t_samp, "seconds_total": t_setup + t_samp,
+                     "n_draws": X.shape[1], "rows_after_setup": problem.A.shape[0]})
+        if on_row is not None:
+            on_row(rows[-1])
+    return rows
+
+
+def _hopsy_name(method: str, rounding: str) -> str:
+    return f"hopsy-{method}" + ("" if rounding == "none" else f"-{rounding}")
+
+
+def _hopsy_child(queue, poly, rounding, seconds, n_chains, seed) -> None:
+    try:
+        run_hopsy(poly, rounding, seconds, n_chains, seed,
+                  progress=lambda stage: queue.put(("stage", stage, time.time())),
+                  on_row=lambda row: queue.put(("row", row, time.time())))
+        queue.put(("done", None, time.time()))
+    except BaseException as exc:  # reported to the parent, which records it
+        queue.put(("error", repr(exc), time.time()))
+
+
+def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: int,
+                      limit: float) -> list[dict]:
+    """:func:`run_hopsy` in a child process stopped after ``limit`` wall seconds.
+
+    A stopped or failed run is a result: one row per walk with ESS 0 and a note naming
+    the stage that was still running (for instance PolyRound's constraint removal).
+    """
+    import multiprocessing as mp
+    import queue as queue_mod
+
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    proc = ctx.Process(target=_hopsy_child, args=(q, poly, rounding, seconds, n_chains, seed),
+                       daemon=True)  # never outlives the benchmark
+    t0 = time.time()
+    proc.start()
+    stage, started, rows, end = "start", t0, [], None
+    try:
+        while end is None:
+            left = limit - (time.time() - t0)
+            if left <= 0:
+                break
+            try:
+                kind, value, when = q.get(timeout=min(left, 5.0))
+            except queue_mod.Empty:
+                if not proc.is_alive():
+                    end = ("error", f"child exited with code {proc.exitcode}")
+                continue
+            if kind == "stage":
+                stage, started = value, when
+                print(f"  hopsy[{rounding}] {value} (t = {when - t0:.0f} s)", flush=True)
+            elif kind == "row":
+                rows.append(value)
+            else:
+                end = (kind, value)
+    finally:
+        if proc.is_alive():
+            proc.terminate()
+        proc.join()
+    if end is not None and end[0] == "done":
+        return rows
+    if end is None:
+        note = (f"stopped after {limit:.0f} s: {stage} still running "
+                f"({time.time() - started:.0f} s in it)")
+    else:
+        note = f"failed in {stage}: {end[1]}"
+        if "ModuleNotFoundError" in note:
+            raise ImportError(note)
+    done = {r["sampler"] for r in rows}
+    return rows + [{"sampler": _hopsy_name(m, rounding), "ess": 0.0, "note": note,
+                    "seconds_total": time.time() - t0}
+                   for m in HOPSY_METHODS if _hopsy_name(m, rounding) not in done]
 
 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m studies bench_sampler", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("bench_sampler", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/bench_sampler"))
     ap.add_argument("--N", type=int, nargs="+", default=[200, 1000, 2000])
     ap.add_argument("--seconds", type=float, default=20.0, help="sampling budget per sampler")
     ap.add_argument("--kernels", nargs="+", default=["blocks", "scan", "generic"])
     ap.add_argument("--no-hopsy", action="store_true")
     ap.add_argument("--hopsy-max-N", type=int, default=1000, help="skip hopsy above this N")
+    ap.add_argument("--hopsy-rounding", nargs="+", choices=HOPSY_ROUNDINGS,
+                    default=list(HOPSY_ROUNDINGS))
+    ap.add_argument("--hopsy-limit", type=float, nargs="+", default=[1800.0],
+                    help="wall seconds allowed to each hopsy setup-and-sampling run: one "
+                         "value, or one per --hopsy-rounding mode")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="threads for the toolkit's chains (hopsy runs on one core)")
     ap.add_argument("--n2000", action="store_true")
     ap.add_argument("--n20000", action="store_true")
     ap.add_argument("--yarn", action="store_true")
     ap.add_argument("--seed", type=int, default=7)
     args = ap.parse_args(argv)
+    limits = args.hopsy_limit * len(args.hopsy_rounding) if len(args.hopsy_limit) == 1 \
+        else args.hopsy_limit
+    if len(limits) != len(args.hopsy_rounding):
+        ap.error(f"--hopsy-limit: give one value or {len(args.hopsy_rounding)} "
+                 f"(one per --hopsy-rounding mode), not {len(args.hopsy_limit)}")
 
     from ensembles.polytope import max_entropy_slack, tension_polytope
     from polycone import self_coupled_fiber, threshold, yarn
@@ -103,7 +221,7 @@ def main(argv: list[str] | None = None) -> None:
         base = {"N": N, "dim": poly.dim, "segment_work": poly.segment_work}
         for kern in args.kernels:
             r = max_entropy_slack(poly, target_rel_mcse=None, max_seconds=args.seconds,
-                                  seed=args.seed, kernel=kern)
+                                  seed=args.seed, kernel=kern, workers=args.workers)
             total = r.seconds_total + t_poly
             ess = 0.0 if not np.isfinite(r.mcse) else r.ess
             rows.append({**base, "sampler": kern, "value": r.value, "mcse": r.mcse, "ess": ess,
@@ -113,21 +231,16 @@ def main(argv: list[str] | None = None) -> None:
                          "steps_per_s": r.n_steps / r.seconds_sampling})
             print(rows[-1], flush=True)
         if not args.no_hopsy and N <= args.hopsy_max_N:
-            for method in ("coordinate", "billiard"):
-                for rounding in (False, True):
-                    name = f"hopsy-{method}{'-rounded' if rounding else ''}"
-                    try:
-                        h = run_hopsy(poly, method, rounding, args.seconds, 4, args.seed)
-                    except ImportError:
-                        print("hopsy not installed: skipped")
-                        break
-                    except Exception as exc:  # a hopsy failure is a result, not a crash
-                        print(f"{name} failed: {exc!r}")
-                        rows.append({**base, "sampler": name, "ess": 0.0, "note": repr(exc)})
-                        continue
-                    h["seconds_setup"] += t_poly
-                    h["seconds_total"] += t_poly
-                    rows.append({**base, "sampler": name, **h})
+            for rounding, limit in zip(args.hopsy_rounding, limits, strict=True):
+                try:
+                    hrows = run_hopsy_limited(poly, rounding, args.seconds, 4, args.seed, limit)
+                except ImportError:
+                    print("hopsy not installed: skipped")
+                    break
+                for h in hrows:
+                    for key in ("seconds_setup", "seconds_total"):
+                        h[key] = h.get(key, 0.0) + t_poly
+                    rows.append({**base, **h})
                     print(rows[-1], flush=True)
     df = pd.DataFrame(rows)
     if len(df):
@@ -137,8 +250,12 @@ def main(argv: list[str] | None = None) -> None:
             best = sub.ess_per_s_total.max()
             print(f"\nN = {N}: ESS/s (total incl. setup) and ratio to the best")
             for _, r in sub.iterrows():
-                print(f"  {r.sampler:26s} {r.ess_per_s_total:10.1f} ESS/s  "
-                      f"(sampling only {r.ess_per_s_sampling:10.1f})  ratio to best "
+                if isinstance(r.get("note"), str):
+                    print(f"  {r.sampler:34s} no estimate: {r.note}")
+                    continue
+                print(f"  {r.sampler:34s} {r.ess_per_s_total:10.1f} ESS/s  "
+                      f"(sampling only {r.ess_per_s_sampling:10.1f}; setup "
+                      f"{r.seconds_setup:7.1f} s, R-hat {r.rhat:.3f})  ratio to best "
                       f"{r.ess_per_s_total / best:8.4f}")
             hop = sub[sub.sampler.str.startswith("hopsy")]
             if len(hop) and hop.ess_per_s_total.max() > 0:

@@ -9,12 +9,12 @@ Run as ``python -m studies bench_theory`` or ``python -m studies.bench_theory``.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 
 from polycone import theory as th
+from studies._common import parser
 
 __all__ = ["main"]
 
@@ -34,8 +34,7 @@ def _cases(quick: bool) -> list[tuple[str, th.Kernel, float, int, int]]:
 
 def main(argv: list[str] | None = None) -> None:
     """Print the benchmark table (see module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m studies bench_theory", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("bench_theory", __doc__)
     ap.add_argument("--repeats", type=int, default=7, help="timed solves per row (median)")
     ap.add_argument("--quick", action="store_true", help="fewer rows and repeats")
     args = ap.parse_args(argv)

@@ -8,13 +8,13 @@ the largest relative disagreement. Run as ``python -m studies.bench_threshold``.
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numpy as np
 import pandas as pd
 
 from polycone import naive_threshold, self_coupled_fiber, threshold, yarn
+from studies._common import parser
 
 FAMILIES = {
     "yarn N=32 m=6 r=2": lambda s: yarn(32, 6, 2, seed=s),
@@ -48,7 +48,7 @@ def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m studies.bench_threshold", description=__doc__)
+    ap = parser("bench_threshold", __doc__)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rtol", type=float, default=1e-9)

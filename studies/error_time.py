@@ -16,7 +16,6 @@ Writes ``error_time.parquet`` and ``error_time.png`` to ``--out``.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -26,6 +25,7 @@ import pandas as pd
 from ensembles import run_ensemble
 from ensembles.tasks import yarn_threshold
 from polycone import max_slack, random_edges, self_coupled_fiber, theory, threshold, yarn
+from studies._common import figure, parser, save
 
 __all__ = ["main", "running_se"]
 
@@ -43,8 +43,7 @@ def running_se(values: np.ndarray, seconds: np.ndarray, min_n: int = 5) -> pd.Da
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m studies error_time", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("error_time", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/error_time"))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--max-entropy", type=Path, help="a max-entropy study's output folder")
@@ -102,12 +101,7 @@ def main(argv: list[str] | None = None) -> None:
 
 
 def _figure(table: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7.5, 5))
+    fig, ax = figure(1, (7.5, 5), style=None)
     for name, g in table.groupby("estimator"):
         ax.plot(g.seconds, g.error, "o-" if len(g) < 20 else "-", ms=3, label=name)
         if len(g) >= 20:  # a t^(-1/2) guide through the Monte Carlo curve's last point
@@ -116,9 +110,7 @@ def _figure(table: pd.DataFrame, path: Path) -> None:
     ax.set(xscale="log", yscale="log", xlabel="wall seconds", ylabel="error (SE, MCSE, residual)",
            title="error against run time (dotted: t^-1/2)")
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path)
 
 
 if __name__ == "__main__":

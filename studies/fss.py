@@ -17,7 +17,6 @@ per scenario and fit window) and ``fss.png`` to ``--out`` (default ``results/fss
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -39,6 +38,7 @@ from ensembles import (
 )
 from ensembles.tasks import self_coupled_threshold
 from polycone import MaxSlackLP, self_coupled_fiber, theory, threshold
+from studies._common import figure, parser, save
 
 __all__ = ["main"]
 
@@ -148,12 +148,7 @@ def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[d
 
 def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
             path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.2))
+    fig, axes = figure(3, (16, 4.2), style=None)
     ax = axes[2]
     for N, g in coll.groupby("N"):
         ax.errorbar(g.X, g.Y, yerr=g.Y_se, fmt="o-", ms=3, label=f"N={int(N)}")
@@ -176,14 +171,11 @@ def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
     ax.errorbar(per_n.N, per_n.width, yerr=per_n.width_se, fmt="o")
     ax.set(xscale="log", yscale="log", xlabel="N", ylabel=r"width of $\Lambda_c$",
            title="threshold distribution width")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m studies fss", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("fss", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/fss"))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--N", type=int, nargs="+", help="self-coupled sizes (default by mode)")

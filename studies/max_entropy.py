@@ -19,12 +19,13 @@ Run as ``python -m studies max_entropy [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from studies._common import figure, parser, save
 
 __all__ = ["fit_beta", "main"]
 
@@ -63,16 +64,9 @@ def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
 
 
 def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import seaborn as sns
-
     from polycone.theory import max_slack_curve, stretch_slip_curve
 
-    sns.set_theme(style="ticks")
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    fig, axes = figure(2, (13, 5))
     ax = axes[0]
     ok = points[points.status == "ok"]
     for s, sub in ok.groupby("sample"):
@@ -101,15 +95,12 @@ def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: P
     ax.set(xscale="log", yscale="log", xlabel="wall seconds (setup included)",
            ylabel="relative MCSE", title="error against run time")
     ax.legend(fontsize=5, ncol=2)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m studies max_entropy", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("max_entropy", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/max_entropy"))
     ap.add_argument("--quick", action="store_true", help="N = 200, 4 epsilons (~2 minutes)")
     ap.add_argument("--N", type=int, default=None, help="fiber length (default 2000; quick 200)")

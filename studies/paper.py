@@ -9,13 +9,14 @@ and the seconds it took.
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import json
 import time
 from pathlib import Path
 
 import pandas as pd
+
+from studies._common import parser
 
 __all__ = ["PARTS", "main"]
 
@@ -147,8 +148,7 @@ REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines,
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(prog="python -m studies paper", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("paper", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/paper"))
     ap.add_argument("--quick", action="store_true", help="about ten minutes on a laptop")
     ap.add_argument("--only", default="", help=f"comma-separated subset of {list(PARTS)}")

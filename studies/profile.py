@@ -25,12 +25,13 @@ Run as ``python -m studies profile [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from studies._common import figure, parser, save
 
 __all__ = ["main", "sample_tensions"]
 
@@ -56,16 +57,9 @@ def sample_tensions(model: str, N: int, sigma: float, eps: float, state: str,
 
 
 def _figure(prof: pd.DataFrame, elems: pd.DataFrame, title: str, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import seaborn as sns
-
     from polycone.theory import critical_profile
 
-    sns.set_theme(style="ticks")
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
+    fig, axes = figure(2, (12, 4.6))
     ax = axes[0]
     ax.errorbar(prof.s, prof.T_mean, yerr=prof.T_se, fmt="o", ms=3, capsize=2,
                 label="LP, mean over fibers and samples")
@@ -83,17 +77,14 @@ def _figure(prof: pd.DataFrame, elems: pd.DataFrame, title: str, path: Path) -> 
     zero = float((elems.T_rel == 0).mean())
     ax.set(xlabel=r"element tension $T/\langle T\rangle$",
            title=f"distribution of element tensions ({zero:.0%} of interior elements at 0)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
     from polycone.theory import critical_profile
 
-    ap = argparse.ArgumentParser(prog="python -m studies profile", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("profile", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/profile"))
     ap.add_argument("--quick", action="store_true", help="N = 32, 12 samples (seconds)")
     ap.add_argument("--N", type=int, default=None, help="fiber length (default 64; quick 32)")

@@ -44,12 +44,13 @@ Run as ``python -m studies slack [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+from studies._common import figure, parser, save
 
 __all__ = ["edge_task", "main", "mean_field_table", "self_coupled_sweep"]
 
@@ -145,14 +146,7 @@ def _annotate(df: pd.DataFrame, mf: pd.DataFrame) -> pd.DataFrame:
 
 
 def _figure(df: pd.DataFrame, mf: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import seaborn as sns
-
-    sns.set_theme(style="ticks")
-    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    fig, axes = figure(2, (13, 5))
     ax = axes[0]
     ax.plot(mf.eps, mf.mf, "k-", lw=1.5, label="mean field, max slack (exact)")
     ax.plot(mf.eps, mf.eq3, "k--", lw=1, label="paper eq. (3)")
@@ -189,17 +183,14 @@ def _figure(df: pd.DataFrame, mf: pd.DataFrame, path: Path) -> None:
     ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon$", ylabel="LP / mean field",
            title="max slack against the mean-field curve")
     ax.legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
     from ensembles import run_ensemble
 
-    ap = argparse.ArgumentParser(prog="python -m studies slack", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("slack", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/slack"))
     ap.add_argument("--quick", action="store_true",
                     help="N = 500, two epsilons per two decades, small yarns (about a minute)")

@@ -14,7 +14,6 @@ Run as ``python -m studies theory [--quick]`` or ``python -m studies.theory``.
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
 from pathlib import Path
@@ -24,6 +23,7 @@ import pandas as pd
 from scipy import optimize
 
 from polycone import theory as th
+from studies._common import figure, parser, save
 
 __all__ = ["eq3_departure", "main"]
 
@@ -79,14 +79,7 @@ def _profiles() -> pd.DataFrame:
 
 
 def _figure(curves: pd.DataFrame, profiles: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import seaborn as sns
-
-    sns.set_theme(style="whitegrid", context="paper")
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.2))
+    fig, (ax, bx) = figure(2, (10, 4.2), style="whitegrid", context="paper")
     styles = {"max_slack": ("-", "max slack (exact)"), "stretch_slip": ("-", "stretch and slip"),
               "eq3": ("--", "paper eq. (3)"), "asymptote": (":", r"asymptote $\Lambda$")}
     for name, (ls, label) in styles.items():
@@ -103,15 +96,12 @@ def _figure(curves: pd.DataFrame, profiles: pd.DataFrame, path: Path) -> None:
     bx.set_ylabel(r"$T(s)$, $\langle T\rangle = 1$")
     bx.set_title(rf"critical profile, $\Lambda_c = 4x_0^2 = {th.Lambda_c():.4f}$")
     bx.legend(frameon=False, fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    save(fig, path, dpi=150)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Compute the exact curves, write table, summary and figure (see module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m studies theory", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("theory", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/theory"), help="output folder")
     ap.add_argument("--quick", action="store_true", help="coarse epsilon grids (seconds)")
     args = ap.parse_args(argv)

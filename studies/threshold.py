@@ -18,7 +18,6 @@ Run as ``python -m studies threshold [--quick]``.
 
 from __future__ import annotations
 
-import argparse
 import time
 from pathlib import Path
 
@@ -27,6 +26,7 @@ import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
 from ensembles.tasks import yarn_threshold
+from studies._common import figure, parser, save
 
 __all__ = ["main", "points"]
 
@@ -58,14 +58,9 @@ def _label(p: dict) -> str:
 
 
 def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import seaborn as sns
 
-    sns.set_theme(style="ticks")
-    fig, axes = plt.subplots(1, 3, figsize=(16, 6.2))
+    fig, axes = figure(3, (16, 6.2))
     ax = axes[0]
     for (lab, stat), sub in summary.groupby(["label", "statistic"]):
         sub = sub.sort_values("N")
@@ -91,15 +86,12 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     axes[2].set(xlabel=r"$N\langle\lambda\rangle$", ylabel="P(locked)",
                 title="locking probability (baseline)")
     axes[2].legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+    save(fig, path)
 
 
 def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
-    ap = argparse.ArgumentParser(prog="python -m studies threshold", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = parser("threshold", __doc__)
     ap.add_argument("--out", type=Path, default=Path("results/threshold"))
     ap.add_argument("--quick", action="store_true", help="fewer N and samples (minutes)")
     ap.add_argument("--N", type=int, nargs="+", help="fiber lengths (default by mode)")

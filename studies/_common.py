@@ -1,0 +1,48 @@
+"""What every study script shares: its argument parser and its figures.
+
+Kept out of the library (``polycone``, ``ensembles``) because it is presentation only:
+matplotlib and seaborn are imported here, lazily, so that ``--help`` and the parts of a
+study that write no figure never pay for them.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+__all__ = ["parser", "figure", "save"]
+
+
+def parser(name: str, doc: str | None) -> argparse.ArgumentParser:
+    """The parser of ``python -m studies <name>``, with the module docstring as help."""
+    return argparse.ArgumentParser(prog=f"python -m studies {name}", description=doc,
+                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def figure(ncols: int = 1, figsize: tuple[float, float] = (7.5, 5), *,
+           style: str | None = "ticks", context: str = "notebook"):
+    """A figure with ``ncols`` panels in a row on the file-only Agg backend.
+
+    ``style`` is a seaborn theme (None keeps matplotlib's defaults).
+    Returns ``(fig, axes)`` as :func:`matplotlib.pyplot.subplots` does.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if style is not None:
+        import seaborn as sns
+
+        sns.set_theme(style=style, context=context)
+    return plt.subplots(1, ncols, figsize=figsize)
+
+
+def save(fig, path: Path, dpi: int = 130) -> Path:
+    """Lay out, write and close ``fig``; returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
