@@ -154,7 +154,7 @@ def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
         ax.errorbar(g.X, g.Y, yerr=g.Y_se, fmt="o-", ms=3, label=f"N={int(N)}")
     ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon N^{b}$",
            ylabel=r"$N^{a} N\langle S\rangle$",
-           title=f"max-slack collapse: a = {cfit['a']:.3f} +- {cfit['a_se']:.3f}, "
+           title=f"max-slack collapse: a = {cfit['a']:.3f} +- {cfit['a_se']:.3f},\n"
                  f"b = {cfit['b']:.3f} +- {cfit['b_se']:.3f}")
     ax.legend(fontsize=8)
     ax = axes[0]
@@ -171,6 +171,7 @@ def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
     ax.errorbar(per_n.N, per_n.width, yerr=per_n.width_se, fmt="o")
     ax.set(xscale="log", yscale="log", xlabel="N", ylabel=r"width of $\Lambda_c$",
            title="threshold distribution width")
+    ax.xaxis.set_minor_formatter("")  # minor labels of a short log axis overlap
     save(fig, path)
 
 
