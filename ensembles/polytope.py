@@ -46,7 +46,7 @@ from __future__ import annotations
 import math
 import time
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -334,7 +334,7 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
     return np.asarray(h.getSolution().col_value, dtype=float)
 
 
-def _z_of_T(poly: TensionPolytope | _Draft, T: np.ndarray) -> np.ndarray:
+def _z_of_T(poly: TensionPolytope, T: np.ndarray) -> np.ndarray:
     """Transfer variables of tensions ``T``, projected onto the closure subspace."""
     net = poly.cone.net
     z = np.zeros(poly.n_var)
@@ -345,7 +345,7 @@ def _z_of_T(poly: TensionPolytope | _Draft, T: np.ndarray) -> np.ndarray:
     return poly.to_z(poly.to_w(z))
 
 
-def _depth(poly: TensionPolytope | _Draft, z: np.ndarray) -> float:
+def _depth(poly: TensionPolytope, z: np.ndarray) -> float:
     T = poly.tensions(z)
     scale = T.mean()
     if not scale > 0:
@@ -355,36 +355,6 @@ def _depth(poly: TensionPolytope | _Draft, z: np.ndarray) -> float:
     S = poly.lam * (poly.cone.M @ T) - np.abs(z[: poly.cone.n_contacts])
     return float(min(np.min(T[~poly.zero], initial=np.inf),
                      np.min((S / lx)[act], initial=np.inf)) / scale)
-
-
-@dataclass
-class _Draft:
-    """The combinatorial part of a polytope, before its interior point exists."""
-
-    cone: Cone
-    lam: float
-    n_var: int
-    var_pos: np.ndarray
-    var_sgn: np.ndarray
-    var_fiber: np.ndarray
-    active: np.ndarray
-    zero: np.ndarray
-    moves: dict
-    key_var: np.ndarray
-    self_loops: bool
-
-    net = property(lambda self: self.cone.net)
-    n_elements = property(lambda self: self.cone.n_elements)
-    tensions = TensionPolytope.tensions
-    to_w = TensionPolytope.to_w
-    dim = property(lambda self: int(self.key_var.size))
-
-    def cycle_matrix(self) -> sp.csr_array:
-        m = self.moves
-        cols = np.repeat(np.arange(self.dim), np.diff(m["mv_ptr"]))
-        return sp.csr_array((m["mv_coef"], (m["mv_var"], cols)), shape=(self.n_var, self.dim))
-
-    to_z = TensionPolytope.to_z
 
 
 def _cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarray,
@@ -627,8 +597,14 @@ def tension_polytope(
         raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
                             f"(network: {net.identity()})")
     moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
-    draft = _Draft(cone, lam, n_var, var_pos, var_sgn, var_fiber, active, zero, moves, keys,
-                   all(len(c) == 1 for c in cycles))
+    # the maps need no interior point: build the polytope, fill in centre and depth below
+    poly = TensionPolytope(
+        cone=cone, lam=lam, n_var=n_var, var_pos=var_pos, var_sgn=var_sgn,
+        var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
+        self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
+        seconds=math.nan,
+        info={"n_cycles": len(cycles), "n_active_contacts": int(active[:nc].sum()),
+              "n_zero": int(zero.sum())})
     x = _cone_lp(cone, lam, zero, active, depth=True)
     s_star = float(x[-1])
     if s_star <= thin_tol:
@@ -643,21 +619,15 @@ def tension_polytope(
             f"the tension polytope at lam = {lam!r} is too thin to sample: its deepest point "
             f"has slack {s_star:.3g} <T> < thin_tol = {thin_tol:.3g} (too close to the "
             f"threshold; network: {net.identity()})")
-    center = _z_of_T(draft, x[:ne])
-    depth = _depth(draft, center)
+    center = _z_of_T(poly, x[:ne])
+    depth = _depth(poly, center)
     if not depth > 0:
         raise PolytopeError(
             f"the interior point of the tension polytope at lam = {lam!r} lost its depth "
             f"{s_star:.3g} in the transfer coordinates (depth {depth:.3g}): too thin for the "
             f"arithmetic (network: {net.identity()})")
-    return TensionPolytope(
-        cone=cone, lam=lam, n_var=n_var, var_pos=var_pos, var_sgn=var_sgn,
-        var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
-        self_loops=draft.self_loops, center=center, depth=depth,
-        seconds=time.perf_counter() - t0,
-        info={"lp_depth": s_star, "n_cycles": len(cycles),
-              "n_active_contacts": int(active[:nc].sum()), "n_zero": int(zero.sum())},
-    )
+    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
+                   info={"lp_depth": s_star, **poly.info})
 
 
 # --------------------------------------------------------------------------- max entropy
