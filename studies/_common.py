@@ -13,10 +13,17 @@ from pathlib import Path
 __all__ = ["parser", "figure", "save"]
 
 
-def parser(name: str, doc: str | None) -> argparse.ArgumentParser:
-    """The parser of ``python -m studies <name>``, with the module docstring as help."""
-    return argparse.ArgumentParser(prog=f"python -m studies {name}", description=doc,
-                                   formatter_class=argparse.RawDescriptionHelpFormatter)
+def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentParser:
+    """The parser of ``python -m studies <name>``, with the module docstring as help.
+
+    ``out``: add ``--out`` (the output folder, default ``results/<name>``).
+    """
+    ap = argparse.ArgumentParser(prog=f"python -m studies {name}", description=doc,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    if out:
+        ap.add_argument("--out", type=Path, default=Path("results") / name,
+                        help=f"output folder (default results/{name})")
+    return ap
 
 
 def figure(ncols: int = 1, figsize: tuple[float, float] = (7.5, 5), *,

@@ -14,7 +14,6 @@ Run as ``python -m studies bench_edges [--quick]``; writes ``--out/bench_edges.p
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -40,7 +39,6 @@ def main(argv: list[str] | None = None) -> None:
     from polycone.supercritical import random_edges
 
     ap = parser("bench_edges", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/bench_edges"))
     ap.add_argument("--quick", action="store_true", help="fewer rays and networks")
     ap.add_argument("--rays", type=int, default=None, help="rays per mode (default 60; quick 15)")
     ap.add_argument("--eps", type=float, nargs="+", default=[1e-2, 1.0, 1e2])

@@ -27,7 +27,6 @@ Writes ``bench.parquet`` to ``--out`` (default ``results/bench_sampler``).
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -183,7 +182,6 @@ def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
     ap = parser("bench_sampler", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/bench_sampler"))
     ap.add_argument("--N", type=int, nargs="+", default=[200, 1000, 2000])
     ap.add_argument("--seconds", type=float, default=20.0, help="sampling budget per sampler")
     ap.add_argument("--kernels", nargs="+", default=["blocks", "scan", "generic"])

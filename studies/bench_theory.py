@@ -34,7 +34,7 @@ def _cases(quick: bool) -> list[tuple[str, th.Kernel, float, int, int]]:
 
 def main(argv: list[str] | None = None) -> None:
     """Print the benchmark table (see module docstring)."""
-    ap = parser("bench_theory", __doc__)
+    ap = parser("bench_theory", __doc__, out=False)
     ap.add_argument("--repeats", type=int, default=7, help="timed solves per row (median)")
     ap.add_argument("--quick", action="store_true", help="fewer rows and repeats")
     args = ap.parse_args(argv)

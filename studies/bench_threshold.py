@@ -48,7 +48,7 @@ def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
 
 
 def main(argv: list[str] | None = None) -> None:
-    ap = parser("bench_threshold", __doc__)
+    ap = parser("bench_threshold", __doc__, out=False)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rtol", type=float, default=1e-9)

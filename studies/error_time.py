@@ -44,7 +44,6 @@ def running_se(values: np.ndarray, seconds: np.ndarray, min_n: int = 5) -> pd.Da
 
 def main(argv: list[str] | None = None) -> None:
     ap = parser("error_time", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/error_time"))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--max-entropy", type=Path, help="a max-entropy study's output folder")
     ap.add_argument("--seed", type=int, default=2018)

@@ -177,7 +177,6 @@ def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
 
 def main(argv: list[str] | None = None) -> None:
     ap = parser("fss", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/fss"))
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--N", type=int, nargs="+", help="self-coupled sizes (default by mode)")
     ap.add_argument("--samples", type=int, help="samples per size (default by mode)")

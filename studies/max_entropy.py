@@ -101,7 +101,6 @@ def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: P
 def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
     ap = parser("max_entropy", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/max_entropy"))
     ap.add_argument("--quick", action="store_true", help="N = 200, 4 epsilons (~2 minutes)")
     ap.add_argument("--N", type=int, default=None, help="fiber length (default 2000; quick 200)")
     ap.add_argument("--samples", type=int, default=2)

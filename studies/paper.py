@@ -149,7 +149,6 @@ REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines,
 
 def main(argv: list[str] | None = None) -> None:
     ap = parser("paper", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/paper"))
     ap.add_argument("--quick", action="store_true", help="about ten minutes on a laptop")
     ap.add_argument("--only", default="", help=f"comma-separated subset of {list(PARTS)}")
     args = ap.parse_args(argv)

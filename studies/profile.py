@@ -85,7 +85,6 @@ def main(argv: list[str] | None = None) -> None:
     from polycone.theory import critical_profile
 
     ap = parser("profile", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/profile"))
     ap.add_argument("--quick", action="store_true", help="N = 32, 12 samples (seconds)")
     ap.add_argument("--N", type=int, default=None, help="fiber length (default 64; quick 32)")
     ap.add_argument("--samples", type=int, default=None, help="default 200; quick 12")

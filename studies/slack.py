@@ -191,7 +191,6 @@ def main(argv: list[str] | None = None) -> None:
     from ensembles import run_ensemble
 
     ap = parser("slack", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/slack"))
     ap.add_argument("--quick", action="store_true",
                     help="N = 500, two epsilons per two decades, small yarns (about a minute)")
     ap.add_argument("--N", type=int, default=None, help="self-coupled fiber length "

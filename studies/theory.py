@@ -102,7 +102,6 @@ def _figure(curves: pd.DataFrame, profiles: pd.DataFrame, path: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     """Compute the exact curves, write table, summary and figure (see module docstring)."""
     ap = parser("theory", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/theory"), help="output folder")
     ap.add_argument("--quick", action="store_true", help="coarse epsilon grids (seconds)")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()

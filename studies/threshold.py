@@ -92,7 +92,6 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
     ap = parser("threshold", __doc__)
-    ap.add_argument("--out", type=Path, default=Path("results/threshold"))
     ap.add_argument("--quick", action="store_true", help="fewer N and samples (minutes)")
     ap.add_argument("--N", type=int, nargs="+", help="fiber lengths (default by mode)")
     ap.add_argument("--samples", type=int, help="samples per point (default by mode)")

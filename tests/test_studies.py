@@ -31,3 +31,13 @@ def test_figure_helpers_write_a_png(tmp_path):
     axes[0].plot([0, 1], [1, 0])
     path = save(fig, tmp_path / "f.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_parser_output_folder_defaults_to_the_study_name():
+    from pathlib import Path
+
+    from studies._common import parser
+
+    assert parser("fss", None).parse_args([]).out == Path("results/fss")
+    assert parser("fss", None).parse_args(["--out", "x"]).out == Path("x")
+    assert not hasattr(parser("bench_theory", None, out=False).parse_args([]), "out")
