@@ -138,7 +138,7 @@ def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: 
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
     proc = ctx.Process(target=_hopsy_child, args=(q, poly, rounding, seconds, n_chains, seed),
-                       daemon=True)  # never outlives the benchmark
+                       daemon=True)  # ended when the benchmark exits
     t0 = time.time()
     proc.start()
     stage, started, rows, end = "start", t0, [], None

@@ -2,6 +2,7 @@
 
 import importlib
 
+import numpy as np
 import pytest
 
 from studies.__main__ import STUDIES
@@ -41,3 +42,35 @@ def test_parser_output_folder_defaults_to_the_study_name():
     assert parser("fss", None).parse_args([]).out == Path("results/fss")
     assert parser("fss", None).parse_args(["--out", "x"]).out == Path("x")
     assert not hasattr(parser("bench_theory", None, out=False).parse_args([]), "out")
+
+
+@pytest.fixture(scope="module")
+def small_polytope():
+    from ensembles.polytope import tension_polytope
+    from polycone import self_coupled_fiber, threshold
+
+    net = self_coupled_fiber(12, seed=7)
+    return tension_polytope(net, 2 * threshold(net).lam)
+
+
+def test_hopsy_benchmark_agrees_with_the_toolkit(small_polytope):
+    pytest.importorskip("hopsy")
+    from ensembles.polytope import max_entropy_slack
+    from studies.bench_sampler import run_hopsy_limited
+
+    ours = max_entropy_slack(small_polytope, target_rel_mcse=None, max_seconds=2, seed=1)
+    rows = run_hopsy_limited(small_polytope, "none", 1.0, 4, 3, limit=120)
+    assert [r["sampler"] for r in rows] == ["hopsy-coordinate", "hopsy-billiard"]
+    for r in rows:
+        assert r["ess"] > 100 and r["rhat"] < 1.05
+        assert abs(r["value"] - ours.value) < 5 * np.hypot(r["mcse"], ours.mcse)
+
+
+def test_hopsy_benchmark_records_a_stopped_setup(small_polytope):
+    pytest.importorskip("hopsy")
+    from studies.bench_sampler import run_hopsy_limited
+
+    rows = run_hopsy_limited(small_polytope, "polyround", 60.0, 4, 3, limit=0.5)
+    assert [r["sampler"] for r in rows] == ["hopsy-coordinate-polyround",
+                                           "hopsy-billiard-polyround"]
+    assert all(r["ess"] == 0.0 and r["note"].startswith("stopped after") for r in rows)
