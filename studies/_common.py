@@ -8,9 +8,11 @@ study that write no figure never pay for them.
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["parser", "figure", "save"]
+__all__ = ["parser", "integer", "real", "existing_dir", "check_builder", "figure", "save"]
 
 
 def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentParser:
@@ -24,6 +26,81 @@ def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentPar
         ap.add_argument("--out", type=Path, default=Path("results") / name,
                         help=f"output folder (default results/{name})")
     return ap
+
+
+# -- flag types: a bad flag is one argparse error naming it and its range, before any work --
+def integer(minimum: int | None = None, maximum: int | None = None, *,
+            even: bool = False) -> Callable[[str], int]:
+    """An argparse ``type`` for an integer flag in ``[minimum, maximum]`` (and even)."""
+    what = "an even integer" if even else "an integer"
+    bounds = ([f">= {minimum}"] if minimum is not None else []) + (
+        [f"<= {maximum}"] if maximum is not None else [])
+    need = " ".join([what, " and ".join(bounds)]).strip()
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {need}, got {text!r}") from None
+        if ((minimum is not None and v < minimum) or (maximum is not None and v > maximum)
+                or (even and v % 2)):
+            raise argparse.ArgumentTypeError(f"must be {need}, got {v}")
+        return v
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def real(minimum: float | None = None, maximum: float | None = None, *,
+         open_min: bool = False, open_max: bool = False) -> Callable[[str], float]:
+    """An argparse ``type`` for a finite number in the given (closed or open) interval."""
+    lo = "-inf" if minimum is None else f"{minimum:g}"
+    hi = "inf" if maximum is None else f"{maximum:g}"
+    need = (f"a finite number in {'(' if open_min or minimum is None else '['}{lo}, "
+            f"{hi}{')' if open_max or maximum is None else ']'}")
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {need}, got {text!r}") from None
+        bad = not math.isfinite(v) or (minimum is not None and (
+            v < minimum or (open_min and v == minimum))) or (maximum is not None and (
+                v > maximum or (open_max and v == maximum)))
+        if bad:
+            raise argparse.ArgumentTypeError(f"must be {need}, got {text}")
+        return v
+
+    parse.__name__ = "real"
+    return parse
+
+
+def existing_dir(text: str) -> Path:
+    """An argparse ``type`` for the output folder of an earlier study (must exist)."""
+    path = Path(text)
+    if not path.is_dir():
+        raise argparse.ArgumentTypeError(f"must be an existing folder, got {text!r}")
+    return path
+
+
+def check_builder(ap: argparse.ArgumentParser, builder: Callable, flags: dict[str, str],
+                  **params) -> None:
+    """Build one network with ``params`` and report a bad combination as a flag error.
+
+    ``flags`` maps each builder parameter to its flag (``{"sigma": "--sigma"}``); the
+    builder's :class:`~polycone.NetworkError` names the parameter first, and that
+    parameter's flag is named in the argparse error (exit code 2).
+    """
+    from polycone import NetworkError
+
+    try:
+        builder(**params)
+    except NetworkError as exc:
+        msg = str(exc)
+        flag = next((f for name, f in flags.items() if msg.split()[0].strip(",:") == name),
+                    None) or next((f for name, f in flags.items() if name in msg),
+                                  ", ".join(flags.values()))
+        ap.error(f"argument {flag}: {msg}")
 
 
 def figure(ncols: int = 1, figsize: tuple[float, float] = (7.5, 5), *,

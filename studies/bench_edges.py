@@ -18,7 +18,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from studies._common import parser
+from studies._common import integer, parser, real
 
 __all__ = ["main"]
 
@@ -40,9 +40,10 @@ def main(argv: list[str] | None = None) -> None:
 
     ap = parser("bench_edges", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer rays and networks")
-    ap.add_argument("--rays", type=int, default=None, help="rays per mode (default 60; quick 15)")
-    ap.add_argument("--eps", type=float, nargs="+", default=[1e-2, 1.0, 1e2])
-    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--rays", type=integer(1), default=None,
+                    help="rays per mode (default 60; quick 15)")
+    ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=[1e-2, 1.0, 1e2])
+    ap.add_argument("--seed", type=integer(0), default=7)
     args = ap.parse_args(argv)
     n = args.rays or (15 if args.quick else 60)
     rows = []

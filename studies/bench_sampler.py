@@ -31,7 +31,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from studies._common import parser
+from studies._common import integer, parser, real
 
 __all__ = ["main", "run_hopsy", "run_hopsy_limited"]
 
@@ -182,22 +182,24 @@ def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
     ap = parser("bench_sampler", __doc__)
-    ap.add_argument("--N", type=int, nargs="+", default=[200, 1000, 2000])
-    ap.add_argument("--seconds", type=float, default=20.0, help="sampling budget per sampler")
-    ap.add_argument("--kernels", nargs="+", default=["blocks", "scan", "generic"])
+    ap.add_argument("--N", type=integer(4, even=True), nargs="+", default=[200, 1000, 2000])
+    ap.add_argument("--seconds", type=real(0, open_min=True), default=20.0,
+                    help="sampling budget per sampler")
+    ap.add_argument("--kernels", nargs="+", choices=("blocks", "scan", "generic"),
+                    default=["blocks", "scan", "generic"])
     ap.add_argument("--no-hopsy", action="store_true")
-    ap.add_argument("--hopsy-max-N", type=int, default=1000, help="skip hopsy above this N")
+    ap.add_argument("--hopsy-max-N", type=integer(2), default=1000, help="skip hopsy above this N")
     ap.add_argument("--hopsy-rounding", nargs="+", choices=HOPSY_ROUNDINGS,
                     default=list(HOPSY_ROUNDINGS))
-    ap.add_argument("--hopsy-limit", type=float, nargs="+", default=[1800.0],
+    ap.add_argument("--hopsy-limit", type=real(0, open_min=True), nargs="+", default=[1800.0],
                     help="wall seconds allowed to each hopsy setup-and-sampling run: one "
                          "value, or one per --hopsy-rounding mode")
-    ap.add_argument("--workers", type=int, default=1,
+    ap.add_argument("--workers", type=integer(1), default=1,
                     help="threads for the toolkit's chains (hopsy runs on one core)")
     ap.add_argument("--n2000", action="store_true")
     ap.add_argument("--n20000", action="store_true")
     ap.add_argument("--yarn", action="store_true")
-    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--seed", type=integer(0), default=7)
     args = ap.parse_args(argv)
     limits = args.hopsy_limit * len(args.hopsy_rounding) if len(args.hopsy_limit) == 1 \
         else args.hopsy_limit

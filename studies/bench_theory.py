@@ -14,7 +14,7 @@ import time
 import numpy as np
 
 from polycone import theory as th
-from studies._common import parser
+from studies._common import integer, parser
 
 __all__ = ["main"]
 
@@ -35,7 +35,7 @@ def _cases(quick: bool) -> list[tuple[str, th.Kernel, float, int, int]]:
 def main(argv: list[str] | None = None) -> None:
     """Print the benchmark table (see module docstring)."""
     ap = parser("bench_theory", __doc__, out=False)
-    ap.add_argument("--repeats", type=int, default=7, help="timed solves per row (median)")
+    ap.add_argument("--repeats", type=integer(1), default=7, help="timed solves per row (median)")
     ap.add_argument("--quick", action="store_true", help="fewer rows and repeats")
     args = ap.parse_args(argv)
     if args.repeats < 1:

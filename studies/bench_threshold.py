@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from polycone import naive_threshold, self_coupled_fiber, threshold, yarn
-from studies._common import parser
+from studies._common import integer, parser, real
 
 FAMILIES = {
     "yarn N=32 m=6 r=2": lambda s: yarn(32, 6, 2, seed=s),
@@ -49,9 +49,9 @@ def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
 
 def main(argv: list[str] | None = None) -> None:
     ap = parser("bench_threshold", __doc__, out=False)
-    ap.add_argument("--samples", type=int, default=20)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--rtol", type=float, default=1e-9)
+    ap.add_argument("--samples", type=integer(1), default=20)
+    ap.add_argument("--seed", type=integer(0), default=0)
+    ap.add_argument("--rtol", type=real(0, 1, open_min=True, open_max=True), default=1e-9)
     ap.add_argument("--quick", action="store_true", help="fewer samples, skip N = 2000 naive")
     args = ap.parse_args(argv)
     threshold(yarn(8, 6, 2, seed=0))  # load highspy before timing

@@ -25,7 +25,7 @@ import pandas as pd
 from ensembles import run_ensemble
 from ensembles.tasks import yarn_threshold
 from polycone import max_slack, random_edges, self_coupled_fiber, theory, threshold, yarn
-from studies._common import figure, parser, save
+from studies._common import existing_dir, figure, integer, parser, save
 
 __all__ = ["main", "running_se"]
 
@@ -45,8 +45,8 @@ def running_se(values: np.ndarray, seconds: np.ndarray, min_n: int = 5) -> pd.Da
 def main(argv: list[str] | None = None) -> None:
     ap = parser("error_time", __doc__)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--max-entropy", type=Path, help="a max-entropy study's output folder")
-    ap.add_argument("--seed", type=int, default=2018)
+    ap.add_argument("--max-entropy", type=existing_dir, help="a max-entropy study's output folder")
+    ap.add_argument("--seed", type=integer(0), default=2018)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)

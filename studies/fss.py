@@ -38,7 +38,7 @@ from ensembles import (
 )
 from ensembles.tasks import self_coupled_threshold
 from polycone import MaxSlackLP, self_coupled_fiber, theory, threshold
-from studies._common import figure, parser, save
+from studies._common import existing_dir, figure, integer, parser, save
 
 __all__ = ["main"]
 
@@ -178,16 +178,17 @@ def _figure(per_n: pd.DataFrame, ext: dict, coll: pd.DataFrame, cfit: dict,
 def main(argv: list[str] | None = None) -> None:
     ap = parser("fss", __doc__)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--N", type=int, nargs="+", help="self-coupled sizes (default by mode)")
-    ap.add_argument("--samples", type=int, help="samples per size (default by mode)")
-    ap.add_argument("--threshold", type=Path, help="a threshold study's output folder")
-    ap.add_argument("--slack", type=Path, help="a slack study's output folder")
-    ap.add_argument("--max-entropy", type=Path, help="a max-entropy study's output folder")
-    ap.add_argument("--seed", type=int, default=2018)
+    ap.add_argument("--N", type=integer(4, even=True), nargs="+",
+                    help="self-coupled sizes (default by mode)")
+    ap.add_argument("--samples", type=integer(2), help="samples per size (default by mode)")
+    ap.add_argument("--threshold", type=existing_dir, help="a threshold study's output folder")
+    ap.add_argument("--slack", type=existing_dir, help="a slack study's output folder")
+    ap.add_argument("--max-entropy", type=existing_dir, help="a max-entropy study's output folder")
+    ap.add_argument("--seed", type=integer(0), default=2018)
     ap.add_argument("--scheduler", default=None,
                     help="Dask scheduler address, e.g. tcp://host:8786 (default: "
                          "$DASK_SCHEDULER_ADDRESS if set, else local processes)")
-    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--workers", type=integer(1), default=None)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     (args.out / "samples").mkdir(parents=True, exist_ok=True)

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import figure, parser, save
+from studies._common import figure, integer, parser, real, save
 
 __all__ = ["fit_beta", "main"]
 
@@ -102,15 +102,18 @@ def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
     ap = parser("max_entropy", __doc__)
     ap.add_argument("--quick", action="store_true", help="N = 200, 4 epsilons (~2 minutes)")
-    ap.add_argument("--N", type=int, default=None, help="fiber length (default 2000; quick 200)")
-    ap.add_argument("--samples", type=int, default=2)
-    ap.add_argument("--eps", type=float, nargs="+", help="epsilons (default by mode)")
-    ap.add_argument("--target", type=float, default=None,
+    ap.add_argument("--N", type=integer(4, even=True), default=None,
+                    help="fiber length (default 2000; quick 200)")
+    ap.add_argument("--samples", type=integer(1), default=2)
+    ap.add_argument("--eps", type=real(0, open_min=True), nargs="+",
+                    help="epsilons (default by mode)")
+    ap.add_argument("--target", type=real(0, 1, open_min=True, open_max=True), default=None,
                     help="target relative MCSE (default 1e-3; quick 3e-3)")
-    ap.add_argument("--budget", type=float, default=None,
+    ap.add_argument("--budget", type=real(0, open_min=True), default=None,
                     help="sampling seconds per point (default 90; quick 8)")
-    ap.add_argument("--fit-max", type=float, default=0.1, help="fit points with eps <= this")
-    ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--fit-max", type=real(0, open_min=True), default=0.1,
+                    help="fit points with eps <= this")
+    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     args = ap.parse_args(argv)
 
     from ensembles.polytope import PolytopeError, max_entropy_slack

@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import figure, parser, save
+from polycone import self_coupled_fiber, yarn
+from studies._common import check_builder, figure, integer, parser, real, save
 
 __all__ = ["main", "sample_tensions"]
 
@@ -86,17 +87,21 @@ def main(argv: list[str] | None = None) -> None:
 
     ap = parser("profile", __doc__)
     ap.add_argument("--quick", action="store_true", help="N = 32, 12 samples (seconds)")
-    ap.add_argument("--N", type=int, default=None, help="fiber length (default 64; quick 32)")
-    ap.add_argument("--samples", type=int, default=None, help="default 200; quick 12")
+    ap.add_argument("--N", type=integer(2), default=None,
+                    help="fiber length (default 64; quick 32)")
+    ap.add_argument("--samples", type=integer(1), default=None, help="default 200; quick 12")
     ap.add_argument("--model", choices=("yarn", "self_coupled"), default="yarn")
-    ap.add_argument("--sigma", type=float, default=0.0)
-    ap.add_argument("--eps", type=float, default=1e-3, help="lam = (1 + eps) lam_c")
+    ap.add_argument("--sigma", type=real(0), default=0.0)
+    ap.add_argument("--eps", type=real(0, open_min=True), default=1e-3,
+                    help="lam = (1 + eps) lam_c")
     ap.add_argument("--state", choices=("max_slack", "certificate"), default="max_slack")
-    ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     args = ap.parse_args(argv)
+    N = args.N or (32 if args.quick else 64)
+    check_builder(ap, yarn if args.model == "yarn" else self_coupled_fiber,
+                  {"N": "--N", "sigma": "--sigma"}, N=N, sigma=args.sigma)
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
-    N = args.N or (32 if args.quick else 64)
     n = args.samples or (12 if args.quick else 200)
     per_sample, elem_rows, n_lam = [], [], []
     for i, ss in enumerate(np.random.SeedSequence(args.seed).spawn(n)):

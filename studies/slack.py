@@ -50,7 +50,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import figure, parser, save
+from polycone import self_coupled_fiber
+from studies._common import check_builder, figure, integer, parser, real, save
 
 __all__ = ["edge_task", "main", "mean_field_table", "self_coupled_sweep"]
 
@@ -193,18 +194,20 @@ def main(argv: list[str] | None = None) -> None:
     ap = parser("slack", __doc__)
     ap.add_argument("--quick", action="store_true",
                     help="N = 500, two epsilons per two decades, small yarns (about a minute)")
-    ap.add_argument("--N", type=int, default=None, help="self-coupled fiber length "
+    ap.add_argument("--N", type=integer(2, even=True), default=None,
+                    help="self-coupled fiber length "
                     "(default 2000; quick 500)")
-    ap.add_argument("--samples", type=int, default=3, help="self-coupled samples")
-    ap.add_argument("--sigma", type=float, default=0.0)
-    ap.add_argument("--yarn-N", type=int, nargs="*", default=None,
+    ap.add_argument("--samples", type=integer(1), default=3, help="self-coupled samples")
+    ap.add_argument("--sigma", type=real(0), default=0.0)
+    ap.add_argument("--yarn-N", type=integer(2), nargs="*", default=None,
                     help="yarn fiber lengths for random edges (default 8 16 32 64; quick 8 16)")
-    ap.add_argument("--yarn-samples", type=int, default=None, help="default 6; quick 2")
-    ap.add_argument("--edges", type=int, default=None, help="edges per yarn sample "
+    ap.add_argument("--yarn-samples", type=integer(1), default=None, help="default 6; quick 2")
+    ap.add_argument("--edges", type=integer(2), default=None, help="edges per yarn sample "
                     "(default 40; quick 12)")
-    ap.add_argument("--seed", type=int, default=2018, help="root seed")
-    ap.add_argument("--workers", type=int, default=1, help="processes for the yarn edges")
+    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
+    ap.add_argument("--workers", type=integer(1), default=1, help="processes for the yarn edges")
     args = ap.parse_args(argv)
+    check_builder(ap, self_coupled_fiber, {"sigma": "--sigma"}, N=2, sigma=args.sigma)
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
     N = args.N or (500 if args.quick else 2000)

@@ -26,7 +26,9 @@ import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
 from ensembles.tasks import yarn_threshold
-from studies._common import figure, parser, save
+from polycone import yarn
+from polycone.networks import XI_DISTRIBUTIONS
+from studies._common import check_builder, figure, integer, parser, real, save
 
 __all__ = ["main", "points"]
 
@@ -93,20 +95,23 @@ def main(argv: list[str] | None = None) -> None:
     """Run the study (see the module docstring)."""
     ap = parser("threshold", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer N and samples (minutes)")
-    ap.add_argument("--N", type=int, nargs="+", help="fiber lengths (default by mode)")
-    ap.add_argument("--samples", type=int, help="samples per point (default by mode)")
-    ap.add_argument("--m", type=int, default=6)
-    ap.add_argument("--r", type=int, default=2)
-    ap.add_argument("--sigma", type=float, default=0.0)
-    ap.add_argument("--distribution", default="uniform")
-    ap.add_argument("--seed", type=int, default=2018, help="root seed")
+    ap.add_argument("--N", type=integer(2), nargs="+", help="fiber lengths (default by mode)")
+    ap.add_argument("--samples", type=integer(1), help="samples per point (default by mode)")
+    ap.add_argument("--m", type=integer(2, even=True), default=6)
+    ap.add_argument("--r", type=integer(1), default=2)
+    ap.add_argument("--sigma", type=real(0), default=0.0)
+    ap.add_argument("--distribution", choices=XI_DISTRIBUTIONS, default="uniform")
+    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--no-variants", action="store_true",
                     help="skip the variant points (uniform, symmetrized, sigma, m) at N = 32, 64")
     ap.add_argument("--scheduler", default=None,
                     help="Dask scheduler address, e.g. tcp://host:8786 (default: "
                          "$DASK_SCHEDULER_ADDRESS if set, else local processes)")
-    ap.add_argument("--workers", type=int, default=None, help="processes (default: all cores)")
+    ap.add_argument("--workers", type=integer(1), default=None,
+                    help="processes (default: all cores)")
     args = ap.parse_args(argv)
+    check_builder(ap, yarn, {"sigma": "--sigma", "distribution": "--distribution"}, N=2,
+                  m=args.m, r=args.r, sigma=args.sigma, distribution=args.distribution)
     t0 = time.perf_counter()
     (args.out / "samples").mkdir(parents=True, exist_ok=True)
     tables, rows = [], []

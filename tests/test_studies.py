@@ -16,6 +16,50 @@ def test_help(name, capsys):
     assert f"python -m studies {name}" in capsys.readouterr().out
 
 
+# One bad flag per study (and a few more where the range is subtle): each must end in one
+# argparse error (exit 2) that names the flag, before any work is done.
+BAD_FLAGS = {
+    "threshold": [(["--N", "1"], "--N"), (["--m", "5"], "--m"), (["--sigma", "0.7"], "--sigma"),
+                  (["--distribution", "cauchy"], "--distribution"), (["--workers", "0"],
+                                                                     "--workers")],
+    "theory": [(["--no-such-flag"], "--no-such-flag")],
+    "profile": [(["--eps", "0"], "--eps"), (["--model", "self_coupled", "--N", "33"], "--N"),
+                (["--sigma", "nan"], "--sigma")],
+    "slack": [(["--N", "7"], "--N"), (["--edges", "1"], "--edges"), (["--sigma", "-1"],
+                                                                      "--sigma")],
+    "bench_edges": [(["--rays", "0"], "--rays"), (["--eps", "-1"], "--eps")],
+    "bench_threshold": [(["--rtol", "0"], "--rtol"), (["--samples", "0"], "--samples")],
+    "bench_theory": [(["--repeats", "0"], "--repeats")],
+    "max_entropy": [(["--eps", "-1"], "--eps"), (["--N", "2001"], "--N"),
+                    (["--target", "1.5"], "--target"), (["--budget", "inf"], "--budget")],
+    "bench_sampler": [(["--N", "3"], "--N"), (["--kernels", "magic"], "--kernels"),
+                      (["--seconds", "0"], "--seconds")],
+    "fss": [(["--samples", "1"], "--samples"), (["--threshold", "/no/such/dir"], "--threshold"),
+            (["--seed", "-3"], "--seed")],
+    "error_time": [(["--max-entropy", "/no/such/dir"], "--max-entropy")],
+    "paper": [(["--only", "nope"], "--only")],
+}
+
+
+def test_every_study_has_bad_flag_cases():
+    assert set(BAD_FLAGS) == set(STUDIES)
+
+
+@pytest.mark.parametrize("name,argv,flag", [(n, a, f) for n, cases in BAD_FLAGS.items()
+                                            for a, f in cases])
+def test_bad_flag_is_one_argparse_error(name, argv, flag, capsys, tmp_path):
+    out = tmp_path / "out"
+    takes_out = name not in ("bench_theory", "bench_threshold")  # they write no folder
+    with pytest.raises(SystemExit) as stop:
+        importlib.import_module(f"studies.{name}").main(argv + (["--out", str(out)] * takes_out))
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("usage:") and "Traceback" not in err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith(f"python -m studies {name}: error:") and flag in last, last
+    assert not out.exists()  # refused before any work
+
+
 def test_unknown_study_is_refused(capsys):
     from studies.__main__ import main
 
