@@ -55,6 +55,7 @@ import scipy.sparse as sp
 from scipy.optimize import linprog
 
 from ensembles.seeds import child_seed, root_seed
+from polycone._highs import new_highs
 from polycone.cone import Cone, tension_cone
 from polycone.networks import ContactNetwork
 
@@ -301,8 +302,7 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
         sp.csr_array(np.r_[np.ones(ne), 0.0][None, :]),
     ], format="csc")
     n_ub = nf + 2 * na
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
+    h = new_highs()
     if depth and ne > ipm_above:
         h.setOptionValue("solver", "ipm")
         h.setOptionValue("run_crossover", "off")

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._highs import new_highs
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .networks import ContactNetwork
 
@@ -111,31 +112,6 @@ class _Solve:
     proof: float = -math.inf
 
 
-_BANNER_SHOWN = False
-
-
-def _new_highs(highspy):
-    """A Highs object; the first in a process is made with stdout muted, since HiGHS
-    prints its banner there (once per worker process otherwise, over progress bars)."""
-    global _BANNER_SHOWN
-    if _BANNER_SHOWN:
-        return highspy.Highs()
-    import os
-    import sys
-
-    sys.stdout.flush()
-    saved = os.dup(1)
-    try:
-        with open(os.devnull, "w") as null:
-            os.dup2(null.fileno(), 1)
-            h = highspy.Highs()
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-    _BANNER_SHOWN = True
-    return h
-
-
 def _default_options() -> dict:
     return {
         "output_flag": False,
@@ -203,7 +179,7 @@ class ViolationLP:
         self._cost[s_col] = 1.0
         # lam-independent pieces of the dual bound: alpha uses A0, beta uses A1
         self._is_T = col_of < ne
-        self.h = _new_highs(highspy)
+        self.h = new_highs()
         opts = _default_options()
         opts.update(options or {})
         if time_limit is not None:

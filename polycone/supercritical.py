@@ -58,6 +58,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._highs import new_highs
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .lp import LPError
 from .networks import ContactNetwork
@@ -160,7 +161,7 @@ class SliceLP:
         self.n_row, self.n_col = n_row, n_col
         self._row_lower = np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf), [ne]])
         self._row_upper = np.concatenate([np.zeros(nc), np.zeros(2 * nc), [ne]])
-        self.h = highspy.Highs()
+        self.h = new_highs()
         opts = _default_options()
         opts.update(options or {})
         if time_limit is not None:
