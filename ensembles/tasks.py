@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["yarn_threshold", "self_coupled_threshold"]
+__all__ = ["eps_grid", "self_coupled_max_entropy", "self_coupled_max_slack",
+           "self_coupled_threshold", "yarn_threshold"]
 
 
 def _record(r, N_mean: float) -> dict:
@@ -30,3 +31,73 @@ def self_coupled_threshold(params: dict, seed: np.random.SeedSequence) -> dict:
     rec = _record(threshold(net, rtol=params.get("rtol", 1e-9)), net.N_mean)
     rec["Lambda_c"] = rec["N_lam"] / 2
     return rec
+
+
+def eps_grid(eps_lo: float, eps_hi: float, per_decade: int) -> np.ndarray:
+    """Log grid from ``eps_lo`` to ``eps_hi`` with ``per_decade`` points a decade (ends
+    included)."""
+    n = int(round(np.log10(eps_hi / eps_lo) * per_decade)) + 1
+    return np.logspace(np.log10(eps_lo), np.log10(eps_hi), max(n, 2))
+
+
+def _self_coupled_at(params: dict, seed: np.random.SeedSequence):
+    """The sample's fiber (seed child 0) and ``lam_c`` (its own, or mean field)."""
+    from polycone import self_coupled_fiber, theory, threshold
+
+    from .seeds import child_seed
+
+    N = params["N"]
+    net = self_coupled_fiber(N, sigma=params.get("sigma", 0.0), seed=child_seed(seed, 0))
+    if params.get("reference", "own") == "own":
+        return net, threshold(net).lam
+    return net, 2 * theory.Lambda_c() / N
+
+
+def self_coupled_max_slack(params: dict, seed: np.random.SeedSequence) -> dict:
+    """Max slack ``N<S>/<T>`` of one self-coupled fiber on a log grid of epsilon.
+
+    ``params``: ``N``, ``sigma``, ``eps_lo``, ``eps_hi``, ``per_decade`` (see
+    :func:`eps_grid`) and ``reference``: ``"own"`` (``lam = (1 + eps) lam_c`` of the
+    sample) or ``"mean_field"`` (``Lambda = (1 + eps) Lambda_c``, ``Lambda_c = 4 x0^2``;
+    points below the sample's threshold are NaN). Values come back as
+    ``order_parameter_<k>`` for grid point ``k``.
+    """
+    from polycone import LPError, MaxSlackLP
+
+    net, lam_c = _self_coupled_at(params, seed)
+    lp = MaxSlackLP(net)
+    out: dict = {"lam_c": lam_c, "Lambda_c": params["N"] * lam_c / 2}
+    for k, e in enumerate(eps_grid(params["eps_lo"], params["eps_hi"], params["per_decade"])):
+        try:
+            out[f"order_parameter_{k}"] = lp.solve(lam_c * (1 + e)).slack
+        except LPError:  # below this sample's threshold (mean-field reference only)
+            out[f"order_parameter_{k}"] = float("nan")
+    return out
+
+
+def self_coupled_max_entropy(params: dict, seed: np.random.SeedSequence) -> dict:
+    """Max-entropy ``N<S>/<T>`` of one self-coupled fiber at one epsilon.
+
+    ``params``: ``N``, ``sigma``, ``eps``, ``reference`` (as in
+    :func:`self_coupled_max_slack`), ``target`` (relative MCSE), ``budget`` (sampling
+    seconds) and ``threads`` (for the chains, default 1: samples run in parallel). The
+    fiber is the one :func:`self_coupled_max_slack` uses for the same sample; the chains
+    are seeded by the sample's seed child 1. A polytope that cannot be sampled (below
+    threshold, too thin) gives ``status`` with the reason and NaN values.
+    """
+    from .polytope import PolytopeError, max_entropy_slack
+    from .seeds import child_seed
+
+    net, lam_c = _self_coupled_at(params, seed)
+    lam = lam_c * (1 + params["eps"])
+    base = {"lam": lam, "lam_c": lam_c, "Lambda_c": params["N"] * lam_c / 2}
+    try:
+        r = max_entropy_slack(net, lam, target_rel_mcse=params["target"],
+                              max_seconds=params["budget"], seed=child_seed(seed, 1),
+                              workers=params.get("threads", 1))
+    except PolytopeError as exc:
+        return {**base, "status": f"PolytopeError: {exc}", "order_parameter": float("nan"),
+                "order_parameter_se": float("nan"), "ess": 0.0, "rhat": float("nan"),
+                "n_draws": 0, "converged": False}
+    return {**base, "status": "ok", "order_parameter": r.value, "order_parameter_se": r.mcse,
+            "ess": r.ess, "rhat": r.rhat, "n_draws": r.n_draws, "converged": r.converged}

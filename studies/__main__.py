@@ -15,6 +15,7 @@ STUDIES = {
     "bench_sampler": "effective samples per second against hopsy",
     "fss": "finite-size scaling of thresholds; critical exponents beta with errors",
     "error_time": "error reached against wall seconds, every estimator",
+    "beta": "the max-entropy exponent beta as N -> infinity (local exponents, collapse)",
     "paper": "the paper's studies in order (quick mode: --quick)",
 }
 

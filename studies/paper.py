@@ -33,6 +33,7 @@ PARTS: dict[str, tuple[str, list[str], str]] = {
             "threshold extrapolation N -> infinity; beta for each scenario"),
     "error_time": ("error_time", ["--max-entropy", "{out}/max_entropy"],
                    "error against run time for every estimator"),
+    "beta": ("beta", [], "beta as N -> infinity: local exponents, windows, collapse"),
 }
 
 
@@ -142,9 +143,31 @@ def _max_entropy_lines(out: Path) -> list[str]:
     return lines
 
 
+def _beta_lines(out: Path) -> list[str]:
+    s = json.loads((out / "beta.json").read_text())
+    lines = ["| scenario | window (epsilon) | beta(N -> inf) | error | sizes | max-slack mean "
+             "field on the window |", "|---|---|---|---|---|---|"]
+    for sc in ("max_entropy", "max_slack"):
+        for w in s.get(sc, {}).get("beta_inf", []):
+            lines.append(f"| {sc} | {w['window']} | {w['beta_inf']:.3f} | "
+                         f"{w['beta_inf_se']:.3f} | {w['sizes']} | "
+                         f"{w['mean_field_max_slack']:.3f} |")
+    for sc in ("max_entropy", "max_slack"):
+        c = s.get(sc, {}).get("collapse")
+        if c and "note" in c:
+            lines.append(f"- {sc} collapse: {c['note']}")
+        elif c:
+            lines.append(f"- {sc} collapse: beta/nu = {c['a']:.3f}, 1/nu = {c['b']:.3f} "
+                         f"(beta = {c['beta_from_collapse']:.3f}), quality S = {c['S']:.1f}")
+    lines.append("- beta(N -> inf): the window exponent of each N extrapolated as "
+                 "beta_inf + b N^-omega, omega = 1/nu of the collapse; errors are bootstraps "
+                 "over disorder samples (quick mode: 2 samples, so indicative only)")
+    return lines
+
+
 REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines, "fss": _fss_lines,
              "threshold": _threshold_lines, "theory": _theory_lines,
-             "profile": _profile_lines, "slack": _slack_lines}
+             "profile": _profile_lines, "slack": _slack_lines, "beta": _beta_lines}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -38,6 +38,8 @@ BAD_FLAGS = {
             (["--seed", "-3"], "--seed")],
     "error_time": [(["--max-entropy", "/no/such/dir"], "--max-entropy")],
     "paper": [(["--only", "nope"], "--only")],
+    "beta": [(["--N", "999"], "--N"), (["--eps-lo", "20"], "--eps-lo"),
+             (["--scenarios", "edges"], "--scenarios")],
 }
 
 

@@ -1,0 +1,249 @@
+"""Study: the exponent beta of ``N<S>/<T> ~ epsilon^beta`` in the long-fibre limit.
+
+Self-coupled fibres over N, for two scenarios on the same disorder samples (sample ``i``
+of every N and scenario is built from seed child 0 of ``SeedSequence(seed).spawn(n)[i]``):
+
+* **max entropy** (Gibbs hit-and-run, :func:`ensembles.max_entropy_slack`): one
+  :func:`ensembles.run_ensemble` per (N, epsilon), resumable;
+* **max slack** (LP), where theory says 1/2: the check of the method.
+
+epsilon is relative to each sample's own threshold (``--reference own``, the default) or
+to the mean-field ``Lambda_c = 4 x0^2`` (``--reference mean_field``). Per scenario and N:
+the local exponent ``d ln(N<S>/<T>) / d ln epsilon`` of the disorder mean over three
+consecutive grid points, with a bootstrap error over samples (which holds the MCSE too)
+and its Monte Carlo part (:func:`ensembles.exponents.local_exponents`); the exponent over
+fixed windows, extrapolated to N -> infinity as ``beta_inf + b N^-omega`` (omega fixed
+to the collapse's ``1/nu``); and a scaling collapse ``N^(beta/nu) y`` against
+``epsilon N^(1/nu)`` with both exponents fitted (nu is *fitted*, not taken from the
+threshold width) and its quality ``S``.
+
+Writes ``curves.parquet``, ``local.parquet``, ``windows.parquet``, ``beta.json`` and
+``beta.png`` to ``--out`` (default ``results/beta``).
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from ensembles import collapse, collapsed_frame, run_ensemble
+from ensembles.exponents import extrapolate_exponent, local_exponents
+from ensembles.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
+from polycone import theory
+from studies._common import figure, integer, parser, real, save
+
+__all__ = ["main"]
+
+WINDOWS = ((1e-3, 1e-2), (1e-2, 1e-1), (1e-1, 1.0))
+THEORY = {"max_slack": 0.5, "max_entropy": 0.75}  # the paper's values
+
+
+def _max_slack(args, Ns, grid) -> pd.DataFrame:
+    frames = []
+    for N in Ns:
+        p = {"N": N, "sigma": 0.0, "eps_lo": args.eps_lo, "eps_hi": args.eps_hi,
+             "per_decade": args.per_decade, "reference": args.reference}
+        df = run_ensemble(self_coupled_max_slack, p, args.slack_samples, args.seed,
+                          path=args.out / "samples" / f"max_slack_N{N}.jsonl",
+                          workers=args.workers, scheduler=args.scheduler,
+                          desc=f"max slack N={N}")
+        cols = [f"order_parameter_{k}" for k in range(grid.size)]
+        long = df.melt(id_vars=["sample", "Lambda_c"], value_vars=cols,
+                       var_name="k", value_name="order_parameter")
+        long["epsilon"] = grid[long.k.str.rsplit("_", n=1).str[1].astype(int)]
+        frames.append(long.drop(columns="k").assign(N=N, order_parameter_se=0.0))
+    return pd.concat(frames, ignore_index=True).assign(scenario="max_slack")
+
+
+def _max_entropy(args, Ns, grid) -> pd.DataFrame:
+    frames = []
+    for N in Ns:
+        n = args.samples if N < 10_000 else min(args.samples, args.samples_large)
+        for e in grid:
+            p = {"N": N, "sigma": 0.0, "eps": float(e), "reference": args.reference,
+                 "target": args.target, "budget": args.budget}
+            df = run_ensemble(self_coupled_max_entropy, p, n, args.seed,
+                              path=args.out / "samples" / f"max_entropy_N{N}_eps{e:.4g}.jsonl",
+                              workers=args.workers, scheduler=args.scheduler,
+                              desc=f"max entropy N={N} eps={e:.3g}")
+            frames.append(df.assign(epsilon=float(e)))
+    return pd.concat(frames, ignore_index=True).assign(scenario="max_entropy")
+
+
+def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
+    """Disorder-mean curves collapsed as ``N^a y`` against ``eps N^b`` (a = beta/nu,
+    b = 1/nu, both fitted); a grid too short to overlap gives a note instead."""
+    g = curves.groupby(["N", "epsilon"]).order_parameter
+    m = g.mean().reset_index()
+    n = g.count().to_numpy()
+    sd = g.std(ddof=1).fillna(0.0).to_numpy()
+    # error of the sample mean, floored at 1% so that one lucky sample cannot dominate
+    se = np.maximum(sd / np.sqrt(n), 1e-2 * m.order_parameter.to_numpy())
+    ok = np.isfinite(m.order_parameter.to_numpy()) & (m.order_parameter.to_numpy() > 0)
+    N, x, y, s = (u[ok] for u in (m.N.to_numpy(float), m.epsilon.to_numpy(float),
+                                  m.order_parameter.to_numpy(float), se))
+    try:
+        res = collapse(N, x, y, s, a0=beta0 * 0.7, b0=0.7)
+    except ValueError as exc:
+        return {"note": str(exc), "b": None}, pd.DataFrame()
+    fit = {"a": res.a, "a_se": res.a_se, "b": res.b, "b_se": res.b_se, "S": res.S,
+           "nu": 1 / res.b, "beta_from_collapse": res.a / res.b,
+           "beta_from_collapse_se": abs(res.a / res.b) * np.hypot(res.a_se / res.a,
+                                                                  res.b_se / res.b)}
+    return fit, collapsed_frame(N, x, y, s, res.a, res.b)
+
+
+def _windows(curves: pd.DataFrame, omega: float | None, seed: int
+             ) -> tuple[pd.DataFrame, list]:
+    """The exponent over each fixed window per N, and its extrapolation N -> infinity."""
+    rows, limits = [], []
+    for lo, hi in WINDOWS:
+        sub = curves[(curves.epsilon >= lo * 0.999) & (curves.epsilon <= hi * 1.001)]
+        if sub.epsilon.nunique() < 2:
+            continue
+        mf = _mean_field_slope(np.unique(sub.epsilon))
+        for N, g in sub.groupby("N"):
+            loc = local_exponents(g.rename(columns={"order_parameter": "value",
+                                                    "order_parameter_se": "se"}),
+                                  points=g.epsilon.nunique(), seed=seed)
+            if len(loc):
+                rows.append({"window": f"{lo:g}..{hi:g}", "N": N, **loc.iloc[0].to_dict(),
+                             "mean_field": mf})
+    table = pd.DataFrame(rows)
+    for w, g in table.groupby("window", sort=False) if len(table) else []:
+        err = np.where(np.isfinite(g.se), g.se, g.se_mc)
+        if omega is not None and len(g) >= 3 and np.all(err > 0):
+            ex = extrapolate_exponent(g.N, g.beta, err, omega=omega)
+            limits.append({"window": w, "beta_inf": ex.a, "beta_inf_se": ex.a_se,
+                           "mean_field_max_slack": float(g.mean_field.iloc[0]),
+                           "omega": omega, "chi2": ex.chi2, "dof": ex.dof,
+                           "sizes": [int(v) for v in g.N]})
+    return table, limits
+
+
+@functools.lru_cache(maxsize=64)
+def _mean_field_slope_of(eps: tuple[float, ...]) -> float:
+    x = np.log(eps)
+    y = np.log(theory.max_slack_curve(np.asarray(eps)))
+    x = x - x.mean()
+    return float(x @ (y - y.mean()) / (x @ x))
+
+
+def _mean_field_slope(eps: np.ndarray) -> float:
+    """Least-squares slope of ln(N<S>/<T>) of the exact mean-field max-slack curve on
+    these epsilon: what a max-slack window exponent must tend to as N -> infinity."""
+    return _mean_field_slope_of(tuple(float(e) for e in eps))
+
+
+def _figure(local: pd.DataFrame, coll: dict, windows: pd.DataFrame, path: Path) -> None:
+    fig, axes = figure(3, (16, 4.4), style=None)
+    eps = np.logspace(-3, 1, 9)  # each point of the exact curve is a few eigen-solves
+    for ax, sc in zip(axes[:2], ("max_entropy", "max_slack"), strict=True):
+        for N, g in local[local.scenario == sc].groupby("N"):
+            err = np.where(np.isfinite(g.se), g.se, g.se_mc)
+            ax.errorbar(g.epsilon, g.beta, yerr=err, fmt="o-", ms=3, label=f"N={int(N)}")
+        ax.axhline(THEORY[sc], color="k", ls=":", label=f"paper {THEORY[sc]}")
+        if sc == "max_slack":
+            ax.plot(eps, theory.local_exponent("max_slack", eps), "k--", label="mean field")
+        ax.set(xscale="log", xlabel=r"$\epsilon$", ylabel="local exponent",
+               title=f"{sc.replace('_', ' ')}: d ln(N<S>/<T>) / d ln eps")
+        ax.legend(fontsize=7)
+    ax = axes[2]
+    for (sc, w), g in windows.groupby(["scenario", "window"]) if len(windows) else []:
+        err = np.where(np.isfinite(g.se), g.se, g.se_mc)
+        ax.errorbar(1 / g.N, g.beta, yerr=err, fmt="o-", ms=3, label=f"{sc} {w}")
+    ax.set(xscale="log", xlabel="1 / N", ylabel="beta over the window",
+           title="window exponents against 1/N")
+    ax.legend(fontsize=7)
+    save(fig, path)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = parser("beta", __doc__)
+    ap.add_argument("--quick", action="store_true",
+                    help="N <= 1000, 2 max-entropy samples, eps 1e-2..10 (about 2 minutes)")
+    ap.add_argument("--N", type=integer(4, even=True), nargs="+",
+                    help="sizes (default 500 1000 2000 5000 20000; quick 250 500 1000)")
+    ap.add_argument("--samples", type=integer(1), default=None,
+                    help="max-entropy samples per N (default 8; quick 2)")
+    ap.add_argument("--samples-large", type=integer(1), default=4,
+                    help="max-entropy samples at N >= 10000 (default 4)")
+    ap.add_argument("--slack-samples", type=integer(2), default=16,
+                    help="max-slack samples per N")
+    ap.add_argument("--slack-max-N", type=integer(4), default=5000,
+                    help="largest N for max slack (default 5000)")
+    ap.add_argument("--eps-lo", type=real(0, open_min=True), default=None,
+                    help="smallest epsilon (default 1e-3; quick 1e-2)")
+    ap.add_argument("--eps-hi", type=real(0, open_min=True), default=10.0)
+    ap.add_argument("--per-decade", type=integer(1), default=None,
+                    help="epsilon points a decade (default 3; quick 2)")
+    ap.add_argument("--reference", choices=("own", "mean_field"), default="own",
+                    help="Lambda_c of epsilon: each sample's own, or 4 x0^2")
+    ap.add_argument("--scenarios", nargs="+", choices=("max_entropy", "max_slack"),
+                    default=["max_entropy", "max_slack"])
+    ap.add_argument("--target", type=real(0, 1, open_min=True, open_max=True), default=None,
+                    help="max-entropy target relative MCSE (default 3e-3; quick 1e-2)")
+    ap.add_argument("--budget", type=real(0, open_min=True), default=None,
+                    help="max-entropy sampling seconds per point (default 120; quick 2)")
+    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
+    ap.add_argument("--scheduler", default=None, help="Dask scheduler address")
+    ap.add_argument("--workers", type=integer(1), default=None,
+                    help="processes (default: all cores; quick 1, since starting a pool "
+                         "per point costs more than a quick point)")
+    args = ap.parse_args(argv)
+    args.eps_lo = args.eps_lo or (1e-2 if args.quick else 1e-3)
+    if args.eps_lo >= args.eps_hi:
+        ap.error(f"argument --eps-lo: must be below --eps-hi = {args.eps_hi:g}")
+    args.samples = args.samples or (2 if args.quick else 8)
+    args.per_decade = args.per_decade or (2 if args.quick else 3)
+    args.workers = args.workers or (1 if args.quick else None)
+    args.target = args.target or (1e-2 if args.quick else 3e-3)
+    args.budget = args.budget or (2.0 if args.quick else 120.0)
+    Ns = sorted(args.N or ([250, 500, 1000] if args.quick else [500, 1000, 2000, 5000, 20000]))
+    t0 = time.perf_counter()
+    (args.out / "samples").mkdir(parents=True, exist_ok=True)
+    grid = eps_grid(args.eps_lo, args.eps_hi, args.per_decade)
+    parts = []
+    if "max_slack" in args.scenarios:
+        parts.append(_max_slack(args, [N for N in Ns if N <= args.slack_max_N], grid))
+    if "max_entropy" in args.scenarios:
+        parts.append(_max_entropy(args, Ns, grid))
+    curves = pd.concat(parts, ignore_index=True)
+    curves.to_parquet(args.out / "curves.parquet", index=False)
+    summary, local, windows, colls = {}, [], [], []
+    for sc, g in curves.groupby("scenario"):
+        g = g[np.isfinite(g.order_parameter)]
+        fit, frame = _collapse(g, THEORY[sc])
+        colls.append(frame.assign(scenario=sc))
+        for N, h in g.groupby("N"):
+            loc = local_exponents(h.rename(columns={"order_parameter": "value",
+                                                    "order_parameter_se": "se"}),
+                                  seed=args.seed)
+            local.append(loc.assign(scenario=sc, N=N))
+        win, limits = _windows(g, fit["b"], args.seed)
+        windows.append(win.assign(scenario=sc))
+        summary[sc] = {"collapse": fit, "beta_inf": limits,
+                       "samples_per_N": g.groupby("N")["sample"].nunique().to_dict()}
+    local_t = pd.concat(local, ignore_index=True)
+    win_t = pd.concat(windows, ignore_index=True)
+    local_t.to_parquet(args.out / "local.parquet", index=False)
+    win_t.to_parquet(args.out / "windows.parquet", index=False)
+    pd.concat(colls, ignore_index=True).to_parquet(args.out / "collapse.parquet", index=False)
+    summary["settings"] = {"reference": args.reference, "eps": grid.tolist(), "sizes": Ns,
+                           "seconds": time.perf_counter() - t0}
+    (args.out / "beta.json").write_text(json.dumps(summary, indent=2, default=float))
+    _figure(local_t, summary, win_t, args.out / "beta.png")
+    with pd.option_context("display.width", 160, "display.precision", 4):
+        print(win_t.to_string(index=False))
+        print(json.dumps({k: v for k, v in summary.items() if k != "settings"}, indent=1,
+                         default=float))
+    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
