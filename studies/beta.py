@@ -140,10 +140,15 @@ def _mean_field_slope(eps: np.ndarray) -> float:
     return _mean_field_slope_of(tuple(float(e) for e in eps))
 
 
-def _figure(local: pd.DataFrame, coll: dict, windows: pd.DataFrame, path: Path) -> None:
+def _figure(local: pd.DataFrame, summary: dict, windows: pd.DataFrame, path: Path) -> None:
     fig, axes = figure(3, (16, 4.4), style=None)
     eps = np.logspace(-3, 1, 9)  # each point of the exact curve is a few eigen-solves
     for ax, sc in zip(axes[:2], ("max_entropy", "max_slack"), strict=True):
+        if sc not in set(local.scenario):
+            ax.text(0.5, 0.5, f"{sc.replace('_', ' ')}: not run", ha="center",
+                    transform=ax.transAxes)
+            ax.set_axis_off()
+            continue
         for N, g in local[local.scenario == sc].groupby("N"):
             err = np.where(np.isfinite(g.se), g.se, g.se_mc)
             ax.errorbar(g.epsilon, g.beta, yerr=err, fmt="o-", ms=3, label=f"N={int(N)}")
@@ -156,9 +161,15 @@ def _figure(local: pd.DataFrame, coll: dict, windows: pd.DataFrame, path: Path) 
     ax = axes[2]
     for (sc, w), g in windows.groupby(["scenario", "window"]) if len(windows) else []:
         err = np.where(np.isfinite(g.se), g.se, g.se_mc)
-        ax.errorbar(1 / g.N, g.beta, yerr=err, fmt="o-", ms=3, label=f"{sc} {w}")
+        line = ax.errorbar(1 / g.N, g.beta, yerr=err, fmt="o-", ms=3, label=f"{sc} {w}")
+        lim = next((x for x in summary[sc]["beta_inf"] if x["window"] == w), None)
+        if lim:  # the extrapolation N -> infinity, as a band
+            lo, hi = lim["beta_inf"] - lim["beta_inf_se"], lim["beta_inf"] + lim["beta_inf_se"]
+            ax.axhspan(lo, hi, color=line[0].get_color(), alpha=0.2,
+                       label=f"N -> inf: {lim['beta_inf']:.3f} +- {lim['beta_inf_se']:.3f}")
     ax.set(xscale="log", xlabel="1 / N", ylabel="beta over the window",
-           title="window exponents against 1/N")
+           title="window exponents against 1/N, and their N -> infinity limits")
+    ax.xaxis.set_minor_formatter("")  # minor labels of a short log axis overlap
     ax.legend(fontsize=7)
     save(fig, path)
 
