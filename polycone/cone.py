@@ -171,8 +171,12 @@ class Cone:
             worst=f"{worst_desc} ({worst_name} residual {worst_val:.3g})",
         )
 
-    def forced_zeros(self, lam: float) -> np.ndarray:
+    def forced_zeros(self, lam: float, fixed: np.ndarray | None = None) -> np.ndarray:
         """Elements that every ``T`` in the cone at ``lam`` has at exactly zero.
+
+        ``fixed`` (optional bool mask over elements) adds elements held at zero besides
+        the free ends (e.g. broken elements, :mod:`polycone.strength`); their zeros
+        propagate by the same rules.
 
         Exact propagation from the free ends, by rules each implied by the
         constraints: (i) at a contact with ``lam < 2/xi`` (compared with the stored
@@ -186,6 +190,8 @@ class Cone:
         tension that contacts then amplify.
         """
         z = self.fixed.copy()
+        if fixed is not None:
+            z |= np.asarray(fixed, dtype=bool)
         tight = float(lam) < self.breakpoints
         net = self.net
         a0, b0 = self._a0, self._b0

@@ -24,13 +24,17 @@ import pandas as pd
 
 __all__ = [
     "ContactNetwork",
+    "FiberType",
     "NetworkError",
+    "draw_lengths",
     "draw_xi",
+    "length_pmf",
     "read_network",
     "self_coupled_fiber",
     "splice",
     "write_network",
     "yarn",
+    "LENGTH_LAWS",
     "XI_DISTRIBUTIONS",
     "YARN_VARIANTS",
 ]
@@ -394,6 +398,125 @@ def _seed_label(seed: Any) -> Any:
     return seed if isinstance(seed, (int, np.integer, type(None))) else repr(seed)
 
 
+LENGTH_LAWS = ("fixed", "lognormal", "gamma")
+
+
+@dataclass(frozen=True)
+class FiberType:
+    """One fibre type of a yarn: its length law and its friction scale.
+
+    Parameters
+    ----------
+    N : int
+        Mean length, in contacts (>= 2).
+    length : str
+        Length law: ``'fixed'`` (every fibre ``N``), ``'lognormal'`` or ``'gamma'``
+        (mean ``N``, coefficient of variation ``cv``); each draw is rounded to whole
+        contacts, ``max(2, floor(x + 1/2))`` (:func:`draw_lengths`).
+    cv : float
+        Coefficient of variation (std/mean) of the continuous law, >= 0 (0 for ``fixed``).
+    xi_scale : float
+        Multiplies the friction factor ``xi`` of this type's contacts (> 0); a contact
+        between types ``s`` and ``t`` gets ``xi * sqrt(xi_scale_s * xi_scale_t)``.
+    """
+
+    N: int
+    length: str = "fixed"
+    cv: float = 0.0
+    xi_scale: float = 1.0
+
+    def checked(self, name: str) -> FiberType:
+        """A copy with validated fields; ``NetworkError`` names ``name.field`` and its range."""
+        N = _check_int(f"{name}.N" if name else "N", self.N, 2)
+        if self.length not in LENGTH_LAWS:
+            raise NetworkError(f"{_field(name, 'length')} must be one of {LENGTH_LAWS}, "
+                               f"got {self.length!r}")
+        cv = float(self.cv)
+        if not math.isfinite(cv) or cv < 0:
+            raise NetworkError(f"{_field(name, 'cv')} must be a finite number >= 0, "
+                               f"got {self.cv!r}")
+        if self.length == "fixed" and cv != 0:
+            raise NetworkError(f"{_field(name, 'cv')} must be 0 for fixed lengths, got {cv!r} "
+                               "(use length='lognormal' or 'gamma')")
+        xs = float(self.xi_scale)
+        if not (math.isfinite(xs) and xs > 0):
+            raise NetworkError(f"{_field(name, 'xi_scale')} must be finite and > 0, "
+                               f"got {self.xi_scale!r}")
+        return FiberType(N, self.length, cv, xs)
+
+    def mean_length(self) -> float:
+        """Exact mean of the rounded length ``max(2, floor(x + 1/2))`` (see :func:`length_pmf`)."""
+        k, p = length_pmf(self)
+        return float(k @ p)
+
+
+def _field(name: str, f: str) -> str:
+    return f"{name}.{f}" if name else f
+
+
+def _continuous_law(t: FiberType):
+    import scipy.stats as st  # deferred: scipy.stats is slow to import
+
+    if t.length == "lognormal":
+        s2 = math.log1p(t.cv**2)
+        return st.lognorm(s=math.sqrt(s2), scale=t.N * math.exp(-s2 / 2))
+    return st.gamma(a=1 / t.cv**2, scale=t.N * t.cv**2)
+
+
+def length_pmf(t: FiberType, tail: float = 1e-13) -> tuple[np.ndarray, np.ndarray]:
+    """Lengths ``k`` and probabilities ``P(max(2, floor(x + 1/2)) = k)`` of a fibre type.
+
+    ``x`` follows the continuous law (lognormal: ``exp(mu + s Z)``, ``s^2 = log(1 + cv^2)``,
+    ``mu = log N - s^2/2``; gamma: shape ``1/cv^2``, scale ``N cv^2``), so ``E x = N`` and
+    ``std x = cv N``; rounding and the floor at 2 shift the moments slightly, which this
+    exact law accounts for. Support cut where the upper tail is below ``tail``.
+    """
+    if t.length == "fixed" or t.cv == 0:
+        return np.array([float(t.N)]), np.array([1.0])
+    law = _continuous_law(t)
+    kmax = max(3, int(math.ceil(law.isf(tail))) + 1)
+    k = np.arange(2, kmax + 1, dtype=float)
+    cdf = law.cdf(k + 0.5)
+    cdf[-1] = 1.0
+    p = np.diff(np.concatenate([[0.0], cdf]))
+    return k, p
+
+
+def draw_lengths(rng: np.random.Generator, t: FiberType, n: int) -> np.ndarray:
+    """``n`` fibre lengths of type ``t``: ``max(2, floor(x + 1/2))`` of draws ``x`` with
+    mean ``t.N`` and coefficient of variation ``t.cv`` (see :func:`length_pmf`)."""
+    if t.length == "fixed" or t.cv == 0:
+        return np.full(n, t.N, dtype=np.int64)
+    if t.length == "gamma":
+        x = rng.gamma(1 / t.cv**2, t.N * t.cv**2, n)
+    else:
+        s2 = math.log1p(t.cv**2)
+        x = rng.lognormal(math.log(t.N) - s2 / 2, math.sqrt(s2), n)
+    return np.maximum(2, np.floor(x + 0.5)).astype(np.int64)
+
+
+def _lay_row(rng: np.random.Generator, types: tuple[FiberType, ...], q: float,
+             L: int) -> tuple[list[int], list[int]]:
+    """Lengths and types of one row: fibres laid end to end until ``L`` is filled; the
+    last is cut to the remaining columns, or, if fewer than 2 remain, the single column
+    left goes to the fibre before it (every fibre keeps >= 2 contacts)."""
+    lengths: list[int] = []
+    kinds: list[int] = []
+    filled = 0
+    while filled < L:
+        kind = int(q > 0 and rng.random() < q)
+        n = int(draw_lengths(rng, types[kind], 1)[0])
+        rest = L - filled
+        if n >= rest or rest - n == 1:
+            # the row's last fibre: cut to what remains (rest - n == 1 would leave a
+            # 1-contact stub, so that column is kept by this fibre instead)
+            n = rest
+        lengths.append(n)
+        kinds.append(kind)
+        filled += n
+    return lengths, kinds
+
+
 def yarn(
     N: int,
     m: int,
@@ -403,18 +526,50 @@ def yarn(
     symmetrized: bool = False,
     distribution: str = "uniform",
     seed: Any = None,
+    *,
+    length: str = "fixed",
+    cv: float = 0.0,
+    xi_scale: float = 1.0,
+    blend: FiberType | None = None,
+    phi: float = 0.0,
 ) -> ContactNetwork:
-    """The abstract yarn model of paper Fig. 3 (MODEL.md).
+    """The abstract yarn model of paper Fig. 3 (MODEL.md), with length laws and blends.
 
-    ``m`` rows (even) of ``r`` fibers of ``N`` contacts, laid end to end and
-    periodic, so a row spans ``L = r N`` columns. Row ``i`` has a random offset
-    ``o_i`` in ``0..N-1``; fiber ``j`` of row ``i`` has contact ``k`` in column
-    ``(o_i + j N + k - 1) mod L``. Each column pairs its ``m`` rows into ``m/2``
-    contacts: a fresh random perfect matching (``variant='baseline'``) or the fixed
-    brick pattern (``'uniform'``: even columns pair (0,1),(2,3)..., odd columns
-    (1,2),...,(m-1,0)). Each contact has a fair-coin over-wrap direction and an
-    i.i.d. ``xi`` from ``draw_xi(sigma, distribution)``. Fiber ``i*r + j`` is fiber
-    ``j`` of row ``i``; all ends are free.
+    ``m`` rows (even) periodic along the yarn, each spanning ``L = r N`` contact columns.
+    Each column pairs its ``m`` rows into ``m/2`` contacts: a fresh random perfect
+    matching (``variant='baseline'``) or the fixed brick pattern (``'uniform'``: even
+    columns pair (0,1),(2,3)..., odd columns (1,2),...,(m-1,0)). Each contact has a
+    fair-coin over-wrap direction and an i.i.d. ``xi`` from ``draw_xi(sigma,
+    distribution)``. All fibre ends are free.
+
+    Equal fibres (the defaults): row ``i`` holds ``r`` fibres of ``N`` contacts with a
+    random offset ``o_i`` in ``0..N-1``; fibre ``j`` of row ``i`` (fibre ``i*r + j``) has
+    contact ``k`` in column ``(o_i + j N + k - 1) mod L``, as in MODEL.md.
+
+    Length laws and blends (``length``/``cv`` other than fixed, or a ``blend``): the
+    first type is ``FiberType(N, length, cv, xi_scale)``, the second ``blend``, and
+    ``phi`` in [0, 1] is the blend's *length (mass) fraction*: each fibre laid is of
+    the second type with probability ``q = (phi/n2) / (phi/n2 + (1-phi)/n1)``, ``n_t``
+    the exact mean rounded length of type ``t`` (:meth:`FiberType.mean_length`), and
+    its length is drawn from its type's law (:func:`draw_lengths`). Row ``i`` starts at
+    a random column ``o_i`` in ``0..L-1``; fibres are laid end to end from there, each
+    starting in the column after the previous one ends (mod ``L``), until the row's
+    ``L`` columns are filled. **Row cut:** the last fibre of a row is cut where the row
+    closes on its start, keeping the ``R = L - (sum of the others)`` contacts that fit
+    (its cut end is free, as every end); if a fibre would leave exactly one column
+    unfilled, it takes that column too, so every fibre has at least 2 contacts. So all
+    fibres but the last of each row follow the law exactly; the last is the law
+    truncated at the remaining room. With fixed lengths and ``L = r N`` no fibre is cut
+    and the model is the one above (drawn with another random stream). Fibres are
+    numbered row by row, in the order laid; the contact ``xi`` is multiplied by
+    ``sqrt(s_a s_b)``, the geometric mean of the two fibres' ``xi_scale``.
+
+    Raises
+    ------
+    NetworkError
+        A parameter out of range, naming it and the range: ``cv < 0`` (or ``> 0`` for
+        fixed lengths), ``phi`` outside [0, 1] (or ``> 0`` without a ``blend``), a type's
+        mean length longer than a row (``N_t > L = r N``), bad ``N, m, r, sigma``.
     """
     N = _check_int("N", N, 2)
     m = _check_int("m", m, 2)
@@ -424,14 +579,106 @@ def yarn(
     if variant not in YARN_VARIANTS:
         raise NetworkError(f"variant must be one of {YARN_VARIANTS}, got {variant!r}")
     sigma = _check_sigma(sigma, distribution)
+    types, q = _yarn_types(N, r, length, cv, xi_scale, blend, phi)
     rng = _rng(seed)
+    L = r * N
+    meta = {"builder": "yarn", "N": N, "m": m, "r": r, "sigma": sigma, "variant": variant,
+            "symmetrized": symmetrized, "distribution": distribution}
+    if blend is None and types[0].cv == 0:
+        fiber_of, k_of, lengths, kinds = _equal_rows(rng, N, m, r)
+        if types[0].xi_scale != 1.0:
+            meta["xi_scale"] = types[0].xi_scale
+    else:
+        fiber_of, k_of, lengths, kinds = _laid_rows(rng, types, q, m, L)
+        meta.update(_blend_meta(types, phi, q, lengths, kinds, blend is not None))
+    meta["seed"] = _seed_label(seed)
+    fa, ka, fb, kb = _pair_columns(rng, fiber_of, k_of, variant)
+    nc = fa.size
+    over_a = rng.random(nc) < 0.5
+    xi = draw_xi(rng, nc, sigma, distribution)
+    scale = np.array([t.xi_scale for t in types])[kinds]
+    if np.any(scale != 1.0):
+        xi = xi * np.sqrt(scale[fa] * scale[fb])
+    nf = lengths.size
+    return ContactNetwork(
+        N=lengths, free_start=np.ones(nf, bool), free_end=np.ones(nf, bool),
+        fiber_a=fa, k_a=ka, fiber_b=fb, k_b=kb,
+        over_a=over_a, xi=xi, symmetrized=symmetrized, meta=meta,
+    )
+
+
+def _yarn_types(N: int, r: int, length: str, cv: float, xi_scale: float,
+                blend: FiberType | None, phi: float) -> tuple[tuple[FiberType, ...], float]:
+    """Validated fibre types and the number fraction ``q`` of the second."""
+    first = FiberType(N, length, cv, xi_scale).checked("")
+    phi_f = float(phi)
+    if not (math.isfinite(phi_f) and 0 <= phi_f <= 1):
+        raise NetworkError(f"phi must be in [0, 1] (the blend's length fraction), got {phi!r}")
+    if blend is None:
+        if phi_f > 0:
+            raise NetworkError(f"phi = {phi_f} needs a second fibre type: "
+                               "pass blend=FiberType(...)")
+        return (first,), 0.0
+    if not isinstance(blend, FiberType):
+        raise NetworkError(f"blend must be a FiberType, got {type(blend).__name__}")
+    second = blend.checked("blend")
+    L = r * N
+    for name, t in (("N", first), ("blend.N", second)):
+        if t.N > L:
+            raise NetworkError(f"{name} = {t.N} does not fit a row of L = r N = {L} columns: "
+                               f"need {name} <= {L} (raise r)")
+    n1, n2 = first.mean_length(), second.mean_length()
+    q = 0.0 if phi_f == 0 else (phi_f / n2) / (phi_f / n2 + (1 - phi_f) / n1)
+    return (first, second), q
+
+
+def _equal_rows(rng: np.random.Generator, N: int, m: int, r: int):
+    """MODEL.md's rows of ``r`` fibres of ``N``: (fiber, k) per (row, column)."""
     L = r * N
     offsets = rng.integers(0, N, size=m)
     # row i, column col -> (fiber, k): fiber j = ((col - o_i) mod L) // N, k = ... + 1
-    cols = np.arange(L)
-    rel = (cols[None, :] - offsets[:, None]) % L  # shape (m, L)
+    rel = (np.arange(L)[None, :] - offsets[:, None]) % L  # shape (m, L)
     fiber_of = np.arange(m)[:, None] * r + rel // N
     k_of = rel % N + 1
+    return fiber_of, k_of, np.full(m * r, N), np.zeros(m * r, dtype=np.int64)
+
+
+def _laid_rows(rng: np.random.Generator, types: tuple[FiberType, ...], q: float, m: int,
+               L: int):
+    """Rows laid end to end from random starts (see :func:`yarn`)."""
+    offsets = rng.integers(0, L, size=m)
+    fiber_of = np.empty((m, L), dtype=np.int64)
+    k_of = np.empty((m, L), dtype=np.int64)
+    lengths: list[int] = []
+    kinds: list[int] = []
+    for i in range(m):
+        ls, ks = _lay_row(rng, types, q, L)
+        rel = np.arange(L)
+        fib = np.repeat(np.arange(len(ls)) + len(lengths), ls)
+        start = np.repeat(np.cumsum([0] + ls[:-1]), ls)
+        cols = (offsets[i] + rel) % L
+        fiber_of[i, cols] = fib
+        k_of[i, cols] = rel - start + 1
+        lengths += ls
+        kinds += ks
+    return fiber_of, k_of, np.array(lengths, dtype=np.int64), np.array(kinds, dtype=np.int64)
+
+
+def _blend_meta(types, phi, q, lengths, kinds, is_blend) -> dict:
+    t = types[0]
+    out = {"length": t.length, "cv": t.cv, "xi_scale": t.xi_scale}
+    if is_blend:
+        b = types[1]
+        out.update({"blend_N": b.N, "blend_length": b.length, "blend_cv": b.cv,
+                    "blend_xi_scale": b.xi_scale, "phi": phi, "q": q,
+                    "length_fraction": float(lengths[kinds == 1].sum() / lengths.sum())})
+    return out
+
+
+def _pair_columns(rng: np.random.Generator, fiber_of: np.ndarray, k_of: np.ndarray,
+                  variant: str):
+    """Pair the ``m`` rows of each column into contacts: (fiber_a, k_a, fiber_b, k_b)."""
+    m, L = fiber_of.shape
     if variant == "baseline":
         pairs = np.argsort(rng.random((L, m)), axis=1)  # a random permutation per column
     else:
@@ -440,20 +687,8 @@ def yarn(
         pairs[0::2] = base
         pairs[1::2] = np.roll(base, -1)
     ra, rb = pairs[:, 0::2].ravel(), pairs[:, 1::2].ravel()
-    col = np.repeat(cols, m // 2)
-    nc = col.size
-    over_a = rng.random(nc) < 0.5
-    xi = draw_xi(rng, nc, sigma, distribution)
-    nf = m * r
-    return ContactNetwork(
-        N=np.full(nf, N), free_start=np.ones(nf, bool), free_end=np.ones(nf, bool),
-        fiber_a=fiber_of[ra, col], k_a=k_of[ra, col],
-        fiber_b=fiber_of[rb, col], k_b=k_of[rb, col],
-        over_a=over_a, xi=xi, symmetrized=symmetrized,
-        meta={"builder": "yarn", "N": N, "m": m, "r": r, "sigma": sigma, "variant": variant,
-              "symmetrized": symmetrized, "distribution": distribution,
-              "seed": _seed_label(seed)},
-    )
+    col = np.repeat(np.arange(L), m // 2)
+    return fiber_of[ra, col], k_of[ra, col], fiber_of[rb, col], k_of[rb, col]
 
 
 def self_coupled_fiber(

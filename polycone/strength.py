@@ -1,0 +1,466 @@
+"""Strength of a locked network and its progressive failure, by LP (HiGHS through highspy).
+
+Definitions (README, "Strength and progressive failure"):
+
+* **Strength** at ``lam``: every element breaks at unit tension, and the strength is the
+  largest mean tension the cone holds with no element above it,
+
+      strength(lam) = max <T>   s.t.   T in cone(lam),   0 <= T <= 1,
+
+  ``<T>`` the mean over all elements (MODEL.md), in units of the breaking tension. One
+  LP; its optimum is the most even load the friction network can carry. It is 0 exactly
+  when the cone is {0} (below the threshold), and otherwise at least ``1 / n_elements``
+  (any member scaled to ``max T = 1``). For the periodic yarn the tension carried
+  through every cross-section is the same, ``F = sum T / L`` (balance at each column),
+  so ``load_per_row = sum T / sum_f N_f = F / m`` is the yarn's load per row.
+* **Critical elements**: those at ``T = 1`` (to ``crit_tol``) in the LP's optimum.
+* **Progressive failure** (:func:`progressive_failure`): break one critical element,
+  chosen by ``rule`` (``'max_tension'``: an element of largest LP tension, i.e. a
+  critical one) with a named tie-break (``'random'``: uniform among the ties from
+  ``seed``, deterministic for a seed; ``'index'``: the lowest flat element index),
+  recompute the strength, repeat until the cone is {0}. Breaking element ``e`` of fibre
+  ``f`` cuts the fibre there into two fibres with free ends at the cut
+  (:func:`break_element`); in the LP this is the same cone as fixing ``T_e = 0``
+  (both new end elements carry nothing), so each recomputation changes one column bound
+  (plus the exact zeros it forces, :meth:`Cone.forced_zeros`) and is warm-started by the
+  dual simplex from the previous optimal basis, which stays dual feasible. Strengths
+  after breaks stay means over the *unbroken* network's elements: a cut adds an element
+  that carries nothing, and counting it would lower ``<T>`` with no change in the load
+  ``sum T`` (``strength(break_element(net, e))`` is that mean over ``n_elements + 1``).
+
+Every answer's tensions are checked against the cone independently of the solver
+(:meth:`Cone.check`, relative to each contact's own tension); the collapse at the end is
+proven by a Farkas certificate of the violation LP (:class:`polycone.lp.ViolationLP`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+
+from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
+from .lp import LPError, ViolationLP, _new_highs
+from .networks import ContactNetwork
+
+__all__ = [
+    "BREAK_RULES",
+    "TIE_BREAKS",
+    "FailureResult",
+    "StrengthLP",
+    "StrengthResult",
+    "break_element",
+    "progressive_failure",
+    "strength",
+]
+
+BREAK_RULES = ("max_tension",)
+TIE_BREAKS = ("random", "index")
+#: Elements with ``T >= 1 - CRIT_TOL`` in the LP optimum are critical.
+CRIT_TOL = 1e-7
+#: Returned tensions below this are solver round-off, set to 0.
+ZERO_TOL = 1e-9
+
+
+def _options() -> dict:
+    return {
+        "output_flag": False,
+        "presolve": "off",  # keeps the basis valid between solves (warm starts)
+        "primal_feasibility_tolerance": 1e-10,
+        "dual_feasibility_tolerance": 1e-10,
+        "simplex_strategy": 1,  # dual simplex: stays warm when bounds tighten
+    }
+
+
+def _as_cone(net: ContactNetwork | Cone) -> Cone:
+    if isinstance(net, Cone):
+        return net
+    if not isinstance(net, ContactNetwork):
+        raise TypeError(f"net must be a ContactNetwork or Cone, got {type(net).__name__}")
+    return tension_cone(net)
+
+
+def _check_lam(lam: float) -> float:
+    lam = float(lam)
+    if not (math.isfinite(lam) and lam > 0):
+        raise ValueError(f"lam must be finite and > 0, got {lam!r}")
+    return lam
+
+
+@dataclass(frozen=True)
+class StrengthResult:
+    """Outcome of one strength LP (:func:`strength`, :meth:`StrengthLP.solve`).
+
+    Attributes
+    ----------
+    lam : float
+    strength : float
+        ``max <T>`` over ``cone(lam) ∩ {T <= 1}`` (0 when the cone is {0}).
+    T : ndarray
+        The optimal tensions (``0 <= T <= 1``), round-off below ``ZERO_TOL`` set to 0.
+    critical : ndarray of int
+        Flat indices of the elements at ``T = 1`` (to ``CRIT_TOL``), ascending.
+    load_per_row : float
+        ``sum T / sum_f N_f``; for the periodic yarn the load per row ``F / m``.
+    check : ConeCheck or None
+        Independent residuals of ``T`` at ``lam`` (None when ``T = 0``).
+    iterations : int
+        Simplex iterations of this solve.
+    seconds : float
+    network : str
+    """
+
+    lam: float
+    strength: float
+    T: np.ndarray = field(repr=False)
+    critical: np.ndarray = field(repr=False)
+    load_per_row: float
+    check: ConeCheck | None
+    iterations: int
+    seconds: float
+    network: str = ""
+
+    @property
+    def locked(self) -> bool:
+        return self.strength > 0
+
+    def record(self) -> dict:
+        """Scalars in the shared record vocabulary (GUIDE.md)."""
+        return {"lam": self.lam, "strength": self.strength, "load_per_row": self.load_per_row,
+                "n_critical": int(self.critical.size),
+                "max_residual": self.check.max_residual if self.check else 0.0,
+                "n_solves": 1, "iterations": self.iterations, "seconds": self.seconds}
+
+
+class StrengthLP:
+    """``max sum T`` over ``cone(lam) ∩ {0 <= T <= 1}`` in one highspy model.
+
+    Columns: the element tensions, bounds ``[0, 1]`` (``[0, 0]`` on exact forced
+    zeros and broken elements). Rows: balance (``n_c``, ``= 0``), ``+`` caps and ``-``
+    caps (``<= 0``), each cap row divided by ``1 + lam xi_c`` so that entries are at
+    most 1. :meth:`fix_zero` tightens bounds in place; the next :meth:`solve` starts
+    from the last optimal basis.
+    """
+
+    def __init__(self, net: ContactNetwork | Cone, lam: float, options: dict | None = None,
+                 time_limit: float | None = None) -> None:
+        import highspy  # deferred: keeps `import polycone` light
+
+        self._hs = highspy
+        self.cone = cone = _as_cone(net)
+        self.lam = lam = _check_lam(lam)
+        nc, ne = cone.n_contacts, cone.n_elements
+        r = 1.0 / (1.0 + lam * cone.net.xi)
+        G = cone.caps(lam)
+        G = (G.multiply(np.concatenate([r, r])[:, None])).tocsr()
+        import scipy.sparse as sp
+
+        A = sp.vstack([cone.E, G], format="csc")
+        A.sort_indices()
+        self.n_T = ne
+        self.broken = np.zeros(ne, dtype=bool)
+        self.zero = cone.forced_zeros(lam)
+        lp = highspy.HighsLp()
+        lp.num_col_, lp.num_row_ = ne, 3 * nc
+        lp.col_cost_ = np.ones(ne)
+        lp.col_lower_ = np.zeros(ne)
+        lp.col_upper_ = np.where(self.zero, 0.0, 1.0)
+        lp.row_lower_ = np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf)])
+        lp.row_upper_ = np.zeros(3 * nc)
+        lp.sense_ = highspy.ObjSense.kMaximize
+        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+        lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = ne, 3 * nc
+        lp.a_matrix_.start_ = A.indptr.astype(np.int32)
+        lp.a_matrix_.index_ = A.indices.astype(np.int32)
+        lp.a_matrix_.value_ = A.data
+        self.h = _new_highs(highspy)
+        opts = _options()
+        opts.update(options or {})
+        if time_limit is not None:
+            opts["time_limit"] = float(time_limit)
+        for k, val in opts.items():
+            self.h.setOptionValue(k, val)
+        self.h.passModel(lp)
+        self.n_solves = 0
+
+    def fix_zero(self, elements: np.ndarray | list[int]) -> np.ndarray:
+        """Break ``elements`` (hold them at 0) and fix the zeros that this forces.
+
+        Returns the newly fixed elements (broken ones included)."""
+        self.broken[np.asarray(elements, dtype=np.int64)] = True
+        zero = self.cone.forced_zeros(self.lam, fixed=self.broken)
+        new = np.flatnonzero(zero & ~self.zero).astype(np.int32)
+        if new.size:
+            self.h.changeColsBounds(new.size, new, np.zeros(new.size), np.zeros(new.size))
+        self.zero = zero
+        return new
+
+    def cold(self) -> None:
+        """Forget the basis: the next :meth:`solve` starts from scratch."""
+        self.h.clearSolver()
+
+    def solve(self, cert_rtol: float = CERT_RTOL, strict: bool = True) -> StrengthResult:
+        """Solve (warm from the last basis); raise :class:`LPError` unless optimal, or
+        (``strict``) when the tensions fail the independent check."""
+        t0 = time.perf_counter()
+        hs, cone = self._hs, self.cone
+        if np.all(self.zero):
+            T = np.zeros(self.n_T)
+            return self._result(T, None, 0, t0)
+        self.h.run()
+        self.n_solves += 1
+        st = self.h.getModelStatus()
+        if st != hs.HighsModelStatus.kOptimal:
+            self.h.clearSolver()  # a warm basis HiGHS could not use: one cold retry
+            self.h.run()
+            self.n_solves += 1
+            st = self.h.getModelStatus()
+        if st != hs.HighsModelStatus.kOptimal:
+            raise LPError(f"strength LP: HiGHS returned '{self.h.modelStatusToString(st)}' "
+                          f"at lam = {self.lam!r}; network: {cone.net.identity()}")
+        T = np.clip(np.asarray(self.h.getSolution().col_value, dtype=float), 0.0, 1.0)
+        T[self.zero | (T < ZERO_TOL)] = 0.0
+        iters = int(self.h.getInfo().simplex_iteration_count)
+        chk = None
+        if T.mean() >= 0.5 / self.n_T:  # else no member: any has <T> >= 1/n at max T = 1
+            chk = cone.check(T, self.lam, cert_rtol)
+            if strict and not chk.ok:
+                raise LPError(f"strength tensions fail the independent check at lam = "
+                              f"{self.lam!r}: {chk.worst}; network: {cone.net.identity()}")
+        else:
+            T[:] = 0.0
+        return self._result(T, chk, iters, t0)
+
+    def _result(self, T: np.ndarray, chk: ConeCheck | None, iters: int,
+                t0: float) -> StrengthResult:
+        net = self.cone.net
+        return StrengthResult(
+            lam=self.lam, strength=float(T.mean()), T=T,
+            critical=np.flatnonzero(T >= 1 - CRIT_TOL), load_per_row=float(T.sum() / net.N.sum()),
+            check=chk, iterations=iters, seconds=time.perf_counter() - t0,
+            network=net.identity())
+
+
+def strength(net: ContactNetwork | Cone, lam: float, cert_rtol: float = CERT_RTOL,
+             options: dict | None = None, time_limit: float | None = None) -> StrengthResult:
+    """Strength of ``net`` at ``lam``: ``max <T>`` over ``cone(lam) ∩ {T <= 1}``.
+
+    Unit breaking tension per element; ``<T>`` is the mean over all elements (MODEL.md).
+    0 below the threshold (the cone is {0}). See the module docstring.
+
+    Raises
+    ------
+    LPError
+        HiGHS did not report optimal, or the tensions fail the independent check.
+    """
+    return StrengthLP(net, lam, options, time_limit).solve(cert_rtol)
+
+
+def break_element(net: ContactNetwork, element: int) -> ContactNetwork:
+    """The network with element ``element`` (flat index) broken.
+
+    Element ``e`` of fibre ``f`` (between its contacts ``e`` and ``e + 1``) is cut:
+    contacts ``1..e`` stay on fibre ``f``, which gets a free end; contacts
+    ``e+1..N_f`` move, renumbered from 1, to a new fibre ``n_fibers`` with a free start.
+    An end element (``e = 0`` or ``N_f``) only frees that end. Other labels are kept.
+    """
+    el = int(element)
+    if not 0 <= el < net.n_elements:
+        raise ValueError(f"element must be in 0..{net.n_elements - 1}, got {element!r}")
+    off = net.offsets
+    f = int(np.searchsorted(off, el, side="right") - 1)
+    e, Nf = el - int(off[f]), int(net.N[f])
+    N, fs, fe = net.N.copy(), net.free_start.copy(), net.free_end.copy()
+    fa, ka, fb, kb = (x.copy() for x in (net.fiber_a, net.k_a, net.fiber_b, net.k_b))
+    if e == 0:
+        fs[f] = True
+    elif e == Nf:
+        fe[f] = True
+    else:
+        new = net.n_fibers
+        N[f] = e
+        N = np.append(N, Nf - e)
+        fs = np.append(fs, True)
+        fe = np.append(fe, fe[f])
+        fe[f] = True
+        for fib, k in ((fa, ka), (fb, kb)):
+            moved = (fib == f) & (k > e)
+            fib[moved] = new
+            k[moved] -= e
+    meta = {**net.meta, "breaks": int(net.meta.get("breaks", 0)) + 1}
+    return ContactNetwork(N=N, free_start=fs, free_end=fe, fiber_a=fa, k_a=ka, fiber_b=fb,
+                          k_b=kb, over_a=net.over_a, xi=net.xi, symmetrized=net.symmetrized,
+                          meta=meta)
+
+
+@dataclass(frozen=True)
+class FailureResult:
+    """Outcome of :func:`progressive_failure`.
+
+    Attributes
+    ----------
+    lam : float
+    rule, tie_break : str
+        How each broken element was chosen.
+    strengths : ndarray
+        Strength before any break, then after each break (the last is 0 when collapsed).
+    breaks : DataFrame
+        One row per break, in order: ``step`` (1-based), ``element`` (flat index in the
+        original network), ``fiber`` and ``e`` (original fibre and element), ``N_fiber``
+        (its original length), ``position = e / N_fiber`` (0 and 1 are the ends),
+        ``piece_position`` (the same along the piece between earlier breaks or ends),
+        ``n_critical`` (ties at that step), ``strength`` (after the break),
+        ``iterations`` (simplex iterations of the recomputation).
+    collapsed : bool
+        The cone ended {0}.
+    proof : str
+        How the final cone was shown {0}: ``'forced_zeros'`` (every element an exact
+        zero), ``'farkas'`` (a dual certificate recomputed from the matrices),
+        ``'solver'`` (HiGHS found balance alone infeasible), ``'unproven'``; ``''`` when
+        not collapsed.
+    n_elements, n_fibers : int
+        Of the unbroken network.
+    n_solves, iterations : int
+        LP solves and simplex iterations, all steps.
+    seconds : float
+    network : str
+    """
+
+    lam: float
+    rule: str
+    tie_break: str
+    strengths: np.ndarray
+    breaks: pd.DataFrame = field(repr=False)
+    collapsed: bool
+    proof: str
+    n_elements: int
+    n_fibers: int
+    n_solves: int
+    iterations: int
+    seconds: float
+    network: str = ""
+
+    @property
+    def n_breaks(self) -> int:
+        """Breaks until the cone was {0} (or until stopped)."""
+        return int(len(self.breaks))
+
+    @property
+    def strength(self) -> float:
+        """Strength of the unbroken network."""
+        return float(self.strengths[0])
+
+    def record(self) -> dict:
+        """Scalars in the shared record vocabulary (GUIDE.md) plus the failure summary."""
+        s = self.strengths
+        return {
+            "lam": self.lam, "rule": self.rule, "tie_break": self.tie_break,
+            "strength": self.strength,
+            "strength_1": float(s[1]) if s.size > 1 else math.nan,
+            "n_breaks": self.n_breaks, "collapsed": self.collapsed, "proof": self.proof,
+            "breaks_per_fiber": self.n_breaks / self.n_fibers,
+            "mean_position": float(self.breaks.position.mean()) if self.n_breaks else math.nan,
+            "n_elements": self.n_elements, "n_fibers": self.n_fibers,
+            "n_solves": self.n_solves, "iterations": self.iterations, "seconds": self.seconds,
+        }
+
+
+def _pick(candidates: np.ndarray, tie_break: str, rng: np.random.Generator) -> int:
+    if tie_break == "index":
+        return int(candidates[0])
+    return int(candidates[rng.integers(candidates.size)])
+
+
+def _collapse_proof(cone: Cone, lam: float, zero: np.ndarray) -> str:
+    if np.all(zero):
+        return "forced_zeros"
+    sol = ViolationLP(cone).solve(lam, zero)
+    if sol.status == "infeasible":
+        return "solver"
+    return "farkas" if sol.s > 0 and sol.proof >= lam else "unproven"
+
+
+def progressive_failure(
+    net: ContactNetwork | Cone,
+    lam: float,
+    rule: str = "max_tension",
+    tie_break: str = "random",
+    seed: int | np.random.SeedSequence | np.random.Generator | None = 0,
+    max_breaks: int | None = None,
+    warm: bool = True,
+    cert_rtol: float = CERT_RTOL,
+    options: dict | None = None,
+) -> FailureResult:
+    """Break critical elements one at a time until the cone at ``lam`` is {0}.
+
+    Each step breaks an element of largest tension in the strength LP's optimum (all
+    are at the unit breaking tension: the critical elements), chosen among ties by
+    ``tie_break`` (``'random'``: uniform, from ``seed``; ``'index'``: lowest flat index),
+    cuts its fibre there (:func:`break_element`; in the LP, ``T_e = 0`` and the zeros it
+    forces) and recomputes the strength, warm from the previous basis (``warm=False``:
+    cold solves, for comparison). Strength never increases (each break removes states).
+
+    Parameters
+    ----------
+    net : ContactNetwork or Cone
+    lam : float
+        Mean transfer coefficient, held fixed during the failure.
+    rule : str
+        ``'max_tension'`` (the only rule so far; see ``BREAK_RULES``).
+    tie_break : str
+        ``'random'`` or ``'index'``.
+    seed : int, SeedSequence or Generator
+        For ``tie_break='random'``.
+    max_breaks : int, optional
+        Stop after this many breaks (default: no limit but the number of elements).
+
+    Returns
+    -------
+    FailureResult
+    """
+    if rule not in BREAK_RULES:
+        raise ValueError(f"rule must be one of {BREAK_RULES}, got {rule!r}")
+    if tie_break not in TIE_BREAKS:
+        raise ValueError(f"tie_break must be one of {TIE_BREAKS}, got {tie_break!r}")
+    t0 = time.perf_counter()
+    cone = _as_cone(net)
+    lam = _check_lam(lam)
+    limit = cone.n_elements if max_breaks is None else int(max_breaks)
+    if limit < 0:
+        raise ValueError(f"max_breaks must be >= 0, got {max_breaks!r}")
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    lp = StrengthLP(cone, lam, options)
+    res = lp.solve(cert_rtol)
+    strengths, rows, iters = [res.strength], [], res.iterations
+    off, Nf = cone.net.offsets, cone.net.N
+    while res.strength > 0 and len(rows) < limit:
+        el = _pick(res.critical, tie_break, rng)
+        f = int(np.searchsorted(off, el, side="right") - 1)
+        e = el - int(off[f])
+        cuts = np.flatnonzero(lp.broken[off[f]:off[f + 1]])
+        lo = int(cuts[cuts < e].max()) if np.any(cuts < e) else 0
+        hi = int(cuts[cuts > e].min()) if np.any(cuts > e) else int(Nf[f])
+        n_crit = int(res.critical.size)
+        lp.fix_zero([el])
+        if not warm:
+            lp.cold()
+        res = lp.solve(cert_rtol)
+        iters += res.iterations
+        strengths.append(res.strength)
+        rows.append({"step": len(rows) + 1, "element": el, "fiber": f, "e": e,
+                     "N_fiber": int(Nf[f]), "position": e / Nf[f],
+                     "piece_position": (e - lo) / (hi - lo), "n_critical": n_crit,
+                     "strength": res.strength, "iterations": res.iterations})
+    collapsed = res.strength == 0
+    proof = _collapse_proof(cone, lam, lp.zero) if collapsed else ""
+    cols = ["step", "element", "fiber", "e", "N_fiber", "position", "piece_position",
+            "n_critical", "strength", "iterations"]
+    return FailureResult(
+        lam=lam, rule=rule, tie_break=tie_break, strengths=np.array(strengths),
+        breaks=pd.DataFrame(rows, columns=cols), collapsed=bool(collapsed), proof=proof,
+        n_elements=cone.n_elements, n_fibers=cone.net.n_fibers,
+        n_solves=lp.n_solves + (proof in ("farkas", "solver", "unproven")),
+        iterations=iters, seconds=time.perf_counter() - t0, network=cone.net.identity())
