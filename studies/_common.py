@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-__all__ = ["parser", "figure", "save"]
+__all__ = ["parser", "figure", "ranged", "save"]
 
 
 def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentParser:
@@ -53,3 +53,29 @@ def save(fig, path: Path, dpi: int = 130) -> Path:
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
+
+
+def ranged(cast: type = float, lo: float | None = None, hi: float | None = None, *,
+           lo_open: bool = False, hi_open: bool = False, even: bool = False):
+    """An argparse ``type=`` that converts with ``cast`` and checks ``lo <= x <= hi``
+    (strict where ``lo_open`` / ``hi_open``; ``even`` for integers), so a bad flag is one
+    argparse error (exit 2) naming the flag and its range."""
+    lo_s = "" if lo is None else f"{lo:g} {'<' if lo_open else '<='} "
+    hi_s = "" if hi is None else f" {'<' if hi_open else '<='} {hi:g}"
+    what = f"{'an even ' if even else 'a '}{cast.__name__} x with {lo_s}x{hi_s}".rstrip()
+
+    def convert(text: str):
+        try:
+            value = cast(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+        bad = value != value  # NaN
+        bad |= lo is not None and (value <= lo if lo_open else value < lo)
+        bad |= hi is not None and (value >= hi if hi_open else value > hi)
+        bad |= even and value % 2 != 0
+        if bad:
+            raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+        return value
+
+    convert.__name__ = cast.__name__  # argparse names the type in its messages
+    return convert
