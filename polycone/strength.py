@@ -61,8 +61,11 @@ BREAK_RULES = ("max_tension",)
 TIE_BREAKS = ("random", "index")
 #: Elements with ``T >= 1 - CRIT_TOL`` in the LP optimum are critical.
 CRIT_TOL = 1e-7
-#: Returned tensions below this are solver round-off, set to 0.
-ZERO_TOL = 1e-9
+#: Returned tensions below this are solver round-off, set to 0 (well below the check's
+#: 1e-9 relative to a contact's tension, which is at most 1).
+ZERO_TOL = 1e-12
+#: Tensions below this at contacts failing the check are fixed at 0 when polishing.
+POLISH_TOL = 1e-7
 
 
 def _options() -> dict:
@@ -98,7 +101,11 @@ class StrengthResult:
     ----------
     lam : float
     strength : float
-        ``max <T>`` over ``cone(lam) ∩ {T <= 1}`` (0 when the cone is {0}).
+        ``max <T>`` over ``cone(lam) ∩ {T <= 1}`` (0 when the cone is {0}), of the
+        checked tensions ``T``.
+    lp_strength : float
+        The raw LP optimum before polishing (:meth:`StrengthLP.solve`); ``strength`` is
+        below it by at most the polished-away round-off.
     T : ndarray
         The optimal tensions (``0 <= T <= 1``), round-off below ``ZERO_TOL`` set to 0.
     critical : ndarray of int
@@ -115,6 +122,7 @@ class StrengthResult:
 
     lam: float
     strength: float
+    lp_strength: float
     T: np.ndarray = field(repr=False)
     critical: np.ndarray = field(repr=False)
     load_per_row: float
@@ -202,14 +210,53 @@ class StrengthLP:
         """Forget the basis: the next :meth:`solve` starts from scratch."""
         self.h.clearSolver()
 
-    def solve(self, cert_rtol: float = CERT_RTOL, strict: bool = True) -> StrengthResult:
-        """Solve (warm from the last basis); raise :class:`LPError` unless optimal, or
-        (``strict``) when the tensions fail the independent check."""
+    def solve(self, cert_rtol: float = CERT_RTOL, strict: bool = True,
+              max_polish: int = 3) -> StrengthResult:
+        """Solve (warm from the last basis) and check the tensions independently.
+
+        A basic solution within HiGHS's tolerance may carry tensions of order 1e-10 where
+        the exact vertex has none, which fail the contact-relative check; then the
+        tensions below ``POLISH_TOL`` at the failing contacts are fixed at 0 and the LP
+        re-solved (up to ``max_polish`` rounds; bounds restored afterwards), as
+        :meth:`polycone.supercritical.SliceLP.solve_checked` does. Polishing only removes
+        states, so the certified strength is a lower bound of the raw optimum
+        (``StrengthResult.lp_strength``). Raises :class:`LPError` unless optimal, or
+        (``strict``) when the tensions still fail the check.
+        """
         t0 = time.perf_counter()
-        hs, cone = self._hs, self.cone
         if np.all(self.zero):
-            T = np.zeros(self.n_T)
-            return self._result(T, None, 0, t0)
+            return self._result(np.zeros(self.n_T), None, 0, t0, 0.0)
+        T, iters = self._run()
+        lp_strength = float(T.mean())
+        held = np.zeros(self.n_T, dtype=bool)
+        chk = None
+        try:
+            for _ in range(max_polish + 1):
+                if T.mean() < 0.5 / self.n_T:  # no member: any has <T> >= 1/n at max T = 1
+                    T[:] = 0.0
+                    chk = None
+                    break
+                chk = self.cone.check(T, self.lam, cert_rtol)
+                small = self._at_failing(T, cert_rtol) & (T < POLISH_TOL) & ~self.zero & ~held
+                if chk.ok or not np.any(small):
+                    break
+                idx = np.flatnonzero(small).astype(np.int32)
+                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
+                held |= small
+                T, it = self._run()
+                iters += it
+        finally:
+            idx = np.flatnonzero(held).astype(np.int32)
+            if idx.size:
+                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.ones(idx.size))
+        if strict and chk is not None and not chk.ok:
+            raise LPError(f"strength tensions fail the independent check at lam = "
+                          f"{self.lam!r}: {chk.worst}; network: {self.cone.net.identity()}")
+        return self._result(T, chk, iters, t0, lp_strength)
+
+    def _run(self) -> tuple[np.ndarray, int]:
+        """One HiGHS run (a cold retry if the warm one fails): cleaned tensions, iterations."""
+        hs = self._hs
         self.h.run()
         self.n_solves += 1
         st = self.h.getModelStatus()
@@ -220,25 +267,30 @@ class StrengthLP:
             st = self.h.getModelStatus()
         if st != hs.HighsModelStatus.kOptimal:
             raise LPError(f"strength LP: HiGHS returned '{self.h.modelStatusToString(st)}' "
-                          f"at lam = {self.lam!r}; network: {cone.net.identity()}")
+                          f"at lam = {self.lam!r}; network: {self.cone.net.identity()}")
         T = np.clip(np.asarray(self.h.getSolution().col_value, dtype=float), 0.0, 1.0)
         T[self.zero | (T < ZERO_TOL)] = 0.0
-        iters = int(self.h.getInfo().simplex_iteration_count)
-        chk = None
-        if T.mean() >= 0.5 / self.n_T:  # else no member: any has <T> >= 1/n at max T = 1
-            chk = cone.check(T, self.lam, cert_rtol)
-            if strict and not chk.ok:
-                raise LPError(f"strength tensions fail the independent check at lam = "
-                              f"{self.lam!r}: {chk.worst}; network: {cone.net.identity()}")
-        else:
-            T[:] = 0.0
-        return self._result(T, chk, iters, t0)
+        return T, int(self.h.getInfo().simplex_iteration_count)
+
+    def _at_failing(self, T: np.ndarray, rtol: float) -> np.ndarray:
+        """Elements at contacts whose balance or cap residual (as in :meth:`Cone.check`,
+        relative to the contact's largest tension) exceeds ``rtol``."""
+        c = self.cone
+        a0, b0 = c._a0, c._b0
+        local = np.maximum.reduce([T[a0], T[a0 + 1], T[b0], T[b0 + 1]])
+        local = np.maximum(local, 1e-6 * float(T.max()))
+        bad = ((np.abs(c.E @ T) / local > rtol)
+               | ((np.abs(c.D @ T) - self.lam * (c.M @ T)) / local > rtol))
+        out = np.zeros(self.n_T, dtype=bool)
+        for arr in (a0, a0 + 1, b0, b0 + 1):
+            out[arr[bad]] = True
+        return out
 
     def _result(self, T: np.ndarray, chk: ConeCheck | None, iters: int,
-                t0: float) -> StrengthResult:
+                t0: float, lp_strength: float) -> StrengthResult:
         net = self.cone.net
         return StrengthResult(
-            lam=self.lam, strength=float(T.mean()), T=T,
+            lam=self.lam, strength=float(T.mean()), lp_strength=lp_strength, T=T,
             critical=np.flatnonzero(T >= 1 - CRIT_TOL), load_per_row=float(T.sum() / net.N.sum()),
             check=chk, iterations=iters, seconds=time.perf_counter() - t0,
             network=net.identity())
@@ -323,6 +375,10 @@ class FailureResult:
         not collapsed.
     n_elements, n_fibers : int
         Of the unbroken network.
+    max_residual : float
+        Worst residual of the independent check over all steps (:meth:`Cone.check`).
+    n_unchecked : int
+        Steps whose tensions failed the check (only with ``strict=False``).
     n_solves, iterations : int
         LP solves and simplex iterations, all steps.
     seconds : float
@@ -338,6 +394,8 @@ class FailureResult:
     proof: str
     n_elements: int
     n_fibers: int
+    max_residual: float
+    n_unchecked: int
     n_solves: int
     iterations: int
     seconds: float
@@ -364,6 +422,7 @@ class FailureResult:
             "breaks_per_fiber": self.n_breaks / self.n_fibers,
             "mean_position": float(self.breaks.position.mean()) if self.n_breaks else math.nan,
             "n_elements": self.n_elements, "n_fibers": self.n_fibers,
+            "max_residual": self.max_residual, "n_unchecked": self.n_unchecked,
             "n_solves": self.n_solves, "iterations": self.iterations, "seconds": self.seconds,
         }
 
@@ -392,6 +451,7 @@ def progressive_failure(
     max_breaks: int | None = None,
     warm: bool = True,
     cert_rtol: float = CERT_RTOL,
+    strict: bool = True,
     options: dict | None = None,
 ) -> FailureResult:
     """Break critical elements one at a time until the cone at ``lam`` is {0}.
@@ -416,6 +476,10 @@ def progressive_failure(
         For ``tie_break='random'``.
     max_breaks : int, optional
         Stop after this many breaks (default: no limit but the number of elements).
+    strict : bool
+        Raise :class:`LPError` when a step's tensions fail the independent check after
+        polishing; with False such steps are counted (``n_unchecked``) and the worst
+        residual kept (``max_residual``).
 
     Returns
     -------
@@ -433,7 +497,8 @@ def progressive_failure(
         raise ValueError(f"max_breaks must be >= 0, got {max_breaks!r}")
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     lp = StrengthLP(cone, lam, options)
-    res = lp.solve(cert_rtol)
+    res = lp.solve(cert_rtol, strict)
+    steps = [res]
     strengths, rows, iters = [res.strength], [], res.iterations
     off, Nf = cone.net.offsets, cone.net.N
     while res.strength > 0 and len(rows) < limit:
@@ -447,7 +512,8 @@ def progressive_failure(
         lp.fix_zero([el])
         if not warm:
             lp.cold()
-        res = lp.solve(cert_rtol)
+        res = lp.solve(cert_rtol, strict)
+        steps.append(res)
         iters += res.iterations
         strengths.append(res.strength)
         rows.append({"step": len(rows) + 1, "element": el, "fiber": f, "e": e,
@@ -462,5 +528,7 @@ def progressive_failure(
         lam=lam, rule=rule, tie_break=tie_break, strengths=np.array(strengths),
         breaks=pd.DataFrame(rows, columns=cols), collapsed=bool(collapsed), proof=proof,
         n_elements=cone.n_elements, n_fibers=cone.net.n_fibers,
+        max_residual=max(r.check.max_residual if r.check else 0.0 for r in steps),
+        n_unchecked=sum(r.check is not None and not r.check.ok for r in steps),
         n_solves=lp.n_solves + (proof in ("farkas", "solver", "unproven")),
         iterations=iters, seconds=time.perf_counter() - t0, network=cone.net.identity())

@@ -63,7 +63,7 @@ def points(quick: bool, N: int, m: int, r: int, sigma: float, long_N: int, xi_sc
     """The parameter points of the three scans (``n``: samples per point)."""
     cvs = cvs or ([0.0, 0.5, 1.0] if quick else [0.0, 0.25, 0.5, 0.75, 1.0])
     phis = phis or ([0.0, 0.25, 0.5, 1.0] if quick else [0.0, 0.1, 0.25, 0.5, 0.75, 1.0])
-    n = samples or (30 if quick else 200)
+    n = samples or (20 if quick else 200)
     base = {"N": N, "m": m, "r": r, "sigma": sigma, "length": "fixed", "cv": 0.0,
             "blend_N": N, "blend_xi_scale": 1.0, "phi": 0.0, "n": n}
     out = []
@@ -136,7 +136,7 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
 def _args(argv):
     ap = parser("blends", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer points and samples (~2 min)")
-    ap.add_argument("--samples", type=ranged(int, 1), help="samples per point (30 quick, 200)")
+    ap.add_argument("--samples", type=ranged(int, 1), help="samples per point (20 quick, 200)")
     ap.add_argument("--N", type=ranged(int, 2), default=32, help="(mean) fibre length")
     ap.add_argument("--m", type=ranged(int, 2, even=True), default=6, help="rows (even)")
     ap.add_argument("--r", type=ranged(int, 1), default=4,

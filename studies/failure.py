@@ -57,8 +57,10 @@ def yarn_failure(params: dict, seed: np.random.SeedSequence) -> dict:
     # the tie-break stream is a child of the sample's seed: the same at every factor
     tie = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(
         *seed.spawn_key, 1)))
+    # strict=False: a step whose tensions fail the check even after polishing is counted
+    # (n_unchecked, max_residual; reported in the summary) rather than losing the sample
     fr = progressive_failure(net, params["factor"] * thr.lam, tie_break=params["tie_break"],
-                             seed=tie)
+                             seed=tie, strict=False)
     rec = fr.record()
     for key in ("rule", "tie_break", "seconds"):
         rec.pop(key)
@@ -130,6 +132,7 @@ def summarize(df: pd.DataFrame, seed: int) -> dict:
            "mean_position": float(np.mean(np.concatenate(
                [json.loads(p) for p in ok.positions]))),
            "all_proven": bool(ok.proof.isin(["forced_zeros", "farkas", "solver"]).all()),
+           "n_unchecked": int(ok.n_unchecked.sum()), "max_residual": float(ok.max_residual.max()),
            "cpu_seconds": float(df.seconds.sum())}
     return row
 
@@ -154,8 +157,8 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
                        label=f"N={N}, {f:g} lam_c")[0]
         w = summary[(summary.N == N) & (summary.factor == f)].iloc[0]
         grid = np.linspace(s.min(), s.max(), 50)
-        if np.isfinite(w.shape):  # ln(-ln(1 - F)) = shape (ln s - ln scale)
-            ax.plot(np.log(grid), w.shape * (np.log(grid) - math.log(w.scale)),
+        if np.isfinite(w["shape"]):  # ln(-ln(1 - F)) = shape (ln s - ln scale)
+            ax.plot(np.log(grid), w["shape"] * (np.log(grid) - math.log(w["scale"])),
                     color=line.get_color(), lw=1)
     ax.set(xlabel="ln strength (max <T>, unit element strength)",
            ylabel="ln(-ln(1 - F))", title="Weibull plot (lines: ML fits)")
@@ -237,7 +240,8 @@ def main(argv: list[str] | None = None) -> None:
     cols = ["N", "factor", "n", "strength_mean", "strength_se", "strength_cv",
             "load_per_row", "shape", "shape_se", "scale", "breaks_mean", "breaks_se",
             "breaks_median", "breaks_per_fiber", "first_break_drop", "first_break_collapse",
-            "mean_position", "n_elements", "all_proven", "cpu_seconds"]
+            "mean_position", "n_elements", "all_proven", "n_unchecked", "max_residual",
+            "cpu_seconds"]
     with pd.option_context("display.width", 250, "display.precision", 4,
                            "display.max_columns", 30):
         print(summary[cols].to_string(index=False))
