@@ -2,13 +2,21 @@
 
 Contact networks and their builders (:mod:`polycone.networks`), the tension cone
 (:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), strength and
-progressive failure by LP (:mod:`polycone.strength`), supercritical states
+progressive failure by LP (:mod:`polycone.failure`), supercritical states
 by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — a plain baseline
 (:mod:`polycone.naive`) and the mean-field theory (:mod:`polycone.theory`).
 Importing this package loads neither numba, dask nor seaborn.
 """
 
 from .cone import Cone, ConeCheck, tension_cone
+from .failure import (
+    FailureResult,
+    StrengthLP,
+    StrengthResult,
+    break_element,
+    progressive_failure,
+    strength,
+)
 from .lp import LPError, ThresholdResult, threshold
 from .naive import naive_threshold
 from .networks import (
@@ -23,14 +31,6 @@ from .networks import (
     splice,
     write_network,
     yarn,
-)
-from .strength import (
-    FailureResult,
-    StrengthLP,
-    StrengthResult,
-    break_element,
-    progressive_failure,
-    strength,
 )
 from .supercritical import (
     EdgeSample,

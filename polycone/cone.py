@@ -175,7 +175,7 @@ class Cone:
         """Elements that every ``T`` in the cone at ``lam`` has at exactly zero.
 
         ``fixed`` (optional bool mask over elements) adds elements held at zero besides
-        the free ends (e.g. broken elements, :mod:`polycone.strength`); their zeros
+        the free ends (e.g. broken elements, :mod:`polycone.failure`); their zeros
         propagate by the same rules.
 
         Exact propagation from the free ends, by rules each implied by the

@@ -4,7 +4,7 @@ For yarns m = 6, r = 2 (baseline, sigma = 0) at each N, each sample's threshold
 ``lam_c`` is computed, then at ``lam = f lam_c`` for each factor f (1.5 and 3):
 
 * the strength ``max <T>`` over ``cone(lam) ∩ {T <= 1}`` (unit breaking tension per
-  element; :func:`polycone.strength`), and the load per row ``sum T / sum N``;
+  element; :func:`polycone.failure`), and the load per row ``sum T / sum N``;
 * progressive failure (:func:`polycone.progressive_failure`): break a critical element
   (largest LP tension; ties uniform at random from the sample's seed), cut the fibre
   there, recompute (warm), until the cone is {0}; the strength after each break, the

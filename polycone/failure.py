@@ -231,19 +231,22 @@ class StrengthLP:
         held = np.zeros(self.n_T, dtype=bool)
         chk = None
         try:
-            for _ in range(max_polish + 1):
+            for rounds in range(max_polish + 1):
                 if T.mean() < 0.5 / self.n_T:  # no member: any has <T> >= 1/n at max T = 1
                     T[:] = 0.0
                     chk = None
                     break
                 chk = self.cone.check(T, self.lam, cert_rtol)
                 small = self._at_failing(T, cert_rtol) & (T < POLISH_TOL) & ~self.zero & ~held
-                if chk.ok or not np.any(small):
+                if chk.ok or rounds == max_polish or not np.any(small):
                     break
                 idx = np.flatnonzero(small).astype(np.int32)
                 self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
                 held |= small
                 T, it = self._run()
+                # a basic column fixed at 0 may come back within the solver's tolerance
+                # of 0 (1e-12 is feasible to HiGHS): it is 0
+                T[held] = 0.0
                 iters += it
         finally:
             idx = np.flatnonzero(held).astype(np.int32)

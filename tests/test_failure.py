@@ -1,4 +1,4 @@
-"""Strength and progressive failure (polycone.strength): answers worked out by hand,
+"""Strength and progressive failure (polycone.failure): answers worked out by hand,
 an independent solver, invariances, and the cut = bound equivalence."""
 
 import math
@@ -312,3 +312,14 @@ def test_no_banner_on_stdout():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout == ""
+
+
+@pytest.mark.slow
+def test_round_off_tensions_are_polished_away():
+    # a failure run at N = 128 where a basic column fixed at 0 came back as 1.3e-12,
+    # failing the contact-relative balance check (1.3e-6) until polished to exact 0
+    seed = np.random.SeedSequence(2018).spawn(100)[31]
+    net = yarn(128, 6, 2, seed=seed)
+    tie = np.random.default_rng(np.random.SeedSequence(seed.entropy, spawn_key=(31, 1)))
+    fr = progressive_failure(net, 3 * threshold(net).lam, seed=tie, strict=True)
+    assert fr.collapsed and fr.n_unchecked == 0 and fr.max_residual < 1e-9
