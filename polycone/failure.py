@@ -1,6 +1,6 @@
 """Strength of a locked network and its progressive failure, by LP (HiGHS through highspy).
 
-Definitions (README, "Strength and progressive failure"):
+Definitions (README, "Fibre blends, strength and progressive failure"):
 
 * **Strength** at ``lam``: every element breaks at unit tension, and the strength is the
   largest mean tension the cone holds with no element above it,
