@@ -84,3 +84,23 @@ def test_els_curve():
     from studies.failure import els_curve
 
     np.testing.assert_allclose(els_curve(4, np.arange(6)), [1, 0.75, 0.5, 0.25, 0, 0])
+
+
+@pytest.mark.slow
+def test_failure_study_on_a_dask_cluster_matches_local(tmp_path, monkeypatch):
+    distributed = pytest.importorskip("distributed")
+    from pathlib import Path
+
+    from studies.failure import main
+
+    root = str(Path(__file__).resolve().parent.parent)
+    monkeypatch.setenv("PYTHONPATH", root)  # the worker processes import `studies`
+    argv = ["--N", "8", "--samples", "3", "--factors", "2"]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        main([*argv, "--scheduler", cluster.scheduler_address, "--out", str(tmp_path / "d")])
+    main([*argv, "--workers", "1", "--out", str(tmp_path / "l")])
+    a = pd.read_parquet(tmp_path / "d" / "samples.parquet")
+    b = pd.read_parquet(tmp_path / "l" / "samples.parquet")
+    cols = ["sample", "lam_c", "strength", "n_breaks", "curve", "positions"]
+    pd.testing.assert_frame_equal(a[cols], b[cols])
