@@ -17,6 +17,8 @@ STUDIES = {
     "error_time": "error reached against wall seconds, every estimator",
     "beta": "the max-entropy exponent beta as N -> infinity (local exponents, collapse)",
     "paper": "the paper's studies in order (quick mode: --quick)",
+    "blends": "thresholds vs fibre-length CV and two-type blend fraction (length, friction)",
+    "failure": "yarn strength, Weibull fit, progressive failure vs N, fibre bundle comparison",
 }
 
 

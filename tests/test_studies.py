@@ -38,6 +38,10 @@ BAD_FLAGS = {
             (["--seed", "-3"], "--seed")],
     "error_time": [(["--max-entropy", "/no/such/dir"], "--max-entropy")],
     "paper": [(["--only", "nope"], "--only")],
+    "blends": [(["--phi", "1.5"], "--phi"), (["--cv", "-1"], "--cv"),
+               (["--xi-scale", "0"], "--xi-scale")],
+    "failure": [(["--factors", "1"], "--factors"), (["--N", "3"], "--N"),
+                (["--sigma", "0.6"], "--sigma")],
     "beta": [(["--N", "999"], "--N"), (["--eps-lo", "20"], "--eps-lo"),
              (["--scenarios", "edges"], "--scenarios")],
 }
