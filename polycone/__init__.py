@@ -9,7 +9,7 @@ Importing this package loads neither numba, dask nor seaborn.
 
 from .cone import Cone, ConeCheck, tension_cone
 from .lp import LPError, ThresholdResult, threshold
-from .naive import naive_threshold
+from .naive import NaiveThresholdResult, naive_threshold
 from .networks import (
     ContactNetwork,
     NetworkError,
@@ -39,6 +39,7 @@ __all__ = [
     "LPError",
     "MaxSlackLP",
     "MaxSlackResult",
+    "NaiveThresholdResult",
     "NetworkError",
     "SliceLP",
     "ThresholdResult",

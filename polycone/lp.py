@@ -34,9 +34,11 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
 
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .networks import ContactNetwork
+from .pencil import PencilRoot, pencil_root
 
 __all__ = ["LPError", "ThresholdResult", "ViolationLP", "threshold"]
 
@@ -58,7 +60,7 @@ class ThresholdResult:
     status : str
         ``'locked'`` or ``'never_locks'`` (the cone is {0} at every ``lam``).
     lower, upper : float
-        Final bracket: proven ``lam_c >= lower``; ``upper`` is ``lam``.
+        Final bracket: ``lam_c >= lower`` by a dual (Farkas) proof; ``upper`` is ``lam``.
     n_solves : int
         Number of LP solves.
     seconds : float
@@ -70,9 +72,16 @@ class ThresholdResult:
         ``s*`` below ``s_clear`` yet the tensions fail the check), and trials taken as
         infeasible on the solver's word (``s* > s_clear``) without a dual proof.
     resolved : bool
-        True when the proven bracket ``[lower, lam]`` is within ``rtol``; False when
-        it was closed against an unproven trial (a root where ``s*`` vanishes to
-        second order): ``lam`` is still certified, ``lower`` still proven.
+        True when ``lam`` is proven to be the threshold: the dual proof reaches within
+        ``rtol`` of it (``proof='farkas'``), or the support's pencil proves the gap
+        (``proof='pencil'``, see :func:`threshold`). False: ``lam`` is certified, only
+        ``lower`` proven.
+    proof : str
+        ``'farkas'``, ``'pencil'`` or ``'none'`` (not resolved).
+    exact : bool
+        ``lam`` is the pencil's eigenvalue (accurate to rounding), or a breakpoint
+        ``2/xi`` placed exactly; False: it is the certificate's own value, accurate to
+        the bracket's ``rtol``.
     """
 
     lam: float
@@ -86,19 +95,35 @@ class ThresholdResult:
     n_unproven: int = 0
     network: str = ""
     resolved: bool = True
+    proof: str = "farkas"
+    exact: bool = False
     trials: list[tuple[float, str]] = field(default_factory=list, repr=False)
+    meta: dict = field(default_factory=dict, repr=False)
+
+    def record(self) -> dict:
+        """A flat record in the shared vocabulary (``lam_c``, ``n_solves``, ``seconds``,
+        ``seed`` where the network's seed is an int), plus this result's own fields."""
+        rec = {"lam_c": self.lam, "lower": self.lower, "status": self.status,
+               "resolved": self.resolved, "proof": self.proof, "exact": self.exact,
+               "n_solves": self.n_solves, "n_unproven": self.n_unproven,
+               "seconds": self.seconds, "network": self.network}
+        seed = self.meta.get("seed")
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            rec["seed"] = int(seed)
+        return rec
 
 
 @dataclass
 class _Trial:
     lam: float
-    kind: str  # 'feasible', 'infeasible', 'unproven'
+    kind: str  # 'feasible', 'infeasible', 'trusted', 'unproven'
     T: np.ndarray | None = None
     own_lam: float = math.inf
     check: ConeCheck | None = None
     proof: float = -math.inf  # lam_c >= proof (a dual proof, or the solver's word if 'trusted')
     newton: float = math.nan  # Newton estimate of lam_c from this trial
     s: float = math.nan  # the LP optimum s*(lam)
+    sol: _Solve | None = field(default=None, repr=False)
 
 
 @dataclass
@@ -109,6 +134,9 @@ class _Solve:
     s: float = math.inf
     ds_dmu: float = math.nan
     proof: float = -math.inf
+    support: np.ndarray | None = None  # basic tension columns (when s is basic)
+    tight: np.ndarray | None = None  # rows whose slack is nonbasic, normalization excluded
+    iterations: int = 0
 
 
 _BANNER_SHOWN = False
@@ -211,9 +239,12 @@ class ViolationLP:
         for k, val in opts.items():
             self.h.setOptionValue(k, val)
         self._basis = None
+        self._A = None
         self.n_solves = 0
         #: cold solves of LPs with more columns than this use IPM with crossover
-        self.ipm_above = 1500
+        self.ipm_above = 1800  # measured: simplex at yarn N = 128 (1549), IPM at N = 2000
+        #: cold solves run HiGHS's presolve
+        self.cold_presolve = True
 
     def solve(self, lam: float, zero: np.ndarray) -> _Solve:
         """Solve at ``lam`` with the elements in ``zero`` fixed at 0.
@@ -246,11 +277,14 @@ class ViolationLP:
         lp.a_matrix_.index_ = self._index
         lp.a_matrix_.value_ = self._v0 + mu * self._v1
         self.h.passModel(lp)
-        if self._basis is not None:
+        warm = self._basis is not None
+        if warm:
             self.h.setBasis(self._basis)
             self.h.setOptionValue("solver", "simplex")
         else:
             self.h.setOptionValue("solver", "ipm" if self.n_col > self.ipm_above else "simplex")
+        # presolve only for cold solves (measured faster there); warm ones need the basis
+        self.h.setOptionValue("presolve", "off" if warm or not self.cold_presolve else "on")
         self.h.run()
         self.n_solves += 1
         st = self.h.getModelStatus()
@@ -274,8 +308,30 @@ class ViolationLP:
         x, y = np.asarray(sol.col_value), np.asarray(sol.row_dual)
         # d s*/d mu = -y^T A1 x (envelope theorem): the Newton direction in mu = 1/lam
         dmu = -float(y[self._index] @ (self._v1 * x[self._col_of]))
+        support, tight = self._basis_sets(self._basis)
         return _Solve("optimal", x=x, y=y, s=float(x[-1]), ds_dmu=dmu,
-                      proof=self.infeasibility_bound(y, mu, ~zero))
+                      proof=self.infeasibility_bound(y, mu, ~zero), support=support,
+                      tight=tight, iterations=int(self.h.getInfo().simplex_iteration_count))
+
+    def _basis_sets(self, basis) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """Basic tension columns and nonbasic (tight) rows of ``basis``, or Nones when
+        ``s`` is nonbasic or the two sets differ in size (no square pencil)."""
+        basic = self._hs.HighsBasisStatus.kBasic
+        cols = np.fromiter((st == basic for st in basis.col_status), bool, self.n_col)
+        rows = np.fromiter((st == basic for st in basis.row_status), bool, self.n_row)
+        support, tight = np.flatnonzero(cols[:-1]), np.flatnonzero(~rows[:-1])
+        if not cols[-1] or support.size != tight.size:
+            return None, None
+        return support, tight
+
+    def pencil(self, sol: _Solve) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+        """``(P0, P1)``: the LP matrix ``A0 + mu A1`` on the tight rows and the support
+        of ``sol``'s basis, a square pencil in ``mu = 1/lam`` (:mod:`polycone.pencil`)."""
+        if self._A is None:
+            shape = (self.n_row, self.n_col)
+            self._A = tuple(sp.csr_matrix(sp.csc_matrix((v, self._index, self._start),
+                                                        shape=shape)) for v in (self._v0, self._v1))
+        return tuple(a[sol.tight][:, sol.support].tocsc() for a in self._A)
 
     def _tm_zero(self, zero: np.ndarray) -> np.ndarray:
         c = self.cone
@@ -312,6 +368,282 @@ class ViolationLP:
         return math.inf if mu_low <= 0 else 1.0 / mu_low
 
 
+@dataclass
+class _Bracket:
+    """What the trials prove: ``lam_c >= lower`` (dual proofs), ``lam_c <= upper`` (the
+    best certificate), and where to try next.
+
+    ``soft`` is the highest trial below the certificate that the LP could neither
+    certify nor prove infeasible: near a root where ``s*`` vanishes to second order no
+    floating-point proof exists, and the bracket is closed against it instead.
+    """
+
+    top: float  # 2/min(xi): above it no cap binds
+    rtol: float
+    lower: float = 0.0
+    soft: float = 0.0
+    best: _Trial | None = None
+    n_down: int = 0  # feasible trials in a row just below the certified end
+    n_unproven: int = 0  # unproven trials in a row
+
+    @property
+    def upper(self) -> float:
+        return self.top if self.best is None else self.best.own_lam
+
+    @property
+    def floor(self) -> float:
+        return max(self.lower, self.soft)
+
+    def add(self, tr: _Trial) -> None:
+        if tr.kind == "feasible":
+            if self.best is None or tr.own_lam < self.best.own_lam:
+                self.best = tr
+        elif tr.kind != "unproven":
+            self.lower = max(self.lower, tr.proof)
+        elif tr.lam < self.upper:
+            self.soft = max(self.soft, tr.lam)
+
+    def closed(self) -> bool:
+        return self.best is not None and self.upper - self.floor <= self.rtol * self.upper
+
+    def proven(self) -> bool:
+        return self.best is not None and self.upper - self.lower <= self.rtol * self.upper
+
+    def next_lam(self, tr: _Trial, bp: float, first_open) -> float:
+        """The next trial after ``tr`` (``bp``: the breakpoint above ``tr.lam``).
+
+        Newton on ``s*(1/lam)`` from the infeasible side converges quadratically (the
+        optimum there is non-degenerate: ``s > 0`` is basic); each Newton point is
+        nudged up by ``rtol/4`` so that a converged one certifies, then one trial
+        ``rtol/2`` below the certificate closes the bracket with a dual proof. A proof
+        reaching a breakpoint moves the trial onto it; bisection is the safeguard.
+        """
+        rtol, upper, floor = self.rtol, self.upper, self.floor
+        self.n_unproven = self.n_unproven + 1 if tr.kind == "unproven" else 0
+        if tr.kind == "unproven":  # step up, ever wider, until a trial certifies or proves
+            lam = tr.lam * (1 + max(rtol, 1e-9 * 10.0 ** self.n_unproven))
+        elif tr.kind == "feasible":
+            self.n_down += 1
+            if floor == 0.0:
+                lam = 0.5 * upper  # not yet below the threshold
+            elif self.n_down <= 2:
+                lam = upper * (1 - 0.5 * rtol)
+            else:
+                lam = 0.5 * (floor + upper)
+        else:
+            self.n_down = 0
+            if tr.proof >= bp or tr.newton >= bp:
+                lam = first_open(bp) if np.isinf(tr.s) else bp
+            else:
+                lam = tr.newton * (1 + 0.25 * rtol)
+        if self.best is None and (lam >= self.top or not lam == lam
+                                  or floor >= self.top * (1 - rtol)):
+            return self.top
+        if not floor < lam < upper:
+            return 0.5 * upper if floor == 0.0 else 0.5 * (floor + upper)
+        return lam
+
+
+class _Search:
+    """One threshold search: the LP, the bracket, the trials (see :func:`threshold`)."""
+
+    def __init__(self, net: ContactNetwork, rtol: float, cert_rtol: float, s_tol: float,
+                 s_clear: float, zero_floor: float, time_limit: float | None,
+                 options: dict | None, exact: bool) -> None:
+        self.t0 = time.perf_counter()
+        self.net, self.cone = net, tension_cone(net)
+        self.lp = ViolationLP(self.cone, options=options, time_limit=time_limit)
+        self.rtol, self.cert_rtol, self.zero_floor = rtol, cert_rtol, zero_floor
+        self.s_tol, self.s_clear, self.use_pencil = s_tol, s_clear, exact
+        self.bps = np.unique(self.cone.breakpoints)
+        self.bracket = _Bracket(top=float(self.bps[-1]), rtol=rtol)
+        self.trials: list[tuple[float, str]] = []
+        self.proof = ""  # set when the pencil settles the threshold
+        self.on_pencil = False  # the best certificate is the pencil's null vector
+        self._tried: set[bytes] = set()  # pencils already tried (by basis)
+        #: try a pencil only where Newton's next step is below this (relative)
+        self.pencil_near = 0.05
+
+    def next_breakpoint(self, lam: float) -> float:
+        i = int(np.searchsorted(self.bps, lam, side="right"))
+        return float(self.bps[i]) if i < self.bps.size else math.inf
+
+    def first_open(self, start: float) -> float:
+        return _first_open(self.cone, self.bps, start)
+
+    def evaluate(self, lam: float) -> _Trial:
+        """One LP trial at ``lam``, classified by what it proves."""
+        zero = self.cone.forced_zeros(lam)
+        bp = self.next_breakpoint(lam)
+        sol = None
+        if not np.all(zero):
+            try:
+                sol = self.lp.solve(lam, zero)
+            except LPError as exc:
+                raise LPError(f"{exc} (network: {self.net.identity()})") from None
+        if sol is None or sol.status == "infeasible":
+            tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf)
+        else:
+            tr = self._classify(lam, sol, zero, bp)
+        self.trials.append((lam, tr.kind))
+        return tr
+
+    def _classify(self, lam: float, sol: _Solve, zero: np.ndarray, bp: float) -> _Trial:
+        mu = 1.0 / lam - sol.s / sol.ds_dmu if sol.ds_dmu > 0 else math.nan
+        newton = (1.0 / mu if mu > 0 else math.inf) if mu == mu else math.nan
+        T = sol.x[:-1].copy()
+        T[zero | (T < self.zero_floor * np.max(T))] = 0.0  # round-off, not tension
+        chk = self.cone.check(T, lam, self.cert_rtol)
+        if sol.s > self.s_tol and sol.proof >= lam:
+            # a dual proof beats a certificate that only holds to cert_rtol
+            return _Trial(lam, "infeasible", proof=min(sol.proof, bp), newton=min(newton, bp),
+                          s=sol.s, sol=sol)
+        if chk.ok:
+            own = min(lam, self.cone.own_lam(T, atol=1e-3 * self.cert_rtol * chk.scale))
+            return _Trial(lam, "feasible", T=T, own_lam=own, newton=newton, s=sol.s, sol=sol,
+                          check=self.cone.check(T, own, self.cert_rtol))
+        if sol.s > self.s_clear:
+            return _Trial(lam, "trusted", proof=lam, newton=min(newton, bp), s=sol.s, sol=sol)
+        return _Trial(lam, "unproven", s=sol.s, sol=sol)  # near the root: no bound taken
+
+    def run(self, max_solves: int) -> ThresholdResult:
+        br = self.bracket
+        lam = 0.5 * min(br.top, 7.3 / self.net.N_mean)
+        while len(self.trials) < max_solves:
+            tr = self.evaluate(lam)
+            if tr.kind in ("infeasible", "trusted") and lam >= br.top:
+                br.lower = br.top  # above 2/min(xi) no cap binds: balance alone fails
+                return self.result("never_locks")
+            br.add(tr)
+            if br.closed() or self.settle(tr):
+                return self.result("locked")
+            lam = br.next_lam(tr, self.next_breakpoint(tr.lam), self.first_open)
+        raise LPError(
+            f"threshold did not converge in {max_solves} LP solves (bracket [{br.lower!r}, "
+            f"{br.upper!r}]; network: {self.net.identity()})")
+
+    def settle(self, tr: _Trial) -> bool:
+        """Try the pencil of ``tr``'s basis: its eigenvalue, certified by its null vector
+        and proven by one LP a hair below (or by the pencil). True when that closes
+        the bracket."""
+        br = self.bracket
+        cand = self._candidate(tr)
+        if cand is None:
+            return False
+        lam, T, chk, root = cand
+        pencil_best = _Trial(lam, "feasible", T=T, own_lam=lam, check=chk)
+        hair = lam * (1 - 0.5 * self.rtol)
+        below = None if hair <= br.lower else self.evaluate(hair)
+        if below is None or (below.kind == "infeasible" and below.proof >= hair):
+            if below is not None:
+                br.add(below)
+            self._take(pencil_best)
+            return True
+        if self._pencil_proof(lam, tr, root, below):
+            # a lower LP 'certificate' passes the check only by its tolerance: on the
+            # proven gap the violation of one basis is positive
+            self._take(pencil_best)
+            self.proof = "pencil"
+            return True
+        br.add(below)
+        if lam <= br.upper:
+            self._take(pencil_best)
+        return br.closed()
+
+    def _take(self, best: _Trial) -> None:
+        self.bracket.best = best
+        self.on_pencil = True
+
+    def _candidate(self, tr: _Trial):
+        """``(lam, T, check, root)`` from the pencil of ``tr``'s basis, or None."""
+        sol, br = tr.sol, self.bracket
+        if (not self.use_pencil or sol is None or sol.support is None
+                or tr.proof >= self.next_breakpoint(tr.lam)
+                or abs(tr.newton - tr.lam) > self.pencil_near * tr.lam):
+            return None  # far from the root, the basis changes before it (cheap test)
+        key = sol.support.tobytes() + sol.tight.tobytes()
+        if key in self._tried:
+            return None  # the same pencil again
+        self._tried.add(key)
+        root = pencil_root(*self.lp.pencil(sol), 1.0 / tr.lam, nonneg=True)
+        if root is None:
+            return None
+        lam = 1.0 / root.mu
+        # above the best LP certificate by more than its tolerance can move it: no root
+        if not br.lower * (1 - 1e-12) <= lam <= br.upper * (1 + math.sqrt(self.cert_rtol)):
+            return None
+        near = float(self.bps[np.argmin(np.abs(self.bps - lam))])
+        if abs(near - lam) <= 1e-12 * lam:
+            lam = near  # a root on a breakpoint 2/xi (a local lock), placed exactly
+        T = self._tensions(sol.support, root.x)
+        if T is None or np.any(T[self.cone.forced_zeros(lam)] > 0):
+            return None  # not >= 0, or tension where the cone at lam has exact zeros
+        chk = self.cone.check(T, lam, self.cert_rtol)
+        return (lam, T, chk, root) if chk.ok else None
+
+    def _pencil_proof(self, lam: float, tr: _Trial, root: PencilRoot, below: _Trial) -> bool:
+        """No floating-point dual proof a hair below ``lam`` (``s*`` vanishes to second
+        order): prove the gap by one basis instead. A trial ``anchor`` below ``lam`` has
+        a dual proof; the basis optimal at the hair is optimal there too (warm start,
+        0 iterations, same support); its pencil, shifted at the anchor, has ``lam`` as
+        its nearest eigenvalue: so ``s = n det P / det B > 0`` on the whole gap."""
+        if (_same_basis(tr, below) and tr.kind == "infeasible" and tr.proof >= tr.lam
+                and root.nearest):
+            return True
+        if below.sol is None or below.sol.support is None:
+            return False
+        anchor = self.evaluate(max(self.bracket.lower, lam * (1 - 1e-4)))
+        self.bracket.add(anchor)
+        if anchor.kind != "infeasible" or not _same_basis(below, anchor):
+            return False
+        again = pencil_root(*self.lp.pencil(below.sol), 1.0 / anchor.lam, max_rounds=1)
+        return again is not None and again.nearest and abs(1.0 / again.mu - lam) <= 1e-9 * lam
+
+    def _tensions(self, support: np.ndarray, x: np.ndarray) -> np.ndarray | None:
+        """The pencil's null vector as tensions at ``<T> = 1``, or None if not >= 0."""
+        T = np.zeros(self.cone.n_elements)
+        T[support] = x * self.cone.n_elements
+        top = float(np.max(T))
+        if not top > 0 or float(np.min(T)) < -1e-12 * top:
+            return None
+        T[T < self.zero_floor * top] = 0.0
+        return T
+
+    def result(self, status: str) -> ThresholdResult:
+        br, cone = self.bracket, self.cone
+        best = br.best if status == "locked" else None
+        lam = best.own_lam if best is not None else math.inf
+        lower = br.lower
+        if best is not None and lower > lam:
+            if self.on_pencil:
+                lower = lam  # a proof past the eigenvalue only by rounding
+            else:
+                # a certificate below the proven bound only by its tolerance (e.g. at a
+                # breakpoint): caps loosen with lam, so it certifies the bound as well
+                lam = lower
+                best.check = cone.check(best.T, lam, self.cert_rtol)
+        resolved = best is None or lam - lower <= self.rtol * lam or self.proof == "pencil"
+        proof = self.proof or ("farkas" if resolved else "none")
+        exact = best is not None and (self.on_pencil or bool(np.any(self.bps == lam)))
+        return ThresholdResult(
+            lam=lam, T=None if best is None else best.T, status=status, lower=lower,
+            upper=lam, n_solves=self.lp.n_solves, seconds=time.perf_counter() - self.t0,
+            check=None if best is None else best.check,
+            n_unproven=sum(k in ("unproven", "trusted") for _, k in self.trials),
+            network=self.net.identity(), resolved=resolved, proof=proof, exact=exact,
+            trials=self.trials, meta=dict(self.net.meta),
+        )
+
+
+def _same_basis(first: _Trial, then: _Trial) -> bool:
+    """``then`` was solved warm from ``first``'s basis in 0 iterations: that basis is
+    optimal at both trials."""
+    a, b = first.sol, then.sol
+    return (a is not None and b is not None and a.support is not None
+            and b.support is not None and b.iterations == 0
+            and np.array_equal(a.support, b.support) and np.array_equal(a.tight, b.tight))
+
+
 def threshold(
     net: ContactNetwork,
     rtol: float = 1e-9,
@@ -322,8 +654,23 @@ def threshold(
     zero_floor: float = 1e-12,
     time_limit: float | None = None,
     options: dict | None = None,
+    exact: bool = True,
 ) -> ThresholdResult:
-    """Percolation threshold ``<lambda>_c`` of a network, certified.
+    """Percolation threshold ``<lambda>_c`` of a network, certified and proven.
+
+    LP trials (module docstring) bracket the threshold. After each trial that proves
+    the cone {0}, the square pencil of its optimal basis (:mod:`polycone.pencil`)
+    gives a candidate: the eigenvalue nearest the trial. The candidate is taken when
+    its null vector passes the independent cone check there (the certificate, no LP
+    needed) and one LP ``rtol/2`` below it proves the cone {0} (Farkas). Where ``s*``
+    vanishes to second order that proof cannot exist in floating point; the candidate
+    is then proven by the pencil (``proof='pencil'``) when (i) the trial it came from
+    has a dual proof, (ii) no eigenvalue of the pencil lies between that trial and the
+    candidate (the first shift-invert round, shifted at the trial, found the candidate
+    nearest), and (iii) the trial's basis is still optimal a hair below the candidate
+    (the LP there takes 0 iterations from it, same support), so the violation is
+    ``s = n det P / det B`` of one basis on the whole gap, and its only root is the
+    candidate (assumed: the basis stays optimal in between, checked at both ends).
 
     Parameters
     ----------
@@ -332,13 +679,19 @@ def threshold(
         Relative width of the final bracket ``[lower, lam]`` (default 1e-9).
     cert_rtol : float
         Tolerance of the independent check of the returned tensions, relative to
-        ``max(T)`` (default 1e-9).
+        each contact's largest tension (default 1e-9).
     max_solves : int
-        Give up (LPError) after this many LP solves.
+        Give up (LPError) after this many LP trials.
+    s_tol, s_clear, zero_floor : float
+        An LP optimum ``s*`` above ``s_tol`` with a dual proof is infeasible; above
+        ``s_clear`` it is taken as infeasible on the solver's word; LP tensions below
+        ``zero_floor * max(T)`` are round-off, set to 0.
     time_limit : float, optional
         Seconds per LP solve (LPError when hit).
     options : dict, optional
         Extra HiGHS options.
+    exact : bool
+        Use the pencil (default); False gives the LP bracket alone (``rtol``-accurate).
 
     Returns
     -------
@@ -358,126 +711,9 @@ def threshold(
             raise ValueError(f"{name} must be in (0, 1), got {val!r}")
     if int(max_solves) < 2:
         raise ValueError(f"max_solves must be >= 2, got {max_solves!r}")
-    t0 = time.perf_counter()
-    cone = tension_cone(net)
-    lp = ViolationLP(cone, options=options, time_limit=time_limit)
-    bps = np.unique(cone.breakpoints)
-    trials: list[tuple[float, str]] = []
-
-    def next_breakpoint(lam: float) -> float:
-        i = int(np.searchsorted(bps, lam, side="right"))
-        return float(bps[i]) if i < bps.size else math.inf
-
-    def evaluate(lam: float) -> _Trial:
-        zero = cone.forced_zeros(lam)
-        bp = next_breakpoint(lam)
-        if np.all(zero):
-            tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf)
-        else:
-            try:
-                sol = lp.solve(lam, zero)
-            except LPError as exc:
-                raise LPError(f"{exc} (network: {net.identity()})") from None
-            if sol.status == "infeasible":
-                tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf)
-            else:
-                mu = 1.0 / lam - sol.s / sol.ds_dmu if sol.ds_dmu > 0 else math.nan
-                newton = (1.0 / mu if mu > 0 else math.inf) if mu == mu else math.nan
-                T = sol.x[:-1].copy()
-                T[zero | (T < zero_floor * np.max(T))] = 0.0  # round-off, not tension
-                chk = cone.check(T, lam, cert_rtol)
-                if sol.s > s_tol and sol.proof >= lam:
-                    # a dual proof beats a certificate that only holds to cert_rtol
-                    tr = _Trial(lam, "infeasible", proof=min(sol.proof, bp),
-                                newton=min(newton, bp), s=sol.s)
-                elif chk.ok:
-                    own = min(lam, cone.own_lam(T, atol=1e-3 * cert_rtol * chk.scale))
-                    tr = _Trial(lam, "feasible", T=T, own_lam=own,
-                                check=cone.check(T, own, cert_rtol), newton=newton, s=sol.s)
-                elif sol.s > s_clear:
-                    tr = _Trial(lam, "trusted", proof=lam, newton=min(newton, bp), s=sol.s)
-                else:
-                    # near the root: neither certified nor proven; no bound is taken
-                    tr = _Trial(lam, "unproven", s=sol.s)
-        trials.append((lam, tr.kind))
-        return tr
-
-    def done(lower: float, best: _Trial | None, status: str) -> ThresholdResult:
-        lam = best.own_lam if best is not None else math.inf
-        if best is not None and lower > lam:
-            # a certificate below the proven bound only by its tolerance (e.g. at a
-            # breakpoint): caps loosen with lam, so it certifies the bound as well
-            lam = lower
-            best.check = cone.check(best.T, lam, cert_rtol)
-        return ThresholdResult(
-            lam=lam, T=None if best is None else best.T, status=status,
-            lower=lower, upper=lam, n_solves=lp.n_solves,
-            seconds=time.perf_counter() - t0,
-            check=None if best is None else best.check,
-            n_unproven=sum(k in ("unproven", "trusted") for _, k in trials),
-            network=net.identity(), trials=trials,
-            resolved=best is None or lam - lower <= rtol * lam,
-        )
-
-    # Above the top breakpoint 2/min(xi) no cap binds, so the cone is {0} there iff
-    # balance alone is; that trial is only made if nothing below certifies.
-    top = float(bps[-1])
-    best: _Trial | None = None
-    lower = 0.0
-    lam = 0.5 * min(top, 7.3 / net.N_mean)
-    n_down = 0  # feasible trials in a row just below the certified end
-    n_unproven = 0  # unproven trials in a row
-    # Highest trial below the certificate that the LP could neither certify nor prove
-    # infeasible: near a root where s* vanishes to second order no proof is possible
-    # in floating point, and the bracket is closed against this one instead.
-    soft = 0.0
-    while len(trials) < max_solves:
-        tr = evaluate(lam)
-        if tr.kind == "feasible":
-            best = tr if best is None or tr.own_lam < best.own_lam else best
-        elif tr.kind != "unproven":
-            lower = max(lower, tr.proof)
-            if lam >= top:
-                return done(top, None, "never_locks")
-        upper = top if best is None else best.own_lam
-        if tr.kind == "unproven" and tr.lam < upper:
-            soft = max(soft, tr.lam)
-        floor = max(lower, soft)
-        if best is not None and upper - floor <= rtol * upper:
-            return done(lower, best, "locked")
-        # Newton on s*(1/lam) from the infeasible side converges quadratically (the
-        # optimum there is non-degenerate: s > 0 is basic). Each Newton point is
-        # nudged up by rtol/4 so that a converged one certifies; then one trial
-        # rtol/2 below the certificate closes the bracket with a dual proof.
-        bp = next_breakpoint(tr.lam)
-        n_unproven = n_unproven + 1 if tr.kind == "unproven" else 0
-        if tr.kind == "unproven":
-            # step up, ever wider, until a trial certifies (or proves)
-            lam = tr.lam * (1 + max(rtol, 1e-9 * 10.0 ** n_unproven))
-        elif tr.kind == "feasible":
-            n_down += 1
-            if floor == 0.0:
-                lam = 0.5 * upper  # not yet below the threshold
-            elif n_down <= 2:
-                lam = upper * (1 - 0.5 * rtol)
-            else:
-                lam = 0.5 * (floor + upper)
-        else:
-            n_down = 0
-            if tr.proof >= bp or tr.newton >= bp:
-                lam = _first_open(cone, bps, bp) if np.isinf(tr.s) else bp
-            else:
-                lam = tr.newton * (1 + 0.25 * rtol)
-        floor = max(lower, soft)
-        if best is None and (lam >= top or not lam == lam or floor >= top * (1 - rtol)):
-            lam = top
-        elif not floor < lam < upper:
-            lam = 0.5 * upper if floor == 0.0 else 0.5 * (floor + upper)
-    raise LPError(
-        f"threshold did not converge in {max_solves} LP solves (bracket [{lower!r}, "
-        f"{top if best is None else best.own_lam!r}]; network: {net.identity()})"
-    )
-
+    search = _Search(net, float(rtol), float(cert_rtol), s_tol, s_clear, zero_floor,
+                     time_limit, options, bool(exact))
+    return search.run(int(max_solves))
 
 
 def _first_open(cone: Cone, bps: np.ndarray, start: float) -> float:

@@ -10,12 +10,13 @@ tables, and every trial is a fresh feasibility LP (``sum T = n_elements``,
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
 from .networks import ContactNetwork
 
-__all__ = ["naive_threshold"]
+__all__ = ["NaiveThresholdResult", "naive_threshold"]
 
 #: HiGHS tolerances of each trial; linprog's default 1e-7 lets solver tolerance seed
 #: spurious tension that contacts amplify, so that a cone {0} reads as feasible.
@@ -59,11 +60,41 @@ def _constraints(net: ContactNetwork):
     return n, np.array(eq_rows), np.array(cap_d), np.array(cap_m), bounds
 
 
-def naive_threshold(net: ContactNetwork, rtol: float = 1e-9) -> dict:
+@dataclass(frozen=True)
+class NaiveThresholdResult:
+    """Outcome of :func:`naive_threshold`.
+
+    Attributes
+    ----------
+    lam : float
+        Upper end of the final bisection bracket (``inf`` if the cone is {0} at
+        ``2/min(xi)``).
+    lower : float
+        Lower end of the bracket (the solver's word, no proof).
+    n_solves : int
+        ``linprog`` calls.
+    seconds : float
+        Wall time.
+    network : str
+    """
+
+    lam: float
+    lower: float
+    n_solves: int
+    seconds: float
+    network: str = ""
+
+    def record(self) -> dict:
+        """A flat record in the shared vocabulary (``lam_c``, ``n_solves``, ``seconds``)."""
+        return {"lam_c": self.lam, "lower": self.lower, "n_solves": self.n_solves,
+                "seconds": self.seconds, "network": self.network, "method": "naive"}
+
+
+def naive_threshold(net: ContactNetwork, rtol: float = 1e-9) -> NaiveThresholdResult:
     """Threshold by cold bisection on ``[0, 2/min(xi)]`` with ``linprog`` (HiGHS).
 
-    Returns a dict with ``lam`` (the upper end of the final bracket, ``inf`` if the
-    cone is {0} at ``2/min(xi)``), ``n_solves`` and ``seconds``.
+    Returns a :class:`NaiveThresholdResult` (``lam``: the upper end of the final
+    bracket, ``inf`` if the cone is {0} at ``2/min(xi)``).
     """
     from scipy.optimize import linprog
 
@@ -88,9 +119,13 @@ def naive_threshold(net: ContactNetwork, rtol: float = 1e-9) -> dict:
             raise RuntimeError(f"linprog status {res.status}: {res.message}")
         return res.status == 0  # 4 with an infeasible primal: numerical trouble, not a point
 
+    def result(lam: float, lower: float) -> NaiveThresholdResult:
+        return NaiveThresholdResult(lam, lower, n_solves, time.perf_counter() - t0,
+                                    net.identity())
+
     hi = 2.0 / float(np.min(net.xi))
     if not feasible(hi):
-        return {"lam": float("inf"), "n_solves": n_solves, "seconds": time.perf_counter() - t0}
+        return result(float("inf"), hi)
     lo = 0.0
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
@@ -98,4 +133,4 @@ def naive_threshold(net: ContactNetwork, rtol: float = 1e-9) -> dict:
             hi = mid
         else:
             lo = mid
-    return {"lam": hi, "n_solves": n_solves, "seconds": time.perf_counter() - t0}
+    return result(hi, lo)

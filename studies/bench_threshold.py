@@ -37,7 +37,7 @@ def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
             nv = naive_threshold(net, rtol=rtol)
             ref.append(time.perf_counter() - t)
             if np.isfinite(r.lam) and r.lam < 1.0:  # away from local locks (see README)
-                diffs.append(abs(r.lam - nv["lam"]) / nv["lam"])
+                diffs.append(abs(r.lam - nv.lam) / nv.lam)
     row = {"family": name, "samples": n, "toolkit_median_s": float(np.median(ours)),
            "median_solves": float(np.median(solves))}
     if naive:

@@ -56,7 +56,7 @@ def test_certificate_is_checked_independently():
 def _agree(nets):
     worst = 0.0
     for net in nets:
-        ours, ref = threshold(net).lam, naive_threshold(net)["lam"]
+        ours, ref = threshold(net).lam, naive_threshold(net).lam
         assert np.isfinite(ours) and np.isfinite(ref), net.identity()
         worst = max(worst, abs(ours - ref) / ref)
     return worst
@@ -83,7 +83,7 @@ def test_local_lock_trap():
     net = yarn(16, 4, 2, seed=113)
     r = threshold(net)
     assert r.lam == pytest.approx(2.0, rel=1e-9)
-    assert naive_threshold(net)["lam"] < 1.95  # fooled
+    assert naive_threshold(net).lam < 1.95  # fooled
     n, E, Dm, Mm, bounds = _constraints(net)
     lam = 1.99
     res = linprog(np.zeros(n), A_ub=np.vstack([Dm - lam * Mm, -Dm - lam * Mm]),
@@ -123,7 +123,7 @@ def test_symmetrized_and_uniform_variants():
         net = yarn(32, 6, 2, seed=7, **kw)
         r = threshold(net)
         assert r.status == "locked" and r.check.ok
-        assert abs(r.lam - naive_threshold(net)["lam"]) <= 1e-7 * r.lam
+        assert abs(r.lam - naive_threshold(net).lam) <= 1e-7 * r.lam
 
 
 def test_bad_arguments():
@@ -141,7 +141,7 @@ def test_bad_arguments():
 def test_nonconvergence_names_the_sample():
     net = yarn(32, 6, 2, seed=3)
     with pytest.raises(LPError, match="seed=3"):
-        threshold(net, max_solves=3)
+        threshold(net, max_solves=3, exact=False)
 
 
 def test_loaded_ends_network_from_frames():
@@ -156,13 +156,17 @@ def test_loaded_ends_network_from_frames():
     assert threshold(net).lam == pytest.approx(splice_root(0.5, 2.0), rel=1e-9)
 
 
-def test_second_order_root_is_certified_from_above():
+def test_second_order_root_is_exact():
     """A sample whose violation s*(lam) vanishes to second order at the root: no
-    floating-point proof exists just below it, so the bracket is closed against the
-    unproven trials. A residual tolerance delta then moves lam by O(sqrt(delta)), not
-    O(delta): the certified lam meets the exact value 2 (sqrt 5 - 2) to 1e-7."""
-    r = threshold(self_coupled_fiber(32, sigma=0.0, seed=25))
+    floating-point dual proof exists just below it, and the LP bracket alone (exact=False)
+    meets the exact value 2 (sqrt 5 - 2) only to O(sqrt(cert_rtol)). The pencil gives it
+    to rounding, proven by the pencil's structure."""
+    net = self_coupled_fiber(32, sigma=0.0, seed=25)
     exact = 2 * (math.sqrt(5) - 2)
-    assert abs(r.lam - exact) <= 1e-7 * exact
-    assert r.check.ok and r.lower <= exact
-    assert not r.resolved and r.n_unproven > 0
+    r = threshold(net)
+    assert abs(r.lam - exact) <= 1e-13 * exact
+    assert r.check.ok and r.check.max_residual <= 1e-12
+    assert r.resolved and r.proof == "pencil" and r.exact and r.lower <= exact
+    old = threshold(net, exact=False)
+    assert not old.resolved and old.n_unproven > 0
+    assert abs(old.lam - exact) <= 1e-7 * exact and old.check.ok

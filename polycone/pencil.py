@@ -1,0 +1,140 @@
+"""The threshold as a generalized eigenvalue of the locked support's pencil.
+
+An optimal basis of the violation LP (:class:`polycone.lp.ViolationLP`) just below
+the threshold fixes a *support* ``S`` (the basic tension columns) and the *tight
+rows* ``R`` (balance rows and the caps whose slack is nonbasic). On them the LP
+matrix is the square pencil ``P(mu) = P0 + mu P1`` (``mu = 1/lam``; the caps are
+``mu (+-D) T - M T``, balance rows do not depend on ``mu``). Within that basis the
+violation is ``s(mu) = n_elements det P(mu) / det B(mu)`` (Cramer), so the root
+``s = 0`` is a root of ``det P``: the threshold is the generalized eigenvalue of
+``P`` whose null vector is nonnegative. It is computed here by shift-invert Arnoldi
+on ``-(P0 + sigma P1)^{-1} P1`` (eigenvalues ``1/(mu - sigma)``), the shift moved
+onto the estimate and the solve repeated until it settles, which gives ``mu`` to
+rounding also where ``s(mu)`` vanishes to second order (a double eigenvalue), where
+no floating-point LP proof exists just below the root.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["PencilRoot", "pencil_root"]
+
+
+@dataclass(frozen=True)
+class PencilRoot:
+    """A real eigenvalue of a square pencil ``P0 + mu P1`` near a shift, and its null vector.
+
+    Attributes
+    ----------
+    mu : float
+        The eigenvalue (``lam = 1/mu``).
+    x : ndarray
+        Its null vector, scaled to ``sum(x) = 1`` (sign fixed by that).
+    residual : float
+        ``max |P(mu) x| / (max |x| * max(|P0| + mu |P1|))``.
+    nearest : bool
+        The first round's Arnoldi solve (shift ``sigma0``) found no eigenvalue nearer
+        to ``sigma0`` than ``mu``: ``P`` is nonsingular on the open interval between them.
+    rounds : int
+        Shift-invert rounds.
+    """
+
+    mu: float
+    x: np.ndarray
+    residual: float
+    nearest: bool
+    rounds: int
+
+
+def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, tol: float):
+    """Eigenvalues ``mu`` of ``P0 + mu P1`` nearest ``sigma`` with their vectors, nearest first."""
+    from scipy.sparse.linalg import LinearOperator, eigs, splu
+
+    n = P0.shape[0]
+    A = (P0 + sigma * P1).tocsc()
+    if n <= 60:
+        import scipy.linalg as sla
+
+        w, V = sla.eig(A.toarray(), -P1.toarray())  # (A + t P1) v = 0, mu = sigma + t
+        ok = np.isfinite(w)
+        t, V = w[ok], V[:, ok]
+    else:
+        lu = splu(A, permc_spec="MMD_ATA")  # measured: least fill, fastest here
+        op = LinearOperator((n, n), matvec=lambda v: -lu.solve(np.asarray(P1 @ v)),
+                            dtype=float)
+        v0 = np.random.default_rng(0).standard_normal(n)  # fixed: runs are reproducible
+        theta, V = eigs(op, k=min(k, n - 2), ncv=min(n - 1, 20), which="LM", tol=tol,
+                        maxiter=20 * n, v0=v0)
+        t = 1.0 / theta
+    order = np.argsort(np.abs(t))
+    return sigma + t[order], V[:, order]
+
+
+def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int = 4,
+                settle_rtol: float = 1e-10, imag_rtol: float = 1e-6,
+                pair_rtol: float = 1e-5, nonneg: bool = False) -> PencilRoot | None:
+    """The real eigenvalue of ``P0 + mu P1`` nearest ``sigma0``, refined to rounding.
+
+    Round 1 takes the eigenvalue nearest ``sigma0``. A double eigenvalue (a Jordan
+    pair: where ``s(mu)`` vanishes to second order) is split by rounding into two
+    values ``O(sqrt(eps))`` apart, real or a complex pair, with nearly parallel
+    vectors; their mean is accurate to ``O(eps)`` and is taken (two nearest within
+    ``pair_rtol`` relative, vectors parallel to 1e-6). Each later round shifts onto
+    the last estimate, until the estimate moves by less than ``settle_rtol`` relative
+    (at most ``max_rounds`` rounds): a round shifted that close to a simple
+    eigenvalue gives it to rounding. With ``nonneg``, a first-round null vector with
+    entries of both signs (beyond 1e-6 relative) ends the search. Returns None when
+    the nearest eigenvalue is complex, not finite or not positive, or a
+    factorization fails.
+    """
+    P0, P1 = sp.csc_matrix(P0), sp.csc_matrix(P1)
+    if P0.shape[0] != P0.shape[1] or P0.shape[0] == 0:
+        return None
+    sigma, nearest, mu = float(sigma0), False, math.nan
+    x = np.zeros(P0.shape[0])
+    for rnd in range(1, max_rounds + 1):
+        try:
+            # the first round only locates; later ones, shifted next to it, converge at once
+            mus, V = _nearest_eigs(P0, P1, sigma, k=2, tol=1e-8 if rnd == 1 else 1e-15)
+        except (RuntimeError, ValueError, np.linalg.LinAlgError):
+            break  # singular shift (sigma is an eigenvalue to rounding) or no convergence
+        if mus.size == 0:
+            return None
+        m0, x0 = _double_or_single(mus, V, pair_rtol)
+        if not (np.isfinite(m0) and abs(m0.imag) <= imag_rtol * abs(m0.real) and m0.real > 0):
+            return None if rnd == 1 else _finish(P0, P1, mu, x, nearest, rnd - 1)
+        new, x = float(m0.real), np.real(x0 / np.sum(x0))
+        if rnd == 1:
+            nearest = True
+            if nonneg and float(np.min(x)) < -1e-6 * float(np.max(np.abs(x))):
+                return None  # the basis changes before this root: not worth refining
+        settled = abs(new - mu) <= settle_rtol * abs(new)
+        mu = new
+        if settled:
+            break
+        sigma = mu * (1 + 1e-13)  # just off the estimate: the shifted matrix stays factorable
+    if not math.isfinite(mu):
+        return None
+    return _finish(P0, P1, mu, x, nearest, rnd)
+
+
+def _double_or_single(mus: np.ndarray, V: np.ndarray, pair_rtol: float):
+    """The nearest eigenvalue and vector, or the mean of a split double eigenvalue."""
+    if mus.size >= 2 and abs(mus[1] - mus[0]) <= pair_rtol * abs(mus[0]):
+        v0, v1 = V[:, 0], V[:, 1]
+        cos = abs(np.vdot(v0, v1)) / (np.linalg.norm(v0) * np.linalg.norm(v1))
+        if cos > 1 - 1e-6:
+            return complex(0.5 * (mus[0] + mus[1])), np.real(v0) if np.any(np.real(v0)) else v0
+    return mus[0], V[:, 0]
+
+
+def _finish(P0, P1, mu, x, nearest, rounds) -> PencilRoot:
+    A = P0 + mu * P1
+    scale = float(abs(P0).max() + mu * abs(P1).max()) * float(np.max(np.abs(x)))
+    res = float(np.max(np.abs(A @ x))) / scale if scale > 0 else math.inf
+    return PencilRoot(mu=mu, x=x, residual=res, nearest=nearest, rounds=rounds)
