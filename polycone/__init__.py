@@ -3,7 +3,8 @@
 Contact networks and their builders (:mod:`polycone.networks`), the tension cone
 (:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), supercritical states
 by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — a plain baseline
-(:mod:`polycone.naive`) and the mean-field theory (:mod:`polycone.theory`).
+(:mod:`polycone.naive`), the mean-field theory (:mod:`polycone.theory`) and ways of
+rewriting a network without changing it (:mod:`polycone.transforms`, for metamorphic tests).
 Importing this package loads neither numba, dask nor seaborn.
 """
 
@@ -30,6 +31,14 @@ from .supercritical import (
     random_edges,
     slack_bound,
 )
+from .transforms import (
+    disjoint_union,
+    relabel_fibers,
+    reverse_fibers,
+    scale_xi,
+    shuffle_contacts,
+    swap_sides,
+)
 
 __all__ = [
     "Cone",
@@ -43,15 +52,21 @@ __all__ = [
     "NetworkError",
     "SliceLP",
     "ThresholdResult",
+    "disjoint_union",
     "draw_xi",
     "edge_rank",
     "max_slack",
     "naive_threshold",
     "random_edges",
     "read_network",
+    "relabel_fibers",
+    "reverse_fibers",
+    "scale_xi",
     "self_coupled_fiber",
+    "shuffle_contacts",
     "slack_bound",
     "splice",
+    "swap_sides",
     "tension_cone",
     "threshold",
     "write_network",

@@ -460,7 +460,6 @@ class _Search:
         self.trials: list[tuple[float, str]] = []
         self.proof = ""  # set when the pencil settles the threshold
         self.on_pencil = False  # the best certificate is the pencil's null vector
-        self._tried: set[bytes] = set()  # pencils already tried (by basis)
         #: try a pencil only where Newton's next step is below this (relative)
         self.pencil_near = 0.05
 
@@ -543,7 +542,7 @@ class _Search:
             # a lower LP 'certificate' passes the check only by its tolerance: on the
             # proven gap the violation of one basis is positive
             self._take(pencil_best)
-            self.proof = "pencil"
+            self.proof = "" if br.proven() else "pencil"
             return True
         br.add(below)
         if lam <= br.upper:
@@ -561,10 +560,6 @@ class _Search:
                 or tr.proof >= self.next_breakpoint(tr.lam)
                 or abs(tr.newton - tr.lam) > self.pencil_near * tr.lam):
             return None  # far from the root, the basis changes before it (cheap test)
-        key = sol.support.tobytes() + sol.tight.tobytes()
-        if key in self._tried:
-            return None  # the same pencil again
-        self._tried.add(key)
         root = pencil_root(*self.lp.pencil(sol), 1.0 / tr.lam, nonneg=True)
         if root is None:
             return None
@@ -583,21 +578,27 @@ class _Search:
 
     def _pencil_proof(self, lam: float, tr: _Trial, root: PencilRoot, below: _Trial) -> bool:
         """No floating-point dual proof a hair below ``lam`` (``s*`` vanishes to second
-        order): prove the gap by one basis instead. A trial ``anchor`` below ``lam`` has
-        a dual proof; the basis optimal at the hair is optimal there too (warm start,
-        0 iterations, same support); its pencil, shifted at the anchor, has ``lam`` as
-        its nearest eigenvalue: so ``s = n det P / det B > 0`` on the whole gap."""
+        order): prove the gap by one basis instead. An *anchor* trial below ``lam`` has a
+        dual proof; its basis's pencil, shifted at the anchor, has ``lam`` as its nearest
+        eigenvalue; and that basis is optimal at the hair too (solved warm from it in 0
+        iterations, same support). Then ``s = n det P / det B`` of that one basis has no
+        root on the gap and is positive at the anchor, so the cone is {0} there."""
         if (_same_basis(tr, below) and tr.kind == "infeasible" and tr.proof >= tr.lam
                 and root.nearest):
-            return True
-        if below.sol is None or below.sol.support is None:
-            return False
+            return True  # tr is the anchor
         anchor = self.evaluate(max(self.bracket.lower, lam * (1 - 1e-4)))
         self.bracket.add(anchor)
-        if anchor.kind != "infeasible" or not _same_basis(below, anchor):
+        if anchor.kind != "infeasible" or anchor.sol is None or anchor.sol.support is None:
             return False
-        again = pencil_root(*self.lp.pencil(below.sol), 1.0 / anchor.lam, max_rounds=1)
-        return again is not None and again.nearest and abs(1.0 / again.mu - lam) <= 1e-9 * lam
+        again = pencil_root(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam, max_rounds=1)
+        if again is None or not again.nearest or abs(1.0 / again.mu - lam) > 1e-9 * lam:
+            return False
+        if _same_basis(below, anchor):
+            return True
+        hair = self.evaluate(below.lam)  # warm from the anchor's basis
+        if hair.kind == "infeasible":
+            self.bracket.add(hair)  # a dual proof after all
+        return _same_basis(anchor, hair)
 
     def _tensions(self, support: np.ndarray, x: np.ndarray) -> np.ndarray | None:
         """The pencil's null vector as tensions at ``<T> = 1``, or None if not >= 0."""

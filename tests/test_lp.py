@@ -50,7 +50,8 @@ def test_certificate_is_checked_independently():
         fixed = np.array([b == (0.0, 0.0) for b in bounds])
         assert np.all(T[fixed] == 0)
         assert abs(T.mean() - 1) < 1e-6
-        assert r.lower <= r.lam and (r.lam - r.lower) <= 1e-9 * r.lam
+        assert r.lower <= r.lam and r.resolved
+        assert r.proof == "pencil" or (r.lam - r.lower) <= 1e-9 * r.lam
 
 
 def _agree(nets):
