@@ -460,6 +460,7 @@ class _Search:
         self.trials: list[tuple[float, str]] = []
         self.proof = ""  # set when the pencil settles the threshold
         self.on_pencil = False  # the best certificate is the pencil's null vector
+        self._rejected: set[float] = set()  # candidates certified but not proven
         #: try a pencil only where Newton's next step is below this (relative)
         self.pencil_near = 0.05
 
@@ -530,6 +531,8 @@ class _Search:
         if cand is None:
             return False
         lam, T, chk, root = cand
+        if lam in self._rejected:
+            return False  # this candidate was tried and could not be proven
         pencil_best = _Trial(lam, "feasible", T=T, own_lam=lam, check=chk)
         hair = lam * (1 - 0.5 * self.rtol)
         below = None if hair <= br.lower else self.evaluate(hair)
@@ -545,6 +548,7 @@ class _Search:
             self.proof = "" if br.proven() else "pencil"
             return True
         br.add(below)
+        self._rejected.add(lam)
         if lam <= br.upper:
             self._take(pencil_best)
         return br.closed()

@@ -724,73 +724,120 @@ def random_edges(
     n = int(n)
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n!r}")
-    if isinstance(objective, str):
-        if objective != "gaussian":
-            raise ValueError(f"objective must be 'gaussian' or a callable, got {objective!r}")
-        draw, obj_name = _gaussian, "gaussian"
-    elif callable(objective):
-        draw, obj_name = objective, getattr(objective, "__name__", repr(objective))
-    else:
-        raise TypeError(f"objective must be 'gaussian' or a callable, got {objective!r}")
+    draw, obj_name = _objective(objective)
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     cone = net if isinstance(net, Cone) else tension_cone(_as_net(net))
     lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit)
-    ne = cone.n_elements
-    lp.set_lam(lam, cost=np.zeros(ne), keep_basis=False)
-    slack = np.empty(n)
-    ray = np.empty(n, dtype=np.int64)
-    ok = np.empty(n, dtype=bool)
-    resid = np.empty(n)
-    iters = np.empty(n, dtype=np.int64)
-    supp = np.empty(n, dtype=np.int64)
-    times = np.empty(n)
-    merr = np.empty(n)
-    seen: dict[bytes, tuple[int, bool]] = {}
-    kept: list[np.ndarray] = []
+    lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
+    rays = _Rays(cone, float(lam), verify, keep_tensions, zero_rtol, active_rtol, rank_rtol)
+    log = _DrawLog(n)
     with _one_blas_thread():
         for i in range(n):
-            c = np.asarray(draw(rng, ne), dtype=float)
-            if c.shape != (ne,):
-                raise ValueError(f"objective returned shape {c.shape}, need ({ne},)")
+            c = np.asarray(draw(rng, cone.n_elements), dtype=float)
+            if c.shape != (cone.n_elements,):
+                raise ValueError(f"objective returned shape {c.shape}, need ({cone.n_elements},)")
             t1 = time.perf_counter()
-            if not warm or i == 0:
-                lp.cold()
-            lp.set_cost(c)
-            try:
-                x, T, chk, iters[i], _ = lp.solve_checked(
-                    cert_rtol, zero_rtol, polish_rtol, strategy=4 if warm and i > 0 else 1)
-            except LPError:
-                if i == 0:
-                    raise  # the cone itself is the problem (e.g. {0} below threshold)
-                # HiGHS gave up on this objective: a failed draw, counted, not averaged
-                lp.cold()
-                times[i] = time.perf_counter() - t1
-                slack[i], ray[i], ok[i], resid[i], supp[i], merr[i] = (
-                    np.nan, -1, False, np.inf, 0, np.nan)
-                iters[i] = -1
+            out = _solve_draw(lp, c, first=i == 0, warm=warm, cert_rtol=cert_rtol,
+                              zero_rtol=zero_rtol, polish_rtol=polish_rtol)
+            if out is None:
+                log.failed(i, time.perf_counter() - t1)
                 continue
-            times[i] = time.perf_counter() - t1
-            merr[i] = abs(float(np.sum(x[:ne])) / ne - 1.0)
-            resid[i] = chk.max_residual
-            supp_i, act_p, act_m, sig = _active(cone, T, float(lam), zero_rtol, active_rtol)
-            supp[i] = int(supp_i.sum())
-            if sig not in seen:
-                # the (dense) rank test runs once per distinct ray
-                extreme = (not verify or _rank(cone, float(lam), supp_i, act_p, act_m, rank_rtol)
-                           == supp[i] - 1)
-                seen[sig] = (len(seen), extreme)
-                if keep_tensions:
-                    kept.append(T.astype(np.float32))
-            ray[i], extreme = seen[sig]
-            ok[i] = extreme and chk.ok
-            slack[i] = cone.order_parameter(T, lam)
-    return EdgeSample(
-        lam=float(lam), slack=slack, ray=ray, extreme=ok, residual=resid, iterations=iters,
-        support=supp, solve_time=times, mean_error=merr,
-        tensions=np.array(kept) if keep_tensions else None,
-        seconds=time.perf_counter() - t0, solve_seconds=float(times.sum()), warm=bool(warm),
-        objective=obj_name, network=cone.net.identity(),
-    )
+            x, T, chk, iters = out
+            ray, extreme, supp = rays.classify(T)
+            log.store(i, seconds=time.perf_counter() - t1, iterations=iters, ray=ray,
+                      ok=extreme and chk.ok, residual=chk.max_residual, support=supp,
+                      slack=cone.order_parameter(T, lam),
+                      mean_error=abs(float(np.sum(x[:cone.n_elements])) / cone.n_elements - 1))
+    return log.sample(lam=float(lam), tensions=rays.tensions(), seconds=time.perf_counter() - t0,
+                      warm=bool(warm), objective=obj_name, network=cone.net.identity())
+
+
+def _objective(objective: str | Objective) -> tuple[Objective, str]:
+    """The cost sampler and its name for ``random_edges``'s ``objective`` argument."""
+    if isinstance(objective, str):
+        if objective != "gaussian":
+            raise ValueError(f"objective must be 'gaussian' or a callable, got {objective!r}")
+        return _gaussian, "gaussian"
+    if callable(objective):
+        return objective, getattr(objective, "__name__", repr(objective))
+    raise TypeError(f"objective must be 'gaussian' or a callable, got {objective!r}")
+
+
+def _solve_draw(lp: SliceLP, c: np.ndarray, first: bool, warm: bool, cert_rtol: float,
+                zero_rtol: float, polish_rtol: float):
+    """One draw: ``(x, T, check, iterations)``, or None where HiGHS gave up on this
+    objective (a failed draw, counted, not averaged). A failure on the first draw is
+    the cone's own (e.g. {0} below threshold) and raises."""
+    if not warm or first:
+        lp.cold()
+    lp.set_cost(c)
+    try:
+        x, T, chk, iters, _ = lp.solve_checked(cert_rtol, zero_rtol, polish_rtol,
+                                               strategy=4 if warm and not first else 1)
+    except LPError:
+        if first:
+            raise
+        lp.cold()
+        return None
+    return x, T, chk, iters
+
+
+class _Rays:
+    """The distinct rays seen so far, each tested for extremality once.
+
+    A ray is known by its signature (support and active caps, :func:`edge_rank`); it
+    is extreme when the constraints active on its support have rank
+    ``n_support - 1`` (exactly: a ray on a 2-face has rank ``n_support - 2``).
+    """
+
+    def __init__(self, cone: Cone, lam: float, verify: bool, keep: bool, zero_rtol: float,
+                 active_rtol: float, rank_rtol: float) -> None:
+        self.cone, self.lam, self.verify, self.keep = cone, lam, verify, keep
+        self.zero_rtol, self.active_rtol, self.rank_rtol = zero_rtol, active_rtol, rank_rtol
+        self.seen: dict[bytes, tuple[int, bool]] = {}
+        self.kept: list[np.ndarray] = []
+
+    def classify(self, T: np.ndarray) -> tuple[int, bool, int]:
+        """``(ray index, extreme, support size)`` of the draw ``T``."""
+        supp, act_p, act_m, sig = _active(self.cone, T, self.lam, self.zero_rtol,
+                                          self.active_rtol)
+        n_supp = int(supp.sum())
+        if sig not in self.seen:  # the (dense) rank test runs once per distinct ray
+            extreme = not self.verify or _rank(self.cone, self.lam, supp, act_p, act_m,
+                                               self.rank_rtol) == n_supp - 1
+            self.seen[sig] = (len(self.seen), extreme)
+            if self.keep:
+                self.kept.append(T.astype(np.float32))
+        ray, extreme = self.seen[sig]
+        return ray, extreme, n_supp
+
+    def tensions(self) -> np.ndarray | None:
+        return np.array(self.kept) if self.keep else None
+
+
+class _DrawLog:
+    """Per-draw arrays of :class:`EdgeSample`, filled draw by draw."""
+
+    def __init__(self, n: int) -> None:
+        self.slack, self.residual, self.times, self.merr = (np.empty(n) for _ in range(4))
+        self.ray, self.iters, self.supp = (np.empty(n, dtype=np.int64) for _ in range(3))
+        self.ok = np.empty(n, dtype=bool)
+
+    def failed(self, i: int, seconds: float) -> None:
+        self.slack[i], self.ray[i], self.ok[i], self.residual[i] = np.nan, -1, False, np.inf
+        self.supp[i], self.merr[i], self.iters[i], self.times[i] = 0, np.nan, -1, seconds
+
+    def store(self, i: int, *, seconds: float, iterations: int, ray: int, ok: bool,
+              residual: float, support: int, slack: float, mean_error: float) -> None:
+        self.times[i], self.iters[i], self.ray[i], self.ok[i] = seconds, iterations, ray, ok
+        self.residual[i], self.supp[i], self.slack[i] = residual, support, slack
+        self.merr[i] = mean_error
+
+    def sample(self, **fields) -> EdgeSample:
+        return EdgeSample(slack=self.slack, ray=self.ray, extreme=self.ok,
+                          residual=self.residual, iterations=self.iters, support=self.supp,
+                          solve_time=self.times, mean_error=self.merr,
+                          solve_seconds=float(self.times.sum()), **fields)
 
 
 def _one_blas_thread() -> contextlib.AbstractContextManager:

@@ -278,3 +278,69 @@ def test_failed_draws_are_not_averaged():
                    network="x")
     assert s.n_failed == 1 and s.n_distinct == 3
     assert s.mean == 2.0 and s.se == pytest.approx(math.sqrt(2) / math.sqrt(2))
+
+
+def _inject(monkeypatch, lp_class, draws):
+    """Make ``SliceLP.solve_checked`` return ``draws[k] = (T, check)`` on its k-th call
+    (k >= 1; call 0 is solved for real), as a failed polish or a degenerate optimum would."""
+    real = lp_class.solve_checked
+    calls = {"k": 0}
+
+    def fake(self, *args, **kwargs):
+        out = real(self, *args, **kwargs)
+        k = calls["k"]
+        calls["k"] += 1
+        if k in draws:
+            T, chk = draws[k]
+            return T.copy(), T.copy(), chk, out[3], 0
+        return out
+
+    monkeypatch.setattr(lp_class, "solve_checked", fake)
+
+
+def _two_face_midpoint(cone, lam):
+    """The midpoint of two exact rays that span a 2-face: on the cone, not extreme, and
+    its active constraints have rank exactly ``n_support - 2``."""
+    rays = cdd_rays(cone, lam)
+    for i in range(len(rays)):
+        for j in range(i + 1, len(rays)):
+            mid = 0.5 * (rays[i] + rays[j])
+            rank, n_s, _ = edge_rank(cone, mid, lam)
+            if rank == n_s - 2:
+                return mid
+    raise AssertionError("no 2-face found")
+
+
+def test_random_edges_rejects_a_point_on_a_two_face(monkeypatch):
+    """A draw on a 2-face (rank n_support - 2) is not an extreme ray: a weakened
+    extremality test (rank >= n_support - 2) would count it."""
+    from polycone.supercritical import SliceLP
+
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    cone = tension_cone(net)
+    mid = _two_face_midpoint(cone, lam)
+    chk = cone.check(mid, lam)
+    assert chk.ok  # feasible: only the rank condition can reject it
+    _inject(monkeypatch, SliceLP, {1: (mid, chk)})
+    r = random_edges(net, lam, 3, seed=0)
+    assert not r.extreme[1] and r.n_failed == 1
+    assert r.extreme[0] and r.extreme[2]
+
+
+def test_random_edges_rejects_a_draw_that_fails_the_cone_check(monkeypatch):
+    """An exact extreme ray whose check failed (e.g. a polish that did not help) is
+    counted failed: dropping the cone check from the verdict would count it."""
+    from polycone.supercritical import SliceLP
+
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    cone = tension_cone(net)
+    ray = cdd_rays(cone, lam)[0]
+    rank, n_s, _ = edge_rank(cone, ray, lam)
+    assert rank == n_s - 1  # extreme: only the check can reject it
+    bad = cone.check(ray, 0.5 * lam)  # a failing check, as solve_checked reports one
+    assert not bad.ok
+    _inject(monkeypatch, SliceLP, {1: (ray, bad)})
+    r = random_edges(net, lam, 3, seed=0)
+    assert not r.extreme[1] and r.n_failed == 1
