@@ -20,11 +20,13 @@ when the cone is {0}. Each solve gives, for free:
 
 Trials follow Newton, nudged by ``rtol/4`` past the root so that a converged step
 certifies, then one trial ``rtol/2`` below closes the bracket with a proof; a local
-lock is tried exactly on its breakpoint; bisection is the safeguard. The returned
-``lam`` is the certificate's own (or the proven bound, if the certificate undershoots
-it by its tolerance). Trials the LP can neither certify nor prove (a root where
-``s*`` vanishes to second order) never move the proven bound; the result then says
-``resolved=False``.
+lock is tried exactly on its breakpoint; bisection is the safeguard (:class:`_Bracket`).
+Near the root the trials hand over to the *pencil* of the LP's optimal basis
+(:mod:`polycone.pencil`): its eigenvalue is the threshold to rounding, its null vector
+the certificate, and one LP a hair below proves it (or, where ``s*`` vanishes to
+second order and no floating-point proof exists, the pencil itself does; see
+:func:`threshold`). Trials the LP can neither certify nor prove never move the proven
+bound; a result that no proof closes says ``resolved=False``.
 """
 
 from __future__ import annotations
@@ -254,6 +256,27 @@ class ViolationLP:
         """
         hs = self._hs
         mu = 1.0 / lam
+        self.h.passModel(self._model(mu, zero))
+        st = self._run()
+        if st == hs.HighsModelStatus.kInfeasible:
+            self._basis = None
+            return _Solve("infeasible")
+        if st != hs.HighsModelStatus.kOptimal:
+            self._basis = None
+            raise LPError(f"HiGHS returned '{self.h.modelStatusToString(st)}' at lam = {lam!r}")
+        self._basis = self.h.getBasis()
+        sol = self.h.getSolution()
+        x, y = np.asarray(sol.col_value), np.asarray(sol.row_dual)
+        # d s*/d mu = -y^T A1 x (envelope theorem): the Newton direction in mu = 1/lam
+        dmu = -float(y[self._index] @ (self._v1 * x[self._col_of]))
+        support, tight = self._basis_sets(self._basis)
+        return _Solve("optimal", x=x, y=y, s=float(x[-1]), ds_dmu=dmu,
+                      proof=self.infeasibility_bound(y, mu, ~zero), support=support,
+                      tight=tight, iterations=int(self.h.getInfo().simplex_iteration_count))
+
+    def _model(self, mu: float, zero: np.ndarray):
+        """The violation LP at ``mu = 1/lam`` as a ``HighsLp``."""
+        hs = self._hs
         lp = hs.HighsLp()
         lp.num_col_, lp.num_row_ = self.n_col, self.n_row
         lp.col_cost_ = self._cost
@@ -276,7 +299,12 @@ class ViolationLP:
         lp.a_matrix_.start_ = self._start
         lp.a_matrix_.index_ = self._index
         lp.a_matrix_.value_ = self._v0 + mu * self._v1
-        self.h.passModel(lp)
+        return lp
+
+    def _run(self):
+        """Run HiGHS on the passed model (warm from the last basis if any); returns the
+        model status after at most one cold retry."""
+        hs = self._hs
         warm = self._basis is not None
         if warm:
             self.h.setBasis(self._basis)
@@ -297,21 +325,7 @@ class ViolationLP:
             self.h.run()
             self.n_solves += 1
             st = self.h.getModelStatus()
-        if st == hs.HighsModelStatus.kInfeasible:
-            self._basis = None
-            return _Solve("infeasible")
-        if st != hs.HighsModelStatus.kOptimal:
-            self._basis = None
-            raise LPError(f"HiGHS returned '{self.h.modelStatusToString(st)}' at lam = {lam!r}")
-        self._basis = self.h.getBasis()
-        sol = self.h.getSolution()
-        x, y = np.asarray(sol.col_value), np.asarray(sol.row_dual)
-        # d s*/d mu = -y^T A1 x (envelope theorem): the Newton direction in mu = 1/lam
-        dmu = -float(y[self._index] @ (self._v1 * x[self._col_of]))
-        support, tight = self._basis_sets(self._basis)
-        return _Solve("optimal", x=x, y=y, s=float(x[-1]), ds_dmu=dmu,
-                      proof=self.infeasibility_bound(y, mu, ~zero), support=support,
-                      tight=tight, iterations=int(self.h.getInfo().simplex_iteration_count))
+        return st
 
     def _basis_sets(self, basis) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Basic tension columns and nonbasic (tight) rows of ``basis``, or Nones when
