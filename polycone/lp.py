@@ -347,6 +347,31 @@ class ViolationLP:
                                                         shape=shape)) for v in (self._v0, self._v1))
         return tuple(a[sol.tight][:, sol.support].tocsc() for a in self._A)
 
+    def basis_proof(self, sol: _Solve, lam: float, zero: np.ndarray) -> float:
+        """:meth:`infeasibility_bound` at ``lam`` of the duals of ``sol``'s basis
+        re-evaluated at ``lam`` (no LP solve): ``y`` solves ``B(mu)^T y = c_B`` on the
+        basis's tight rows. Valid whatever basis it comes from, since the bound
+        recomputes the Farkas certificate from the matrices; ``-inf`` if it proves
+        nothing."""
+        from scipy.sparse.linalg import splu
+
+        if sol.support is None:
+            return -math.inf
+        mu = 1.0 / lam
+        rows = np.append(sol.tight, self.n_row - 1)  # tight rows and the normalization
+        cols = np.append(sol.support, self.n_col - 1)  # basic tensions and s
+        self.pencil(sol)  # builds self._A
+        B = (self._A[0][rows][:, cols] + mu * self._A[1][rows][:, cols]).T.tocsc()
+        c_B = np.zeros(cols.size)
+        c_B[-1] = 1.0  # the cost of s
+        try:
+            y_B = splu(B, permc_spec="MMD_ATA").solve(c_B)
+        except RuntimeError:  # singular: no basis there
+            return -math.inf
+        y = np.zeros(self.n_row)
+        y[rows] = y_B
+        return self.infeasibility_bound(y, mu, ~zero) if np.all(np.isfinite(y)) else -math.inf
+
     def _tm_zero(self, zero: np.ndarray) -> np.ndarray:
         c = self.cone
         dead = zero[c.o0] & zero[c.o1]
@@ -549,6 +574,10 @@ class _Search:
             return False  # this candidate was tried and could not be proven
         pencil_best = _Trial(lam, "feasible", T=T, own_lam=lam, check=chk)
         hair = lam * (1 - 0.5 * self.rtol)
+        if hair > br.lower:  # first the trial's own basis, re-evaluated at the hair
+            proof = self.lp.basis_proof(tr.sol, hair, self.cone.forced_zeros(hair))
+            if proof >= hair:
+                br.lower = max(br.lower, min(proof, self.next_breakpoint(hair)))
         below = None if hair <= br.lower else self.evaluate(hair)
         if below is None or (below.kind == "infeasible" and below.proof >= hair):
             if below is not None:

@@ -68,6 +68,9 @@ def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, to
         op = LinearOperator((n, n), matvec=lambda v: -lu.solve(np.asarray(P1 @ v)),
                             dtype=float)
         v0 = np.random.default_rng(0).standard_normal(n)  # fixed: runs are reproducible
+        dom = _dominant(op.matvec, v0, tol)
+        if dom is not None:  # a well-separated real eigenvalue: no Arnoldi needed
+            return sigma + np.array([1.0 / dom[0]]), dom[1][:, None]
         theta, V = eigs(op, k=min(k, n - 2), ncv=min(n - 1, 20), which="LM", tol=tol,
                         maxiter=20 * n, v0=v0)
         t = 1.0 / theta
@@ -121,6 +124,23 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
     if not math.isfinite(mu):
         return None
     return _finish(P0, P1, mu, x, nearest, rnd)
+
+
+def _dominant(K, v: np.ndarray, tol: float, max_iter: int = 25):
+    """Power iteration on ``K``: ``(theta, v)`` once ``|K v - theta v| <= tol |K v|``
+    (a dominant real eigenvalue, well separated), else None (complex or clustered
+    eigenvalues, a Jordan pair: Arnoldi's job)."""
+    v = v / np.linalg.norm(v)
+    for _ in range(max_iter):
+        w = K(v)
+        theta = float(v @ w)
+        nw = float(np.linalg.norm(w))
+        if not (nw > 0 and np.isfinite(nw)):
+            return None
+        if np.linalg.norm(w - theta * v) <= max(tol, 1e-14) * nw:
+            return theta, w / nw * np.sign(theta) if theta else w / nw
+        v = w / nw
+    return None
 
 
 def _double_or_single(mus: np.ndarray, V: np.ndarray, pair_rtol: float):
