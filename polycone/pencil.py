@@ -24,6 +24,9 @@ import scipy.sparse as sp
 
 __all__ = ["PencilRoot", "pencil_root"]
 
+#: A power iteration with this relative residual gives its eigenvalue to rounding.
+EXACT_RES = 1e-13
+
 
 @dataclass(frozen=True)
 class PencilRoot:
@@ -52,7 +55,8 @@ class PencilRoot:
 
 
 def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, tol: float):
-    """Eigenvalues ``mu`` of ``P0 + mu P1`` nearest ``sigma`` with their vectors, nearest first."""
+    """Eigenvalues ``mu`` of ``P0 + mu P1`` nearest ``sigma`` with their vectors, nearest
+    first, and whether the first is already accurate to rounding."""
     from scipy.sparse.linalg import LinearOperator, eigs, splu
 
     n = P0.shape[0]
@@ -68,14 +72,14 @@ def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, to
         op = LinearOperator((n, n), matvec=lambda v: -lu.solve(np.asarray(P1 @ v)),
                             dtype=float)
         v0 = np.random.default_rng(0).standard_normal(n)  # fixed: runs are reproducible
-        dom = _dominant(op.matvec, v0, tol)
-        if dom is not None:  # a well-separated real eigenvalue: no Arnoldi needed
-            return sigma + np.array([1.0 / dom[0]]), dom[1][:, None]
+        theta, v, res = _dominant(op.matvec, v0)
+        if res <= max(tol, EXACT_RES):  # a well-separated real eigenvalue: no Arnoldi
+            return sigma + np.array([1.0 / theta]), v[:, None], res <= EXACT_RES
         theta, V = eigs(op, k=min(k, n - 2), ncv=min(n - 1, 20), which="LM", tol=tol,
                         maxiter=20 * n, v0=v0)
         t = 1.0 / theta
     order = np.argsort(np.abs(t))
-    return sigma + t[order], V[:, order]
+    return sigma + t[order], V[:, order], False
 
 
 def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int = 4,
@@ -103,7 +107,8 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
     for rnd in range(1, max_rounds + 1):
         try:
             # the first round only locates; later ones, shifted next to it, converge at once
-            mus, V = _nearest_eigs(P0, P1, sigma, k=2, tol=1e-8 if rnd == 1 else 1e-15)
+            mus, V, exact = _nearest_eigs(P0, P1, sigma, k=2,
+                                          tol=1e-8 if rnd == 1 else 1e-15)
         except (RuntimeError, ValueError, np.linalg.LinAlgError):
             break  # singular shift (sigma is an eigenvalue to rounding) or no convergence
         if mus.size == 0:
@@ -116,7 +121,7 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
             nearest = True
             if nonneg and float(np.min(x)) < -1e-6 * float(np.max(np.abs(x))):
                 return None  # the basis changes before this root: not worth refining
-        settled = abs(new - mu) <= settle_rtol * abs(new)
+        settled = exact or abs(new - mu) <= settle_rtol * abs(new)
         mu = new
         if settled:
             break
@@ -126,21 +131,23 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
     return _finish(P0, P1, mu, x, nearest, rnd)
 
 
-def _dominant(K, v: np.ndarray, tol: float, max_iter: int = 25):
-    """Power iteration on ``K``: ``(theta, v)`` once ``|K v - theta v| <= tol |K v|``
-    (a dominant real eigenvalue, well separated), else None (complex or clustered
-    eigenvalues, a Jordan pair: Arnoldi's job)."""
+def _dominant(K, v: np.ndarray, max_iter: int = 40) -> tuple[float, np.ndarray, float]:
+    """Power iteration on ``K``: ``(theta, v, residual)``, stopped once
+    ``|K v - theta v| <= EXACT_RES |K v|``. A large residual means complex or clustered
+    eigenvalues or a Jordan pair: Arnoldi's job."""
     v = v / np.linalg.norm(v)
+    theta, res = 0.0, math.inf
     for _ in range(max_iter):
         w = K(v)
         theta = float(v @ w)
         nw = float(np.linalg.norm(w))
         if not (nw > 0 and np.isfinite(nw)):
-            return None
-        if np.linalg.norm(w - theta * v) <= max(tol, 1e-14) * nw:
-            return theta, w / nw * np.sign(theta) if theta else w / nw
-        v = w / nw
-    return None
+            return 0.0, v, math.inf
+        res = float(np.linalg.norm(w - theta * v)) / nw
+        v = w / nw * (1.0 if theta >= 0 else -1.0)
+        if res <= EXACT_RES:
+            break
+    return theta, v, res
 
 
 def _double_or_single(mus: np.ndarray, V: np.ndarray, pair_rtol: float):

@@ -3,7 +3,8 @@
 For each network family it draws samples from one seed, times ``polycone.threshold``
 and ``polycone.naive_threshold`` (cold ``scipy.optimize.linprog`` bisection at the same
 ``rtol``) on each sample in one run, and prints per-sample medians, their ratio and
-the largest relative disagreement. Run as ``python -m studies.bench_threshold``.
+the largest relative disagreement, the LP solves (median, max) and the samples whose
+threshold is not proven (``resolved=False``). Run as ``python -m studies.bench_threshold``.
 """
 
 from __future__ import annotations
@@ -25,13 +26,14 @@ FAMILIES = {
 
 
 def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
-    ours, ref, solves, diffs = [], [], [], []
+    ours, ref, solves, diffs, unresolved = [], [], [], [], 0
     for s in range(seed, seed + n):
         net = FAMILIES[name](s)
         t = time.perf_counter()
         r = threshold(net, rtol=rtol)
         ours.append(time.perf_counter() - t)
         solves.append(r.n_solves)
+        unresolved += not r.resolved
         if naive:
             t = time.perf_counter()
             nv = naive_threshold(net, rtol=rtol)
@@ -39,7 +41,8 @@ def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
             if np.isfinite(r.lam) and r.lam < 1.0:  # away from local locks (see README)
                 diffs.append(abs(r.lam - nv.lam) / nv.lam)
     row = {"family": name, "samples": n, "toolkit_median_s": float(np.median(ours)),
-           "median_solves": float(np.median(solves))}
+           "median_solves": float(np.median(solves)), "max_solves": int(max(solves)),
+           "unresolved": unresolved}
     if naive:
         row.update(naive_median_s=float(np.median(ref)),
                    ratio=float(np.median(ref) / np.median(ours)),
@@ -54,7 +57,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--rtol", type=float, default=1e-9)
     ap.add_argument("--quick", action="store_true", help="fewer samples, skip N = 2000 naive")
     args = ap.parse_args(argv)
-    threshold(yarn(8, 6, 2, seed=0))  # load highspy before timing
+    # load highspy and scipy.sparse.linalg (the pencil) before timing
+    threshold(yarn(8, 6, 2, seed=0))
+    threshold(yarn(16, 6, 2, seed=1))
     rows = []
     for name in FAMILIES:
         big = "2000" in name
