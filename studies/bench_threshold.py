@@ -50,13 +50,44 @@ def bench(name: str, n: int, seed: int, naive: bool, rtol: float) -> dict:
     return row
 
 
+def unresolved(k: int, seed: int = 2018) -> pd.DataFrame:
+    """Unresolved thresholds on the threshold study's full grid (its points and seeds:
+    sample ``i`` of a point gets ``SeedSequence(seed).spawn(n)[i]``), the first ``k``
+    samples of each point, with the pencil and with the LP bracket alone (``exact=False``)."""
+    from studies.threshold import points
+
+    keys = ("N", "m", "r", "sigma", "variant", "symmetrized", "distribution")
+    rows = []
+    for p in points(False, None, None, 6, 2, 0.0, "uniform"):
+        seeds = np.random.SeedSequence(seed).spawn(p["n"])[:k]
+        row = {key: p[key] for key in keys} | {"samples": len(seeds)}
+        for exact in (True, False):
+            res = [threshold(yarn(**{key: p[key] for key in keys}, seed=sd), exact=exact)
+                   for sd in seeds]
+            tag = "pencil" if exact else "lp_only"
+            row[f"unresolved_{tag}"] = sum(not r.resolved for r in res)
+            row[f"median_solves_{tag}"] = float(np.median([r.n_solves for r in res]))
+        rows.append(row)
+        print(pd.DataFrame(rows[-1:]).to_string(index=False, header=len(rows) == 1), flush=True)
+    return pd.DataFrame(rows)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = parser("bench_threshold", __doc__, out=False)
     ap.add_argument("--samples", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--rtol", type=float, default=1e-9)
     ap.add_argument("--quick", action="store_true", help="fewer samples, skip N = 2000 naive")
+    ap.add_argument("--unresolved", type=int, default=0, metavar="K",
+                    help="instead: count unresolved samples on the threshold study's grid, "
+                         "first K samples per point, pencil against LP bracket alone")
     args = ap.parse_args(argv)
+    if args.unresolved:
+        df = unresolved(args.unresolved)
+        print()
+        print(df.sum(numeric_only=True)[[c for c in df if c.startswith(("samples", "unres"))]]
+              .to_string())
+        return
     # load highspy and scipy.sparse.linalg (the pencil) before timing
     threshold(yarn(8, 6, 2, seed=0))
     threshold(yarn(16, 6, 2, seed=1))
