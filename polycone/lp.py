@@ -637,7 +637,7 @@ class _Search:
         self.bracket.add(anchor)
         if anchor.kind != "infeasible" or anchor.sol is None or anchor.sol.support is None:
             return False
-        again = pencil_root(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam, max_rounds=1)
+        again = pencil_root(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam)
         if again is None or not again.nearest or abs(1.0 / again.mu - lam) > 1e-9 * lam:
             return False
         if _same_basis(below, anchor):

@@ -113,7 +113,7 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
             break  # singular shift (sigma is an eigenvalue to rounding) or no convergence
         if mus.size == 0:
             return None
-        m0, x0 = _double_or_single(mus, V, pair_rtol)
+        m0, x0, paired = _double_or_single(mus, V, pair_rtol)
         if not (np.isfinite(m0) and abs(m0.imag) <= imag_rtol * abs(m0.real) and m0.real > 0):
             return None if rnd == 1 else _finish(P0, P1, mu, x, nearest, rnd - 1)
         new, x = float(m0.real), np.real(x0 / np.sum(x0))
@@ -125,7 +125,10 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
         mu = new
         if settled:
             break
-        sigma = mu * (1 + 1e-13)  # just off the estimate: the shifted matrix stays factorable
+        # next to a simple eigenvalue the shift-inverted one dominates at once; a pair's
+        # mean is best from a shift a little away (the pair then splits by rounding of
+        # the shift's distance, not of a nearly singular factorization)
+        sigma = mu * (1 + (1e-7 if paired else 1e-13))
     if not math.isfinite(mu):
         return None
     return _finish(P0, P1, mu, x, nearest, rnd)
@@ -151,13 +154,15 @@ def _dominant(K, v: np.ndarray, max_iter: int = 40) -> tuple[float, np.ndarray, 
 
 
 def _double_or_single(mus: np.ndarray, V: np.ndarray, pair_rtol: float):
-    """The nearest eigenvalue and vector, or the mean of a split double eigenvalue."""
+    """The nearest eigenvalue and vector, or the mean of a split double eigenvalue
+    (third item True)."""
     if mus.size >= 2 and abs(mus[1] - mus[0]) <= pair_rtol * abs(mus[0]):
         v0, v1 = V[:, 0], V[:, 1]
         cos = abs(np.vdot(v0, v1)) / (np.linalg.norm(v0) * np.linalg.norm(v1))
         if cos > 1 - 1e-6:
-            return complex(0.5 * (mus[0] + mus[1])), np.real(v0) if np.any(np.real(v0)) else v0
-    return mus[0], V[:, 0]
+            return (complex(0.5 * (mus[0] + mus[1])),
+                    np.real(v0) if np.any(np.real(v0)) else v0, True)
+    return mus[0], V[:, 0], False
 
 
 def _finish(P0, P1, mu, x, nearest, rounds) -> PencilRoot:
