@@ -171,3 +171,15 @@ def test_second_order_root_is_exact():
     old = threshold(net, exact=False)
     assert not old.resolved and old.n_unproven > 0
     assert abs(old.lam - exact) <= 1e-7 * exact and old.check.ok
+
+
+def test_records_use_the_shared_vocabulary():
+    net = yarn(16, 6, 2, seed=5)
+    r = threshold(net)
+    rec = r.record()
+    assert rec["lam_c"] == r.lam and rec["n_solves"] == r.n_solves
+    assert rec["seed"] == 5 and rec["seconds"] == r.seconds and rec["proof"] == r.proof
+    assert {"lower", "status", "resolved", "exact", "network"} <= set(rec)
+    nv = naive_threshold(net)
+    assert set(nv.record()) >= {"lam_c", "n_solves", "seconds"}
+    assert abs(nv.record()["lam_c"] - r.lam) <= 1e-8 * r.lam
