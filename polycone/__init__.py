@@ -4,7 +4,8 @@ Contact networks and their builders (:mod:`polycone.networks`), the tension cone
 (:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), strength and
 progressive failure by LP (:mod:`polycone.failure`), supercritical states
 by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — a plain baseline
-(:mod:`polycone.naive`) and the mean-field theory (:mod:`polycone.theory`).
+(:mod:`polycone.naive`), the mean-field theory (:mod:`polycone.theory`) and ways of
+rewriting a network without changing it (:mod:`polycone.transforms`, for metamorphic tests).
 Importing this package loads neither numba, dask nor seaborn.
 """
 
@@ -18,7 +19,7 @@ from .failure import (
     strength,
 )
 from .lp import LPError, ThresholdResult, threshold
-from .naive import naive_threshold
+from .naive import NaiveThresholdResult, naive_threshold
 from .networks import (
     ContactNetwork,
     FiberType,
@@ -42,6 +43,14 @@ from .supercritical import (
     random_edges,
     slack_bound,
 )
+from .transforms import (
+    disjoint_union,
+    relabel_fibers,
+    reverse_fibers,
+    scale_xi,
+    shuffle_contacts,
+    swap_sides,
+)
 
 __all__ = [
     "Cone",
@@ -53,6 +62,7 @@ __all__ = [
     "LPError",
     "MaxSlackLP",
     "MaxSlackResult",
+    "NaiveThresholdResult",
     "NetworkError",
     "SliceLP",
     "StrengthLP",
@@ -60,6 +70,7 @@ __all__ = [
     "ThresholdResult",
     "break_element",
     "draw_lengths",
+    "disjoint_union",
     "draw_xi",
     "edge_rank",
     "length_pmf",
@@ -68,10 +79,15 @@ __all__ = [
     "progressive_failure",
     "random_edges",
     "read_network",
+    "relabel_fibers",
+    "reverse_fibers",
+    "scale_xi",
     "self_coupled_fiber",
+    "shuffle_contacts",
     "slack_bound",
     "splice",
     "strength",
+    "swap_sides",
     "tension_cone",
     "threshold",
     "write_network",
