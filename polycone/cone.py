@@ -112,8 +112,9 @@ class Cone:
         return float(lam) * (self.M @ T) - np.abs(self.D @ T)
 
     def order_parameter(self, T: np.ndarray, lam: float) -> float:
-        """``N <S> / <T>`` (MODEL.md): ``<S> = sum_c S_c / (2 n_contacts)``, ``<T>`` the
-        mean over all elements, ``N`` the mean fiber length ``ContactNetwork.N_mean``."""
+        """``N <S> / <T>`` (docs/model.md, sec. 6): ``<S> = sum_c S_c / (2 n_contacts)``,
+        ``<T>`` the mean over all elements, ``N`` the mean fiber length
+        ``ContactNetwork.N_mean``."""
         T = self._as_tensions(T)
         mean_S = self.slack(T, lam).sum() / (2 * self.n_contacts)
         return self.net.N_mean * mean_S / T.mean()

@@ -7,7 +7,7 @@ Definitions (README, "Fibre blends, strength and progressive failure"):
 
       strength(lam) = max <T>   s.t.   T in cone(lam),   0 <= T <= 1,
 
-  ``<T>`` the mean over all elements (MODEL.md), in units of the breaking tension. One
+  ``<T>`` the mean over all elements (docs/model.md, sec. 6), in units of the breaking tension. One
   LP; its optimum is the most even load the friction network can carry. It is 0 exactly
   when the cone is {0} (below the threshold), and otherwise at least ``1 / n_elements``
   (any member scaled to ``max T = 1``). For the periodic yarn the tension carried
@@ -304,7 +304,8 @@ def strength(net: ContactNetwork | Cone, lam: float, cert_rtol: float = CERT_RTO
              options: dict | None = None, time_limit: float | None = None) -> StrengthResult:
     """Strength of ``net`` at ``lam``: ``max <T>`` over ``cone(lam) ∩ {T <= 1}``.
 
-    Unit breaking tension per element; ``<T>`` is the mean over all elements (MODEL.md).
+    Unit breaking tension per element; ``<T>`` is the mean over all elements
+    (docs/model.md, section 6).
     0 below the threshold (the cone is {0}). See the module docstring.
 
     Raises

@@ -1,4 +1,4 @@
-"""Contact networks: fibers, contacts and the builders of MODEL.md.
+"""Contact networks: fibers, contacts and the builders of docs/model.md (section 5).
 
 A fiber ``f`` has ``N_f`` contacts (pinning points) at positions ``k = 1..N_f``
 and ``N_f + 1`` elements ``e = 0..N_f``; element ``e`` lies between contact
@@ -533,7 +533,7 @@ def yarn(
     blend: FiberType | None = None,
     phi: float = 0.0,
 ) -> ContactNetwork:
-    """The abstract yarn model of paper Fig. 3 (MODEL.md), with length laws and blends.
+    """The abstract yarn model of paper Fig. 3 (docs/model.md, sec. 5), with length laws, blends.
 
     ``m`` rows (even) periodic along the yarn, each spanning ``L = r N`` contact columns.
     Each column pairs its ``m`` rows into ``m/2`` contacts: a fresh random perfect
@@ -544,7 +544,7 @@ def yarn(
 
     Equal fibres (the defaults): row ``i`` holds ``r`` fibres of ``N`` contacts with a
     random offset ``o_i`` in ``0..N-1``; fibre ``j`` of row ``i`` (fibre ``i*r + j``) has
-    contact ``k`` in column ``(o_i + j N + k - 1) mod L``, as in MODEL.md.
+    contact ``k`` in column ``(o_i + j N + k - 1) mod L``, as in docs/model.md (section 5).
 
     Length laws and blends (``length``/``cv`` other than fixed, or a ``blend``): the
     first type is ``FiberType(N, length, cv, xi_scale)``, the second ``blend``, and
@@ -633,7 +633,7 @@ def _yarn_types(N: int, r: int, length: str, cv: float, xi_scale: float,
 
 
 def _equal_rows(rng: np.random.Generator, N: int, m: int, r: int):
-    """MODEL.md's rows of ``r`` fibres of ``N``: (fiber, k) per (row, column)."""
+    """docs/model.md's rows of ``r`` fibres of ``N``: (fiber, k) per (row, column)."""
     L = r * N
     offsets = rng.integers(0, N, size=m)
     # row i, column col -> (fiber, k): fiber j = ((col - o_i) mod L) // N, k = ... + 1

@@ -1,7 +1,7 @@
 """Supercritical states of the tension cone by LP: max slack and random extreme rays.
 
 Above a sample's threshold the cone at ``lam`` holds many tension states; this module
-picks two kinds of them (paper Fig. 5, MODEL.md), both on the slice
+picks two kinds of them (paper Fig. 5, docs/model.md section 8), both on the slice
 ``P(lam) = cone(lam) ∩ {sum T = n_elements}`` (``<T> = 1``):
 
 * **max slack** (:func:`max_slack`, :class:`MaxSlackLP`): the LP

@@ -5,7 +5,7 @@ The tension ``T(s)`` along a fiber, ``s`` the fractional arc length in ``[0, 1]`
     dT/ds = Lambda * int_0^1 ds' [psi(s, s') T(s') - psi(s', s) T(s)],   T(0) = T(1) = 0,
 
 with ``|psi| <= 1`` the fractional tension transfer and ``Lambda = N lambda / 2``. The mean
-slack, normalized as in the paper and in MODEL.md, is
+slack, normalized as in the paper and in docs/model.md (section 6), is
 
     N<S> / <T> = Lambda * int int (1 - |psi(s, s')|) T(s) ds ds' / int T ds.
 

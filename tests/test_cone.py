@@ -1,4 +1,5 @@
-"""Tests of the tension cone (MODEL.md, polycone.cone): matrices, slack, check, forced zeros."""
+"""Tests of the tension cone (docs/model.md, polycone.cone): matrices, slack, check,
+forced zeros."""
 
 import math
 
@@ -96,7 +97,7 @@ def test_splice_threshold_matches_eq1():
 
 
 def loop_rows(net, T):
-    """E@T, D@T, M@T by a plain loop over contacts (MODEL.md definitions)."""
+    """E@T, D@T, M@T by a plain loop over contacts (docs/model.md definitions)."""
     off = net.offsets
     E, D, M = [], [], []
     for c in range(net.n_contacts):
@@ -201,7 +202,7 @@ def test_slack_values():
 
 def test_order_parameter_no_transfer_is_Lambda():
     """T = 1 on every element: D = 0 everywhere, and N<S>/<T> = lam sum(xi) (= Lambda at
-    sigma = 0, MODEL.md)."""
+    sigma = 0, docs/model.md)."""
     N, lam = 20, 0.37
     net = self_coupled_fiber(N, seed=1)
     cone = tension_cone(net)

@@ -24,7 +24,8 @@ from polycone import (
 
 
 def splice_lam_c(xi1, xi2):
-    # MODEL.md: locked exactly when lam1 + lam2 + (3/2) lam1 lam2 >= 2, lam_i = lam xi_i
+    # docs/model.md, section 5: locked exactly when
+    # lam1 + lam2 + (3/2) lam1 lam2 >= 2, lam_i = lam xi_i
     a, b = 1.5 * xi1 * xi2, xi1 + xi2
     return (-b + math.sqrt(b * b + 8 * a)) / (2 * a)
 

@@ -1,4 +1,4 @@
-"""Tests of the contact networks and their builders (MODEL.md, polycone.networks)."""
+"""Tests of the contact networks and their builders (docs/model.md, polycone.networks)."""
 
 import math
 from collections import Counter
@@ -78,7 +78,7 @@ def test_yarn_counts_and_positions(N, m, r, variant):
 
 
 def reconstruct_columns(net: ContactNetwork, N: int, m: int, r: int):
-    """Find offsets o_i in 0..N-1 (MODEL.md) under which each contact joins two fibers in
+    """Find offsets o_i in 0..N-1 (docs/model.md) under which each contact joins two fibers in
     the same column ``(o_i + j N + k - 1) mod L``. Returns every consistent
     ``(offsets, column_of_contact)``; row i = fiber // r, j = fiber % r."""
     L = r * N
