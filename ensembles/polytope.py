@@ -691,13 +691,18 @@ class MaxEntropyResult:
         return self.mcse / abs(self.value) if self.value else math.inf
 
     def record(self) -> dict[str, Any]:
-        """Flat dict for a tidy table (no arrays)."""
-        out = {k: getattr(self, k) for k in (
-            "value", "mcse", "ess", "rhat", "converged", "n_draws", "n_warmup", "n_chains",
-            "n_steps", "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling",
-            "seconds_total", "kernel", "block", "thin", "lam", "dim", "depth", "network")}
-        out["rel_mcse"] = self.rel_mcse
-        out["seed"] = str(self.seed)
+        """Flat dict for a tidy table (no arrays), in the shared record vocabulary:
+        ``order_parameter`` (``N<S>/<T>``), ``order_parameter_se`` (its MCSE), ``seconds``
+        (wall time of the whole call), ``seed`` (the root seed)."""
+        out = {"order_parameter": self.value, "order_parameter_se": self.mcse,
+               "rel_mcse": self.rel_mcse}
+        out.update({k: getattr(self, k) for k in (
+            "ess", "rhat", "converged", "n_draws", "n_warmup", "n_chains", "n_steps")})
+        out["seconds"] = self.seconds_total
+        out.update({k: getattr(self, k) for k in (
+            "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
+            "block", "thin", "lam", "dim", "depth", "network")})
+        out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)
         return out
 
 
@@ -851,28 +856,23 @@ def max_entropy_slack(
     chunks: list[list[np.ndarray]] = [[] for _ in range(n_chains)]
     t0 = time.perf_counter()
     if kernel == "generic":
-        from ensembles.hitrun import sample_exponential
+        from ensembles.hitrun import _check_integrable, _make_problem, _run, _start_state
 
         G, gsum = poly.inequalities()
-        w_state = poly.to_w(z0)
-        kseeds = [child_seed(root, k) for k in range(n_chains)]
-        n_calls = [0] * n_chains
+        prob = _make_problem(G, np.zeros(G.shape[0]), beta * gsum, None, None)
+        _check_integrable(prob.G, prob.rate, 1e-12)
+        # one persistent generator per chain: the draws do not depend on the block sizes
+        hstates = [_start_state(prob, prob.to_y(w), rngs[k])
+                   for k, w in enumerate(poly.to_w(z0))]
+        kargs = (False, max(100, 10 * poly.dim), 1e-12, 1e-9, 1e-12)
+        _run(prob, _start_state(prob, prob.to_y(poly.to_w(z0[0])), np.random.default_rng(0)),
+             1, 1, *kargs)  # compiles (or loads the cache)
 
-        def advance(k: int, n: int) -> None:
-            res = sample_exponential(
-                G, np.zeros(G.shape[0]), beta * gsum, w_state[k], n, 1, thin=thin,
-                seed=child_seed(kseeds[k], n_calls[k]), check=False,
-                functional=lambda W: poly.order_parameter(poly.to_z(W)))
-            n_calls[k] += 1
-            w_state[k] = res.x_last[0]
-            chunks[k].append(res.draws[0])
-            steps[k] += int(res.n_steps[0])
+        def advance_fn(k: int, n: int) -> None:
+            W = prob.to_x(_run(prob, hstates[k], n, thin, *kargs))
+            chunks[k].append(poly.order_parameter(poly.to_z(W)))
 
-        steps = [0] * n_chains
-        advance_fn = advance
-        probe = sample_exponential(G, np.zeros(G.shape[0]), beta * gsum, w_state[0], 1, 1,
-                                   thin=1, seed=0, check=True)
-        del probe
+        steps = hstates
     else:
         states = [ChainState.start(data, z0[k], rngs[k], blk) for k in range(n_chains)]
         probe = ChainState.start(data, z0[0], np.random.default_rng(0), blk)
@@ -923,7 +923,7 @@ def max_entropy_slack(
             block_draws = int(max(4, min(budget / max(per_draw, 1e-9), 4 * n_done)))
     t_sampling = time.perf_counter() - t_sample0
     x = np.array([np.concatenate(c) for c in chunks])
-    n_steps = int(sum(steps)) if steps is not None else int(sum(s.counts[0] for s in states))
+    n_steps = int(sum(s.counts[0] for s in (steps if steps is not None else states)))
     if summary is None:
         summary = summarize(x)
     return MaxEntropyResult(

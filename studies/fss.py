@@ -132,7 +132,8 @@ def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[d
                          "source": f"{sub['sample'].nunique()} samples, N={int(ms.N.iloc[0])}"})
     if me_dir is not None and (me_dir / "points.parquet").is_file():
         d = pd.read_parquet(me_dir / "points.parquet")
-        d = d[d.status == "ok"].rename(columns={"mcse": "se"})
+        d = d[d.status == "ok"].rename(columns={"order_parameter": "value",
+                                                 "order_parameter_se": "se"})
         for lo, hi in ((1e-3, 1e-1), (1e-2, 1.0)):
             sub = d[(d.epsilon >= lo) & (d.epsilon <= hi)]
             if sub.epsilon.nunique() < 3:

@@ -2,12 +2,17 @@
 
 For each of ``--samples`` self-coupled fibers of ``--N`` contacts (seeds spawned from
 ``--seed``) and each ``epsilon`` (relative to the sample's own threshold), the uniform
-law on ``cone ∩ {<T> = 1}`` is sampled by :func:`ensembles.polytope.max_entropy_slack`
+law on ``cone ∩ {<T> = 1}`` is sampled by :func:`ensembles.max_entropy_slack`
 (Gibbs chains in transfer coordinates, exponential trick) until a target relative MCSE
-or a wall budget. Writes to ``--out`` (default ``results/max_entropy``):
+or a wall budget. Every point goes through :func:`ensembles.run_ensemble` (task
+:func:`ensembles.tasks.self_coupled_max_entropy`, seeds by key from ``--seed``), one
+resumable file per epsilon under ``--out/runs``: an interrupted run resumes where it
+stopped, with the seeds a fresh run would use. Writes to ``--out`` (default
+``results/max_entropy``):
 
-* ``points.parquet``: one row per (sample, epsilon): value, mcse, ESS, R-hat, converged,
-  wall seconds (setup, starts, compile, sampling), ``status`` (``ok`` or the error);
+* ``points.parquet``: one row per (sample, epsilon): ``order_parameter``,
+  ``order_parameter_se`` (MCSE), ESS, R-hat, converged, wall ``seconds`` (and setup,
+  starts, compile, sampling), ``chain_seed``, ``status`` (``ok`` or the error);
 * ``trace.parquet``: error against wall time of every run;
 * ``fit.parquet``: a first power-law fit ``N<S>/<T> = A epsilon^beta`` (weighted least
   squares in log space on the points with ``epsilon <= --fit-max``);
@@ -19,6 +24,7 @@ Run as ``python -m studies max_entropy [--quick]``.
 
 from __future__ import annotations
 
+import io
 import time
 from pathlib import Path
 
@@ -30,25 +36,6 @@ from studies._common import figure, parser, save
 __all__ = ["fit_beta", "main"]
 
 PAPER_BETA = (0.75, 0.05)
-
-
-def _resume(out: Path, N: int, seed: int) -> tuple[list[dict], list[pd.DataFrame]]:
-    """Points (and their traces) already finished in ``out`` for the same N and seed."""
-    pts, tr = out / "points.parquet", out / "trace.parquet"
-    if not pts.is_file():
-        return [], []
-    prev = pd.read_parquet(pts)
-    if "root_seed" not in prev or len(prev) == 0:
-        return [], []
-    keep = prev[(prev.N == N) & (prev.root_seed == seed) & (prev.status == "ok")]
-    if len(keep):
-        print(f"resuming: {len(keep)} finished point(s) kept from {pts}")
-    traces = []
-    if tr.is_file() and len(keep):
-        t = pd.read_parquet(tr)
-        idx = pd.MultiIndex.from_frame(keep[["sample", "epsilon"]])
-        traces = [t[pd.MultiIndex.from_frame(t[["sample", "epsilon"]]).isin(idx)]]
-    return keep.to_dict("records"), traces
 
 
 def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
@@ -71,7 +58,8 @@ def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: P
     ok = points[points.status == "ok"]
     for s, sub in ok.groupby("sample"):
         sub = sub.sort_values("epsilon")
-        ax.errorbar(sub.epsilon, sub.value, yerr=sub.mcse, marker="o", ls="none", capsize=3,
+        ax.errorbar(sub.epsilon, sub.order_parameter, yerr=sub.order_parameter_se, marker="o",
+                    ls="none", capsize=3,
                     label=f"max entropy, sample {s} (N={int(sub.N.iloc[0])})")
     grid = np.logspace(np.log10(points.epsilon.min()) - 0.3, np.log10(points.epsilon.max()) + 0.3,
                        12)  # the max-slack curve costs ~1 s per value
@@ -113,8 +101,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=2018, help="root seed")
     args = ap.parse_args(argv)
 
-    from ensembles.polytope import PolytopeError, max_entropy_slack
-    from polycone import self_coupled_fiber, threshold
+    from ensembles import run_ensemble
+    from ensembles.tasks import self_coupled_max_entropy
 
     N = args.N or (200 if args.quick else 2000)
     eps_grid = args.eps or ([1e-2, 1e-1, 1.0, 10.0] if args.quick
@@ -123,40 +111,29 @@ def main(argv: list[str] | None = None) -> None:
     budget = args.budget or (8.0 if args.quick else 90.0)
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    root = np.random.SeedSequence(args.seed)
-    rows, traces = _resume(args.out, N, args.seed)
-    done = {(r["sample"], r["epsilon"]) for r in rows}
-    for s, child in enumerate(root.spawn(args.samples)):
-        net_seed, run_seed = child.spawn(2)
-        net = self_coupled_fiber(N, seed=net_seed)
-        thr = threshold(net)
-        for i, eps in enumerate(eps_grid):
-            lam = thr.lam * (1 + eps)
-            if (s, eps) in done:
-                continue  # finished in an earlier, interrupted run
-            base = {"sample": s, "N": N, "epsilon": eps, "lam": lam, "lam_c": thr.lam,
-                    "Lambda": N * lam / 2, "Lambda_c": N * thr.lam / 2, "root_seed": args.seed}
-            try:
-                r = max_entropy_slack(net, lam, target_rel_mcse=target, max_seconds=budget,
-                                      seed=run_seed.spawn(len(eps_grid))[i])
-            except PolytopeError as exc:
-                rows.append({**base, "status": f"PolytopeError: {exc}"})
-                print(f"sample {s} eps={eps:.3g}: {exc}")
-                continue
-            rows.append({**base, **r.record(), "status": "ok"})
-            traces.append(r.trace.assign(sample=s, epsilon=eps))
-            pd.concat(traces, ignore_index=True).to_parquet(args.out / "trace.parquet",
-                                                            index=False)
-            print(f"sample {s} eps={eps:.3g}: N<S>/<T> = {r.value:.5g} +- {r.mcse:.2g} "
-                  f"(ESS {r.ess:.0f}, R-hat {r.rhat:.4f}, {r.seconds_total:.1f} s, "
-                  f"{'converged' if r.converged else 'budget'})", flush=True)
-            pd.DataFrame(rows).to_parquet(args.out / "points.parquet", index=False)
+    tables = []
+    for eps in eps_grid:
+        # one resumable file per epsilon: sample s gets the same network at every epsilon
+        params = {"N": N, "eps": float(eps), "target": target, "budget": budget}
+        tables.append(run_ensemble(self_coupled_max_entropy, params, args.samples, args.seed,
+                                   path=args.out / f"runs/eps={eps:.6g}.jsonl", workers=1,
+                                   progress=True, desc=f"max entropy eps={eps:.3g}"))
+    table = pd.concat(tables, ignore_index=True).rename(columns={"eps": "epsilon"})
+    for r in table[table.status == "ok"].itertuples():
+        print(f"sample {r.sample} eps={r.epsilon:.3g}: N<S>/<T> = {r.order_parameter:.5g} +- "
+              f"{r.order_parameter_se:.2g} (ESS {r.ess:.0f}, R-hat {r.rhat:.4f}, "
+              f"{r.seconds:.1f} s, {'converged' if r.converged else 'budget'})")
+    traces = [pd.read_json(io.StringIO(r.trace), orient="records").assign(
+        sample=r.sample, epsilon=r.epsilon) for r in table.itertuples()
+        if isinstance(r.trace, str)]
+    rows = table.drop(columns="trace", errors="ignore").to_dict("records")
     points = pd.DataFrame(rows)
     trace = pd.concat(traces, ignore_index=True) if traces else pd.DataFrame()
     ok = points[(points.status == "ok") & (points.epsilon <= args.fit_max)]
     fit = None
     if len(ok) >= 2 and ok.epsilon.nunique() >= 2:
-        fit = {**fit_beta(ok.epsilon.to_numpy(), ok.value.to_numpy(), ok.mcse.to_numpy()),
+        fit = {**fit_beta(ok.epsilon.to_numpy(), ok.order_parameter.to_numpy(),
+                          ok.order_parameter_se.to_numpy()),
                "fit_max": args.fit_max, "N": N, "samples": args.samples}
         pd.DataFrame([fit]).to_parquet(args.out / "fit.parquet", index=False)
         print(f"power-law fit on eps <= {args.fit_max}: beta = {fit['beta']:.3f} +- "

@@ -134,8 +134,9 @@ def _max_entropy_lines(out: Path) -> list[str]:
     ok = p[p.status == "ok"]
     lines = ["| sample | epsilon | N<S>/<T> | MCSE | ESS | R-hat | seconds |",
              "|---|---|---|---|---|---|---|"]
-    lines += [f"| {r.sample} | {r.epsilon:.3g} | {r.value:.5g} | {r.mcse:.2g} | {r.ess:.0f} | "
-              f"{r.rhat:.4f} | {r.seconds_total:.1f} |" for r in ok.itertuples()]
+    lines += [f"| {r.sample} | {r.epsilon:.3g} | {r.order_parameter:.5g} | "
+              f"{r.order_parameter_se:.2g} | {r.ess:.0f} | {r.rhat:.4f} | {r.seconds:.1f} |"
+              for r in ok.itertuples()]
     if len(ok) < len(p):
         lines.append(f"- {len(p) - len(ok)} point(s) could not be sampled: "
                      + "; ".join(p[p.status != "ok"].status.astype(str).unique()))

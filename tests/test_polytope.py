@@ -176,6 +176,17 @@ def test_determinism_by_seed(tiny):
     assert a.draws.shape == (3, 300)
 
 
+@pytest.mark.parametrize("kernel", ["scan", "blocks", "generic"])
+def test_max_draws_is_bit_for_bit_whatever_the_blocks(tiny, kernel):
+    # check_every sets the block sizes from measured timing: the draws must not depend on it
+    _, _, poly = tiny
+    kw = dict(target_rel_mcse=None, max_draws=300, n_chains=2, seed=13, kernel=kernel)
+    a = max_entropy_slack(poly, check_every=1e-4, **kw)
+    b = max_entropy_slack(poly, check_every=10.0, **kw)
+    assert len(a.trace) > len(b.trace)  # really cut into other blocks
+    np.testing.assert_array_equal(a.draws, b.draws)
+
+
 def test_polytope_maps(tiny):
     net, lam, poly = tiny
     cone = poly.cone

@@ -74,3 +74,28 @@ def test_hopsy_benchmark_records_a_stopped_setup(small_polytope):
     assert [r["sampler"] for r in rows] == ["hopsy-coordinate-polyround",
                                            "hopsy-billiard-polyround"]
     assert all(r["ess"] == 0.0 and r["note"].startswith("stopped after") for r in rows)
+
+
+def test_max_entropy_study_seeds_do_not_change_on_resume(tmp_path, monkeypatch):
+    """A run stopped after the first epsilon and resumed uses a fresh run's chain seeds,
+    and does not recompute the finished point."""
+    import pandas as pd
+
+    import studies.max_entropy as me
+
+    monkeypatch.setattr(me, "_figure", lambda *a, **k: None)  # the theory curves cost ~10 s
+    base = ["--N", "16", "--samples", "2", "--target", "0.5", "--budget", "0.2"]
+    me.main([*base, "--eps", "1", "3", "--out", str(tmp_path / "fresh")])
+    me.main([*base, "--eps", "1", "--out", str(tmp_path / "resumed")])  # "interrupted"
+    first = pd.read_parquet(tmp_path / "resumed" / "points.parquet")
+    me.main([*base, "--eps", "1", "3", "--out", str(tmp_path / "resumed")])
+    fresh = pd.read_parquet(tmp_path / "fresh" / "points.parquet")
+    resumed = pd.read_parquet(tmp_path / "resumed" / "points.parquet")
+    key = ["sample", "epsilon"]
+    fresh, resumed = fresh.sort_values(key), resumed.sort_values(key)
+    assert len(fresh) == 4 and (fresh.status == "ok").all()
+    assert fresh.chain_seed.tolist() == resumed.chain_seed.tolist()
+    assert fresh.chain_seed.nunique() == 2  # one stream per sample, never a spawn count
+    # the point finished before the interruption is read back, not recomputed
+    kept = resumed[resumed.epsilon == 1].order_parameter.to_numpy()
+    np.testing.assert_array_equal(kept, first.sort_values(key).order_parameter.to_numpy())
