@@ -1,38 +1,48 @@
-"""Statistics on feasible-tension cones: ensembles of disorder samples, chains, fits.
+"""Statistics on feasible-tension cones, in two halves.
 
-``runner`` spreads samples over workers with per-sample seeds and resumable
-files; ``quenched`` summarizes per-sample thresholds; ``fitting`` fits exponents
-with errors; ``scaling`` does finite-size scaling; ``diagnostics`` gives ESS,
-MCSE and R-hat; ``hitrun`` holds the numba hit-and-run kernels and ``polytope`` the
-max-entropy sampler on tension polytopes (both imported on first use, so that
-``import ensembles`` does not load numba).
+* :mod:`ensembles.disorder` — disorder statistics: ``runner`` (:func:`run_ensemble`:
+  samples over workers with seeds by key and resumable files), ``tasks``, ``quenched``
+  (threshold statistics), ``fitting`` (exponents with errors), ``scaling`` (finite-size
+  scaling).
+* :mod:`ensembles.chains` — Markov chains: ``kernels`` (one protocol, numba kernels),
+  ``sampler`` (:class:`MaxEntropySampler`, :func:`max_entropy_slack`), ``store`` (chain
+  files), ``hitrun`` (generic hit-and-run), ``diagnostics`` (R-hat, ESS, MCSE).
+
+Every public name of both is exported here. The numba-backed ones are imported on first
+use, so that ``import ensembles`` does not load numba. The geometry they sample
+(:class:`polycone.polytope.TensionPolytope`) lives in :mod:`polycone`.
 """
 
-from .diagnostics import ChainSummary, ess_bulk, ess_mean, mcse_mean, split_rhat, summarize
-from .fitting import BootstrapFit, PowerLawFit, bootstrap_power_law, fit_power_law, window_scan
-from .quenched import ThresholdSummary, locking_curve, summarize_thresholds
-from .runner import read_results, run_ensemble
-from .scaling import (
+from . import chains
+from .chains import ChainSummary, ess_bulk, ess_mean, mcse_mean, split_rhat, summarize
+from .disorder import (
+    BootstrapFit,
     CollapseResult,
     Comparison,
     ExtrapolationResult,
+    PowerLawFit,
+    ThresholdSummary,
     WidthFit,
+    bootstrap_power_law,
     collapse,
     collapse_quality,
     collapsed_frame,
     compare,
     extrapolate,
+    fit_power_law,
     fit_width,
+    locking_curve,
+    read_results,
+    run_ensemble,
+    summarize_thresholds,
     threshold_widths,
+    window_scan,
 )
 
-#: names of the numba-backed modules, imported on first use
-_LAZY = {
-    "hitrun": {"ChebyshevCenter", "HitRunResult", "chebyshev_center", "sample_exponential",
-               "sample_uniform"},
-    "polytope": {"MaxEntropyResult", "PolytopeError", "TensionPolytope", "max_entropy_slack",
-                 "tension_polytope"},
-}
+#: numba-backed names (from :mod:`ensembles.chains`), imported on first use; the
+#: polytope names are re-exported from :mod:`polycone.polytope` for old callers
+_LAZY_CHAINS = set().union(*chains._LAZY.values())
+_POLYTOPE = {"PolytopeError", "TensionPolytope", "tension_polytope"}
 
 __all__ = [
     "BootstrapFit",
@@ -41,20 +51,18 @@ __all__ = [
     "Comparison",
     "ExtrapolationResult",
     "PowerLawFit",
+    "ThresholdSummary",
     "WidthFit",
     "bootstrap_power_law",
     "collapse",
     "collapse_quality",
     "collapsed_frame",
     "compare",
+    "ess_bulk",
+    "ess_mean",
     "extrapolate",
     "fit_power_law",
     "fit_width",
-    "threshold_widths",
-    "window_scan",
-    "ThresholdSummary",
-    "ess_bulk",
-    "ess_mean",
     "locking_curve",
     "mcse_mean",
     "read_results",
@@ -62,14 +70,17 @@ __all__ = [
     "split_rhat",
     "summarize",
     "summarize_thresholds",
-    *sorted(set().union(*_LAZY.values())),
+    "threshold_widths",
+    "window_scan",
+    *sorted(_LAZY_CHAINS | _POLYTOPE),
 ]
 
 
 def __getattr__(name: str):
-    import importlib
+    if name in _LAZY_CHAINS:
+        return getattr(chains, name)
+    if name in _POLYTOPE:
+        from polycone import polytope
 
-    for module, names in _LAZY.items():
-        if name in names:
-            return getattr(importlib.import_module(f".{module}", __name__), name)
+        return getattr(polytope, name)
     raise AttributeError(f"module 'ensembles' has no attribute {name!r}")

@@ -2,7 +2,9 @@
 
 Contact networks and their builders (:mod:`polycone.networks`), the tension cone
 (:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), supercritical states
-by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — a plain baseline
+by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — the tension
+polytope in transfer coordinates with its cycle basis and move tables
+(:mod:`polycone.polytope`, sampled by :mod:`ensembles.chains`), a plain baseline
 (:mod:`polycone.naive`) and the mean-field theory (:mod:`polycone.theory`).
 Importing this package loads neither numba, dask nor seaborn.
 """
@@ -20,6 +22,7 @@ from .networks import (
     write_network,
     yarn,
 )
+from .polytope import PolytopeError, TensionPolytope, tension_polytope
 from .supercritical import (
     EdgeSample,
     MaxSlackLP,
@@ -40,7 +43,9 @@ __all__ = [
     "MaxSlackLP",
     "MaxSlackResult",
     "NetworkError",
+    "PolytopeError",
     "SliceLP",
+    "TensionPolytope",
     "ThresholdResult",
     "draw_xi",
     "edge_rank",
@@ -52,6 +57,7 @@ __all__ = [
     "slack_bound",
     "splice",
     "tension_cone",
+    "tension_polytope",
     "threshold",
     "write_network",
     "yarn",

@@ -7,9 +7,10 @@ per sampling second and per total second (setup: polytope, interior-point LP, st
 rounding, numba compilation or cache load, all included). A chain that never moved
 counts as failed (ESS 0). Samplers:
 
-* ``blocks``, ``scan``: the Gibbs kernels of :mod:`ensembles.gibbs` (exponential trick,
+* ``blocks``, ``scan``: the Gibbs kernels of :mod:`ensembles.chains.kernels` (exponential
+  trick,
   transfer coordinates; square-root blocks or range scans);
-* ``generic``: coordinate hit-and-run of :func:`ensembles.hitrun.sample_exponential` on
+* ``generic``: coordinate hit-and-run (:class:`ensembles.chains.kernels.CoordinateKernel`) on
   the sparse ``G`` in cycle coordinates (same target);
 * ``hopsy-*`` (optional, skipped if hopsy is missing): uniform coordinate hit-and-run
   and billiard walk on the slice (``<T> = 1`` eliminated by a dense null-space basis),
@@ -55,7 +56,7 @@ def run_hopsy(poly, rounding: str, seconds: float, n_chains: int, seed: int,
     import hopsy
     import scipy.linalg
 
-    from ensembles.diagnostics import summarize
+    from ensembles.chains.diagnostics import summarize
 
     progress = progress or (lambda stage: None)
     progress("slice")
@@ -205,8 +206,8 @@ def main(argv: list[str] | None = None) -> None:
         ap.error(f"--hopsy-limit: give one value or {len(args.hopsy_rounding)} "
                  f"(one per --hopsy-rounding mode), not {len(args.hopsy_limit)}")
 
-    from ensembles.polytope import max_entropy_slack, tension_polytope
-    from polycone import self_coupled_fiber, threshold, yarn
+    from ensembles import max_entropy_slack
+    from polycone import self_coupled_fiber, tension_polytope, threshold, yarn
 
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import run_ensemble
-from ensembles.tasks import yarn_threshold
+from ensembles.disorder.tasks import yarn_threshold
 from polycone import max_slack, random_edges, self_coupled_fiber, theory, threshold, yarn
 from studies._common import figure, parser, save
 

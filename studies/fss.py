@@ -36,7 +36,7 @@ from ensembles import (
     summarize_thresholds,
     threshold_widths,
 )
-from ensembles.tasks import self_coupled_threshold
+from ensembles.disorder.tasks import self_coupled_threshold
 from polycone import MaxSlackLP, self_coupled_fiber, theory, threshold
 from studies._common import figure, parser, save
 

@@ -5,7 +5,7 @@ For each of ``--samples`` self-coupled fibers of ``--N`` contacts (seeds spawned
 law on ``cone ∩ {<T> = 1}`` is sampled by :func:`ensembles.max_entropy_slack`
 (Gibbs chains in transfer coordinates, exponential trick) until a target relative MCSE
 or a wall budget. Every point goes through :func:`ensembles.run_ensemble` (task
-:func:`ensembles.tasks.self_coupled_max_entropy`, seeds by key from ``--seed``), one
+:func:`ensembles.disorder.tasks.self_coupled_max_entropy`, seeds by key from ``--seed``), one
 resumable file per epsilon under ``--out/runs``: an interrupted run resumes where it
 stopped, with the seeds a fresh run would use. Writes to ``--out`` (default
 ``results/max_entropy``):
@@ -39,10 +39,10 @@ PAPER_BETA = (0.75, 0.05)
 
 
 def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
-    """``N<S>/<T> = A epsilon^beta`` by :func:`ensembles.fitting.fit_power_law` (weighted
+    """``N<S>/<T> = A epsilon^beta`` by :func:`ensembles.disorder.fitting.fit_power_law` (weighted
     least squares in log space), errors scaled by the reduced chi-square: two disorder
     samples differ by far more than their MCSE."""
-    from ensembles.fitting import fit_power_law
+    from ensembles.disorder.fitting import fit_power_law
 
     f = fit_power_law(eps, value, mcse, window=(float(np.min(eps)), float(np.max(eps))),
                       scale_errors=True)
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
 
     from ensembles import run_ensemble
-    from ensembles.tasks import self_coupled_max_entropy
+    from ensembles.disorder.tasks import self_coupled_max_entropy
 
     N = args.N or (200 if args.quick else 2000)
     eps_grid = args.eps or ([1e-2, 1e-1, 1.0, 10.0] if args.quick

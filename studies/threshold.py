@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
-from ensembles.tasks import yarn_threshold
+from ensembles.disorder.tasks import yarn_threshold
 from studies._common import figure, parser, save
 
 __all__ = ["main", "points"]

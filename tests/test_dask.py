@@ -22,7 +22,7 @@ distributed = pytest.importorskip(
 
 import dask  # noqa: E402
 
-from ensembles.runner import read_results, run_ensemble  # noqa: E402
+from ensembles.disorder.runner import read_results, run_ensemble  # noqa: E402
 
 TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent

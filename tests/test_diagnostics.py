@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from ensembles.diagnostics import (
+from ensembles.chains.diagnostics import (
     ChainSummary,
     autocovariance,
     ess_bulk,
@@ -143,8 +143,9 @@ def test_bad_input_raises(bad):
 def test_agrees_with_arviz_stats():
     az = pytest.importorskip("arviz_stats.base")
     rng = np.random.default_rng(9)
-    for phi in (0.0, 0.6, 0.95):
-        x = ar1(rng, phi, 4, 3000)
+    # 400 draws at phi = 0.95: the positive sequence reaches the end of the split chains
+    for phi, n in ((0.0, 3000), (0.6, 3000), (0.95, 3000), (0.95, 400), (0.99, 200)):
+        x = ar1(rng, phi, 4, n)
         x[1] += 0.05  # a slight offset so R-hat is not trivially 1
         ref = az.array_stats
         assert ess_bulk(x) == pytest.approx(ref.ess(x, method="bulk"), rel=1e-8)

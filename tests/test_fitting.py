@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ensembles.fitting import bootstrap_power_law, fit_power_law, window_scan
+from ensembles.disorder.fitting import bootstrap_power_law, fit_power_law, window_scan
 
 BETA, AMP = 0.75, 2.0
 EPS = np.geomspace(0.01, 0.5, 12)

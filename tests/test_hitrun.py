@@ -8,13 +8,9 @@ import pytest
 import scipy.sparse as sp
 from scipy import stats
 
-from ensembles.diagnostics import summarize
-from ensembles.hitrun import (
-    _chord_draw,
-    chebyshev_center,
-    sample_exponential,
-    sample_uniform,
-)
+from ensembles.chains.diagnostics import summarize
+from ensembles.chains.hitrun import chebyshev_center, sample_exponential, sample_uniform
+from ensembles.chains.kernels import truncated_exponential as _chord_draw
 
 Z_TOL = 4.5  # |estimate - exact| < Z_TOL * MCSE
 MIN_ESS = 100
@@ -265,8 +261,9 @@ def test_chord_draw_reports_bad_chords():
 # ------------------------------------------------------------------ options and bookkeeping
 
 
-def test_rounding_pilot_on_a_thin_box():
-    # a long thin box is hard for coordinate moves after a rotation
+def test_rounding_matrix_on_a_thin_box():
+    # a long thin box is hard for coordinate moves after a rotation; its own shape
+    # matrix L = rot diag(widths) makes it the unit box again
     d = 4
     rot, _ = np.linalg.qr(np.random.default_rng(0).standard_normal((d, d)))
     widths = np.array([100.0, 1.0, 1.0, 0.1])
@@ -275,8 +272,9 @@ def test_rounding_pilot_on_a_thin_box():
     G = sp.csr_array(Gb @ (np.diag(1.0 / widths) @ rot.T))
     kw = dict(n_draws=2000, n_chains=4, thin=d, seed=14)
     plain = sample_uniform(G, hb, None, **kw)
-    rounded = sample_uniform(G, hb, None, rounding="pilot", **kw)
-    assert plain.rounding is None and rounded.rounding.shape == (d, d)
+    L = rot * widths
+    rounded = sample_uniform(G, hb, None, rounding=L, **kw)
+    assert plain.rounding is None and np.array_equal(rounded.rounding, L)
     z = rounded.draws @ (rot / widths)  # back to the unit box, z = diag(1/w) rot^T x
     for j in range(d):
         check_mean(z[:, :, j], 0.0, f"rounded thin box z[{j}]")
@@ -285,15 +283,14 @@ def test_rounding_pilot_on_a_thin_box():
     ess_round = summarize(z[:, :, 0]).ess
     print(f"thin box: ESS of z[0] plain {ess_plain:.0f}, rounded {ess_round:.0f}")
     assert ess_round > 2.0 * ess_plain
-    # a given matrix is used as is
-    given = sample_uniform(G, hb, None, rounding=rounded.rounding, **kw)
-    assert np.array_equal(given.rounding, rounded.rounding)
 
 
 def test_rounding_with_exponential_cone():
     d = 5
     G, h = orthant(d)
-    res = sample_exponential(G, h, np.ones(d), None, 3000, 4, thin=d, seed=15, rounding="pilot")
+    L = np.linalg.cholesky(np.eye(d) + 0.5)  # any non-singular map keeps the law
+    res = sample_exponential(G, h, np.ones(d), np.full(d, 0.5), 3000, 4, thin=d, seed=15,
+                             rounding=L)
     dirichlet_check(res, d, "orthant d=5 rounded")
 
 
@@ -341,7 +338,7 @@ def test_functionals_match_draws():
     d = 5
     G, h = simplex(d)
     F = np.arange(2 * d, dtype=float).reshape(2, d)
-    kw = dict(n_draws=100, n_chains=2, seed=20, rounding="pilot", pilot_draws=200)
+    kw = dict(n_draws=100, n_chains=2, seed=20, rounding=np.eye(d) + 0.1)
     full = sample_uniform(G, h, None, **kw)
     lin = sample_uniform(G, h, None, functional=F, **kw)
     one = sample_uniform(G, h, None, functional=F[1], **kw)

@@ -11,10 +11,17 @@ import pytest
 import scipy.linalg
 from scipy.optimize import linprog
 
-from ensembles.diagnostics import summarize
-from ensembles.gibbs import ChainState, gibbs_data, run_chain
-from ensembles.polytope import PolytopeError, max_entropy_slack, tension_polytope
-from polycone import self_coupled_fiber, tension_cone, threshold, yarn
+from ensembles.chains.diagnostics import summarize
+from ensembles.chains.kernels import GibbsKernel
+from ensembles.chains.sampler import max_entropy_slack
+from polycone import (
+    PolytopeError,
+    self_coupled_fiber,
+    tension_cone,
+    tension_polytope,
+    threshold,
+    yarn,
+)
 
 Z_TOL = 4.5  # |difference| < Z_TOL * combined standard error
 
@@ -57,14 +64,13 @@ def order_parameter(cone, T, lam):
 
 
 def gibbs_draws(poly, n_draws, n_chains, seed, block):
-    data = gibbs_data(poly)
-    beta = poly.dim / poly.n_elements
+    kern = GibbsKernel(poly, poly.dim / poly.n_elements, block=block)
     ss = np.random.SeedSequence(seed)
     starts = poly.starts(n_chains, seed=ss.spawn(1)[0])
     zs = []
     for k, child in enumerate(ss.spawn(n_chains)):
-        st = ChainState.start(data, starts[k], np.random.default_rng(child), block)
-        _, z = run_chain(data, st, beta, n_draws, poly.dim, store_z=True)
+        st = kern.start(starts[k], np.random.default_rng(child))
+        _, z = kern.advance(st, n_draws, poly.dim, store_z=True)
         zs.append(z)
     return np.array(zs)
 

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ensembles.runner import read_results, run_ensemble
+from ensembles.disorder.runner import read_results, run_ensemble
 
 TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
@@ -255,7 +255,7 @@ def test_file_in_use_is_refused(tmp_path):
 
 CHILD = """
 import sys
-from ensembles.runner import run_ensemble
+from ensembles.disorder.runner import run_ensemble
 from test_runner import toy
 run_ensemble(toy, {"scale": 1.0, "sleep": 0.03}, 40, seed=123, path=sys.argv[1], workers=2,
              progress=False)

@@ -4,7 +4,7 @@ scaling collapse recovering known exponents, bad input."""
 import numpy as np
 import pytest
 
-from ensembles.scaling import (
+from ensembles.disorder.scaling import (
     collapse,
     collapse_quality,
     collapsed_frame,

@@ -46,8 +46,7 @@ def test_parser_output_folder_defaults_to_the_study_name():
 
 @pytest.fixture(scope="module")
 def small_polytope():
-    from ensembles.polytope import tension_polytope
-    from polycone import self_coupled_fiber, threshold
+    from polycone import self_coupled_fiber, tension_polytope, threshold
 
     net = self_coupled_fiber(12, seed=7)
     return tension_polytope(net, 2 * threshold(net).lam)
@@ -55,7 +54,7 @@ def small_polytope():
 
 def test_hopsy_benchmark_agrees_with_the_toolkit(small_polytope):
     pytest.importorskip("hopsy")
-    from ensembles.polytope import max_entropy_slack
+    from ensembles import max_entropy_slack
     from studies.bench_sampler import run_hopsy_limited
 
     ours = max_entropy_slack(small_polytope, target_rel_mcse=None, max_seconds=2, seed=1)

@@ -157,16 +157,18 @@ def _ess_raw(chains: np.ndarray) -> float:
         return 0.0
     rho = 1.0 - (mean_var - acov.mean(axis=0)) / var_plus
     rho[0] = 1.0
-    # Geyer's initial positive sequence: sum pairs Gamma_k = rho_2k + rho_2k+1 while positive
-    n_pairs = n // 2
-    gamma = rho[: 2 * n_pairs : 2] + rho[1 : 2 * n_pairs : 2]
+    # Geyer's initial positive sequence: sum pairs Gamma_k = rho_2k + rho_2k+1 while positive,
+    # over pairs 0..K with K as in Stan and ArviZ (lags below n - 1); when all are positive
+    # the last one, K, is the first "dropped" pair
+    n_last = max(0, (n - 3) // 2)
+    gamma = rho[: 2 * n_last + 2 : 2] + rho[1 : 2 * n_last + 2 : 2]
     negative = np.flatnonzero(gamma <= 0.0)
-    k_max = negative[0] if negative.size else n_pairs
+    k_max = int(negative[0]) if negative.size else n_last
     gamma = gamma[:k_max]
     # Geyer's initial monotone sequence: Gamma_k non-increasing
     gamma = np.minimum.accumulate(gamma)
     tau = -1.0 + 2.0 * gamma.sum()
-    if k_max < n_pairs and rho[2 * k_max] > 0.0:
+    if rho[2 * k_max] > 0.0:
         # Stan's improved estimate: half of the first dropped pair lowers the
         # variance of tau for antithetic chains
         tau += rho[2 * k_max]

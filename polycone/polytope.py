@@ -22,23 +22,15 @@ by construction. What is left:
   loaded starts that are forced to zero. No other equality is left.
 
 A move along cycle ``m`` by ``t`` adds ``+-t`` to a few contiguous ranges of elements (one
-per fiber on the cycle), the property the Gibbs kernels of :mod:`ensembles.gibbs` exploit:
+per fiber on the cycle), the property the Gibbs kernels of :mod:`ensembles.chains.kernels` exploit:
 a chord needs the minimum of ``T`` (and of the caps of contacts inside the ranges, which
 change alike) over those ranges, plus the caps of the moved contacts themselves.
 
-Sampling (the exponential trick)
---------------------------------
-The whole cone is sampled with density ``exp(-beta sum T)`` and each draw is rescaled
-to ``<T> = 1``: in polar form ``w = r y`` (``y`` on the slice) the density is
-``r^(d-1) exp(-beta r n_el) dr dy``, so ``y`` is exactly uniform on the slice, and the
-order parameter ``N<S>/<T>`` is scale-free, so it is evaluated on the unscaled draws.
-Without the slice's equality a single cycle can move alone, and the coordinate step is
-an exact Gibbs step: a truncated exponential on the chord.
-
 Contents: :func:`tension_polytope` builds a :class:`TensionPolytope` (with a strictly
-interior point by LP and chain starts spread towards LP vertices);
-:func:`max_entropy_slack` runs chains until a target relative MCSE or a wall budget and
-returns a :class:`MaxEntropyResult` record with the error-against-time trace.
+interior point by LP, chain starts spread towards LP vertices, and the move tables the
+samplers of :mod:`ensembles.chains` use); :func:`implicit_equalities` finds the
+inequalities that hold with equality on a whole polyhedron (shared with
+:func:`ensembles.chains.hitrun.chebyshev_center`). No numba here.
 """
 
 from __future__ import annotations
@@ -47,24 +39,16 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-import pandas as pd
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
-from ensembles.seeds import child_seed, root_seed
 from polycone.cone import Cone, tension_cone
 from polycone.networks import ContactNetwork
 
-__all__ = [
-    "MaxEntropyResult",
-    "PolytopeError",
-    "TensionPolytope",
-    "max_entropy_slack",
-    "tension_polytope",
-]
+__all__ = ["PolytopeError", "TensionPolytope", "implicit_equalities", "tension_polytope"]
 
 #: Default smallest depth of the interior point (min over facets of the slack, in units
 #: of the mean tension; caps measured as ``S_c / (lam xi_c)``) accepted for sampling.
@@ -228,7 +212,7 @@ class TensionPolytope:
     def inequalities(self) -> tuple[sp.csr_array, np.ndarray]:
         """``(G, c)`` in cycle coordinates: the cone is ``{G w <= 0}``, ``c = d(sum T)/dw``.
 
-        For the generic samplers of :mod:`ensembles.hitrun`. Rows: ``-T_e`` on elements not
+        For the generic samplers of :mod:`ensembles.chains.hitrun`. Rows: ``-T_e`` on elements not
         forced to zero, then the ``+`` and ``-`` caps of active contacts (any ``T_m``).
         """
         BZ = self.tension_map()
@@ -494,13 +478,45 @@ def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: 
     }
 
 
-def _implicit_equalities(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                         eq_tol: float) -> list[str]:
-    """Names of the constraints that hold with equality on the whole slice.
+def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
+                        eq_tol: float = 1e-9) -> np.ndarray:
+    """Rows of ``A_ub x <= b_ub`` that hold with equality on the whole polyhedron.
 
-    Repeatedly maximizes the sum of the candidates' slacks (each capped at 1) and drops
-    the rows that become positive, until an LP frees no new row.
+    The polyhedron is ``{A_ub x <= b_ub, A_eq x = b_eq, bounds}`` (``bounds`` as for
+    :func:`scipy.optimize.linprog`, default free). Repeatedly maximizes the sum of the
+    candidate rows' slacks, each capped at 1 (so rows should be scaled alike), and drops
+    the rows whose slack is above ``eq_tol``, until an LP frees no new row.
+
+    Returns
+    -------
+    ndarray of int
+        The implicit equalities (empty when the polyhedron is full-dimensional in the
+        inequalities). Raises ValueError when an LP fails (an empty polyhedron, say).
     """
+    A = sp.csr_array(A_ub)
+    m, d = A.shape
+    bounds = [(None, None)] * d if bounds is None else list(bounds)
+    cand = np.arange(m)
+    while cand.size:
+        k = cand.size
+        S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(m, k))
+        eq = {} if A_eq is None else {
+            "A_eq": sp.hstack([sp.csr_array(A_eq), sp.csr_array((A_eq.shape[0], k))],
+                              format="csr"), "b_eq": b_eq}
+        res = linprog(np.r_[np.zeros(d), -np.ones(k)], A_ub=sp.hstack([A, S], format="csr"),
+                      b_ub=b_ub, bounds=bounds + [(0.0, 1.0)] * k, method="highs", **eq)
+        if res.status != 0:
+            raise ValueError(f"implicit-equality LP failed: {res.message}")
+        freed = res.x[d:] > eq_tol
+        if not np.any(freed):
+            break
+        cand = cand[~freed]
+    return cand
+
+
+def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
+                             eq_tol: float) -> list[str]:
+    """Names of the constraints that hold with equality on the whole slice."""
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
     act = np.flatnonzero(active[:nc])
@@ -512,25 +528,15 @@ def _implicit_equalities(cone: Cone, lam: float, zero: np.ndarray, active: np.nd
     A = sp.csr_array(sp.diags_array(1.0 / scale) @ sp.vstack(rows, format="csr"))
     names = ([f"T >= 0 at element {e}" for e in free]
              + [f"cap + at contact {c}" for c in act] + [f"cap - at contact {c}" for c in act])
-    cand = np.arange(A.shape[0])
     A_eq = sp.vstack([cone.E, sp.csr_array(np.ones((1, ne)))], format="csr")
-    b_eq = np.r_[np.zeros(nc), float(ne)]
-    while cand.size:
-        k = cand.size
-        S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(A.shape[0], k))
-        A_ub = sp.hstack([A, S], format="csr")
-        cost = np.r_[np.zeros(ne), -np.ones(k)]
-        bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)] + [(0.0, 1.0)] * k
-        res = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A.shape[0]),
-                      A_eq=sp.hstack([A_eq, sp.csr_array((A_eq.shape[0], k))], format="csr"),
-                      b_eq=b_eq, bounds=bounds, method="highs")
-        if res.status != 0:
-            break
-        freed = res.x[ne:] > eq_tol
-        if not np.any(freed):
-            break
-        cand = cand[~freed]
-    return [names[i] for i in cand]
+    bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)]
+    try:
+        eq = implicit_equalities(A, np.zeros(A.shape[0]), A_eq=A_eq,
+                                 b_eq=np.r_[np.zeros(nc), float(ne)], bounds=bounds,
+                                 eq_tol=eq_tol)
+    except ValueError:
+        return []  # reported as a thin polytope instead
+    return [names[i] for i in eq]
 
 
 def tension_polytope(
@@ -608,7 +614,8 @@ def tension_polytope(
     x = _cone_lp(cone, lam, zero, active, depth=True)
     s_star = float(x[-1])
     if s_star <= thin_tol:
-        eq = _implicit_equalities(cone, lam, zero, active, eq_tol) if s_star <= eq_tol else []
+        eq = (_implicit_equality_names(cone, lam, zero, active, eq_tol) if s_star <= eq_tol
+              else [])
         if eq:
             shown = "; ".join(eq[:10]) + (" ..." if len(eq) > 10 else "")
             raise PolytopeError(
@@ -628,310 +635,3 @@ def tension_polytope(
             f"arithmetic (network: {net.identity()})")
     return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
                    info={"lp_depth": s_star, **poly.info})
-
-
-# --------------------------------------------------------------------------- max entropy
-
-
-@dataclass(frozen=True)
-class MaxEntropyResult:
-    """Max-entropy order parameter ``N<S>/<T>`` of one network at one ``lam``.
-
-    Attributes
-    ----------
-    value, mcse, ess, rhat : float
-        Chain average over the kept draws (after warm-up), its Monte Carlo standard
-        error, bulk ESS and split R-hat (:func:`ensembles.diagnostics.summarize`).
-    converged : bool
-        ``rhat < rhat_tol``, ``ess >= min_ess`` and ``mcse <= target_rel_mcse |value|``.
-    n_draws, n_warmup : int
-        Draws per chain stored, and discarded at its start.
-    n_chains, n_steps : int
-        Chains, and Gibbs steps over all chains.
-    seconds_setup, seconds_starts, seconds_compile, seconds_sampling, seconds_total : float
-        Polytope and interior-point LP; chain starts; first kernel call (numba
-        compilation or cache load); sampling; all of it.
-    kernel : str
-        ``'scan'``, ``'blocks'`` or ``'generic'`` (:func:`ensembles.hitrun.sample_exponential`).
-    trace : DataFrame
-        Error against wall time: one row per check (``seconds`` since the call began,
-        ``n_draws``, ``value``, ``mcse``, ``rel_mcse``, ``ess``, ``rhat``).
-    draws : ndarray, (n_chains, n_draws)
-        ``N<S>/<T>`` of every stored draw, warm-up included.
-    """
-
-    value: float
-    mcse: float
-    ess: float
-    rhat: float
-    converged: bool
-    n_draws: int
-    n_warmup: int
-    n_chains: int
-    n_steps: int
-    seconds_setup: float
-    seconds_starts: float
-    seconds_compile: float
-    seconds_sampling: float
-    seconds_total: float
-    kernel: str
-    block: int
-    thin: int
-    lam: float
-    dim: int
-    depth: float
-    seed: Any
-    network: str
-    trace: pd.DataFrame = field(repr=False)
-    draws: np.ndarray = field(repr=False)
-    starts_R: np.ndarray = field(repr=False)
-
-    @property
-    def rel_mcse(self) -> float:
-        return self.mcse / abs(self.value) if self.value else math.inf
-
-    def record(self) -> dict[str, Any]:
-        """Flat dict for a tidy table (no arrays), in the shared record vocabulary:
-        ``order_parameter`` (``N<S>/<T>``), ``order_parameter_se`` (its MCSE), ``seconds``
-        (wall time of the whole call), ``seed`` (the root seed)."""
-        out = {"order_parameter": self.value, "order_parameter_se": self.mcse,
-               "rel_mcse": self.rel_mcse}
-        out.update({k: getattr(self, k) for k in (
-            "ess", "rhat", "converged", "n_draws", "n_warmup", "n_chains", "n_steps")})
-        out["seconds"] = self.seconds_total
-        out.update({k: getattr(self, k) for k in (
-            "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
-            "block", "thin", "lam", "dim", "depth", "network")})
-        out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)
-        return out
-
-
-_STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
-
-
-def _greedy_starts(poly: TensionPolytope, data, n_chains: int, rng: np.random.Generator,
-                   block: int, sweeps: int, frac: tuple[float, float]) -> np.ndarray:
-    """Starts pushed from the centre by greedy walks under random objectives."""
-    from ensembles.gibbs import ChainState, run_chain
-
-    out = [poly.center.copy()]
-    for _ in range(1, n_chains):
-        push = rng.choice([-1.0, 1.0], poly.dim) * rng.uniform(*frac, poly.dim)
-        st = ChainState.start(data, poly.center, rng, block)
-        _, z = run_chain(data, st, 0.0, 1, sweeps * poly.dim, store_z=True, push=push)
-        out.append(z[-1])
-    return np.array(out)
-
-
-def max_entropy_slack(
-    net: ContactNetwork | TensionPolytope,
-    lam: float | None = None,
-    target_rel_mcse: float | None = 1e-3,
-    max_seconds: float = 120.0,
-    n_chains: int = 4,
-    seed: Any = None,
-    *,
-    kernel: Literal["auto", "scan", "blocks", "generic"] = "auto",
-    block: int | None = None,
-    thin: int | None = None,
-    check_every: float = 2.0,
-    max_draws: int | None = None,
-    min_draws: int = 100,
-    warmup_fraction: float = 0.2,
-    rhat_tol: float = 1.01,
-    min_ess: float = 400.0,
-    starts: Literal["auto", "lp", "greedy"] = "auto",
-    spread: float = 0.9,
-    lp_starts_max: int = 3000,
-    greedy_sweeps: int = 3,
-    workers: int | None = None,
-    thin_tol: float = THIN_TOL,
-) -> MaxEntropyResult:
-    """``N<S>/<T>`` under the uniform law on ``cone ∩ {<T> = 1}``, with honest MC errors.
-
-    Gibbs sampling of ``exp(-beta sum T)`` on the cone in transfer coordinates (the
-    exponential trick, module docstring); ``n_chains`` chains from one root seed, started
-    far apart (the centre, and points pulled towards LP vertices or pushed by greedy walks),
-    run until ``rhat < rhat_tol``, ``ess >= min_ess`` and the relative MCSE is at most
-    ``target_rel_mcse``, or until ``max_seconds`` or ``max_draws``.
-
-    Parameters
-    ----------
-    net : ContactNetwork or TensionPolytope
-        With a polytope, ``lam`` is taken from it and its setup is not re-timed.
-    lam : float
-        Mean transfer coefficient (above the threshold).
-    target_rel_mcse : float or None, default 1e-3
-        Stop when ``mcse <= target_rel_mcse * |value|`` (with the R-hat and ESS
-        conditions); None runs to ``max_draws`` or ``max_seconds``.
-    max_seconds : float, default 120
-        Wall budget for sampling (setup not included).
-    n_chains : int, default 4
-    seed : int or SeedSequence, optional
-        Root seed: chain k uses its child ``(k,)``, the starts the child ``(2**31 - 2,)``.
-    kernel : {'auto', 'scan', 'blocks', 'generic'}
-        Gibbs kernel of :mod:`ensembles.gibbs` (range scan, or square-root blocks), or the
-        coordinate hit-and-run of :func:`ensembles.hitrun.sample_exponential` on the sparse
-        ``G`` in cycle coordinates. ``'auto'``: ``'blocks'``, ``'generic'`` if symmetrized.
-    block : int, optional
-        Block size of ``'blocks'`` (default :func:`ensembles.gibbs.default_block`).
-    thin : int, optional
-        Gibbs steps per stored draw (default: one sweep, ``dim`` steps).
-    check_every : float, default 2
-        Seconds of sampling between convergence checks (each adds a trace row).
-    max_draws : int, optional
-        Stored draws per chain at most; with ``target_rel_mcse=None`` the run is then
-        deterministic given the seed.
-    min_draws : int, default 100
-        Draws per chain before the first check.
-    warmup_fraction : float, default 0.2
-        Fraction of each chain discarded at every check.
-    rhat_tol, min_ess : float
-        Convergence conditions (R-hat below, bulk ESS at least).
-    starts : {'auto', 'lp', 'greedy'}
-        Chain starts: the centre for chain 0; the others ``(1 - spread) centre + spread v``
-        with ``v`` a vertex of a random LP (``'lp'``), or greedy walks of ``greedy_sweeps``
-        sweeps under random objectives (``'greedy'``, no LP). ``'auto'``: LP up to
-        ``lp_starts_max`` elements.
-    workers : int, optional
-        Threads running chains side by side (default ``min(n_chains, cpu count)``).
-    thin_tol : float
-        See :func:`tension_polytope`.
-
-    Returns
-    -------
-    MaxEntropyResult
-    """
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    t_begin = time.perf_counter()
-    if isinstance(net, TensionPolytope):
-        poly = net
-        t_setup = 0.0
-    else:
-        if lam is None:
-            raise ValueError("lam is required with a network")
-        poly = tension_polytope(net, lam, thin_tol=thin_tol)
-        t_setup = time.perf_counter() - t_begin
-    if not isinstance(n_chains, int | np.integer) or n_chains < 1:
-        raise ValueError(f"n_chains must be an integer >= 1, got {n_chains!r}")
-    if not 0.0 <= warmup_fraction < 1.0:
-        raise ValueError(f"warmup_fraction must be in [0, 1), got {warmup_fraction!r}")
-    if kernel == "auto":
-        kernel = "generic" if poly.net.symmetrized else "blocks"
-    if kernel not in ("scan", "blocks", "generic"):
-        raise ValueError(f"kernel must be 'auto', 'scan', 'blocks' or 'generic', got {kernel!r}")
-    root = root_seed(seed)
-    thin = poly.dim if thin is None else int(thin)
-    beta = poly.dim / poly.n_elements  # E[sum T] = dim / beta = n_elements: <T> near 1
-    workers = min(n_chains, os.cpu_count() or 1) if workers is None else int(workers)
-
-    # -- starts ---------------------------------------------------------------------------
-    t0 = time.perf_counter()
-    srng = np.random.default_rng(child_seed(root, _STARTS_KEY))
-    if starts == "auto":
-        starts = "lp" if poly.n_elements <= lp_starts_max or kernel == "generic" else "greedy"
-    data = None
-    blk = 0
-    if kernel != "generic":
-        from ensembles.gibbs import ChainState, default_block, gibbs_data, run_chain
-
-        data = gibbs_data(poly)
-        blk = 0 if kernel == "scan" else (default_block(data.n_slots) if block is None
-                                          else int(block))
-    if starts == "lp":
-        z0 = poly.starts(n_chains, seed=child_seed(root, _STARTS_KEY), spread=spread)
-    elif starts == "greedy":
-        if data is None:
-            raise ValueError("starts='greedy' needs a Gibbs kernel ('scan' or 'blocks')")
-        z0 = _greedy_starts(poly, data, n_chains, srng, blk, greedy_sweeps, (0.5, spread))
-    else:
-        raise ValueError(f"starts must be 'auto', 'lp' or 'greedy', got {starts!r}")
-    starts_R = poly.order_parameter(z0)
-    t_starts = time.perf_counter() - t0
-
-    # -- chains ---------------------------------------------------------------------------
-    rngs = [np.random.default_rng(child_seed(root, k)) for k in range(n_chains)]
-    chunks: list[list[np.ndarray]] = [[] for _ in range(n_chains)]
-    t0 = time.perf_counter()
-    if kernel == "generic":
-        from ensembles.hitrun import _check_integrable, _make_problem, _run, _start_state
-
-        G, gsum = poly.inequalities()
-        prob = _make_problem(G, np.zeros(G.shape[0]), beta * gsum, None, None)
-        _check_integrable(prob.G, prob.rate, 1e-12)
-        # one persistent generator per chain: the draws do not depend on the block sizes
-        hstates = [_start_state(prob, prob.to_y(w), rngs[k])
-                   for k, w in enumerate(poly.to_w(z0))]
-        kargs = (False, max(100, 10 * poly.dim), 1e-12, 1e-9, 1e-12)
-        _run(prob, _start_state(prob, prob.to_y(poly.to_w(z0[0])), np.random.default_rng(0)),
-             1, 1, *kargs)  # compiles (or loads the cache)
-
-        def advance_fn(k: int, n: int) -> None:
-            W = prob.to_x(_run(prob, hstates[k], n, thin, *kargs))
-            chunks[k].append(poly.order_parameter(poly.to_z(W)))
-
-        steps = hstates
-    else:
-        states = [ChainState.start(data, z0[k], rngs[k], blk) for k in range(n_chains)]
-        probe = ChainState.start(data, z0[0], np.random.default_rng(0), blk)
-        run_chain(data, probe, beta, 1, 1)  # compiles (or loads the cache)
-        steps = None
-
-        def advance_fn(k: int, n: int) -> None:
-            R, _ = run_chain(data, states[k], beta, n, thin)
-            chunks[k].append(R)
-
-    t_compile = time.perf_counter() - t0
-
-    from ensembles.diagnostics import summarize
-
-    trace = []
-    t_sample0 = time.perf_counter()
-    n_done = 0
-    block_draws = max(4, min_draws)
-    summary = None
-    converged = False
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        while True:
-            n = block_draws if max_draws is None else min(block_draws, max_draws - n_done)
-            t1 = time.perf_counter()
-            list(pool.map(lambda k, n=n: advance_fn(k, n), range(n_chains)))
-            dt = time.perf_counter() - t1
-            n_done += n
-            x = np.array([np.concatenate(c) for c in chunks])
-            n_warm = int(warmup_fraction * n_done)
-            kept = x[:, n_warm:]
-            if kept.shape[1] >= 8:
-                summary = summarize(kept)
-                rel = summary.mcse / abs(summary.mean) if summary.mean else math.inf
-                trace.append({"seconds": time.perf_counter() - t_begin,
-                              "sampling_seconds": time.perf_counter() - t_sample0,
-                              "n_draws": n_done, "value": summary.mean, "mcse": summary.mcse,
-                              "rel_mcse": rel, "ess": summary.ess, "rhat": summary.rhat})
-                converged = bool(
-                    not summary.failed and summary.rhat < rhat_tol and summary.ess >= min_ess
-                    and target_rel_mcse is not None and rel <= target_rel_mcse)
-            elapsed = time.perf_counter() - t_sample0
-            if converged or elapsed >= max_seconds or (max_draws is not None
-                                                        and n_done >= max_draws):
-                break
-            # aim the next block at check_every seconds, within the remaining budget
-            per_draw = dt / max(n, 1)
-            budget = min(check_every, max_seconds - elapsed)
-            block_draws = int(max(4, min(budget / max(per_draw, 1e-9), 4 * n_done)))
-    t_sampling = time.perf_counter() - t_sample0
-    x = np.array([np.concatenate(c) for c in chunks])
-    n_steps = int(sum(s.counts[0] for s in (steps if steps is not None else states)))
-    if summary is None:
-        summary = summarize(x)
-    return MaxEntropyResult(
-        value=summary.mean, mcse=summary.mcse, ess=summary.ess, rhat=summary.rhat,
-        converged=converged, n_draws=int(x.shape[1]), n_warmup=int(warmup_fraction * x.shape[1]),
-        n_chains=n_chains, n_steps=n_steps, seconds_setup=t_setup, seconds_starts=t_starts,
-        seconds_compile=t_compile, seconds_sampling=t_sampling,
-        seconds_total=time.perf_counter() - t_begin, kernel=kernel, block=blk, thin=thin,
-        lam=poly.lam, dim=poly.dim, depth=poly.depth,
-        seed=root.entropy if not root.spawn_key else (root.entropy, root.spawn_key),
-        network=poly.net.identity(), trace=pd.DataFrame(trace), draws=x, starts_R=starts_R)

@@ -41,9 +41,9 @@ def self_coupled_max_entropy(params: dict, seed: np.random.SeedSequence) -> dict
     A polytope that cannot be sampled gives ``status`` = the error, not a failure. The
     error-against-time trace comes back as a JSON string ``trace``.
     """
-    from ensembles.polytope import PolytopeError, max_entropy_slack
+    from ensembles.chains.sampler import max_entropy_slack
     from ensembles.seeds import child_seed
-    from polycone import self_coupled_fiber, threshold
+    from polycone import PolytopeError, self_coupled_fiber, threshold
 
     net = self_coupled_fiber(params["N"], sigma=params.get("sigma", 0.0),
                              seed=child_seed(seed, 0))

@@ -1,0 +1,613 @@
+"""Hit-and-run samplers on polyhedra ``P = {x : G x <= h}`` with numba kernels.
+
+Two targets: the uniform law on a bounded polytope, and the density
+``exp(-c . x)`` on a polyhedron that may be unbounded (a cone, say), which is
+integrable when ``c . u > 0`` on its recession cone. Sampling a cone with
+``exp(-beta sum x)`` and rescaling each draw to ``sum x = 1`` gives exactly
+uniform draws on the slice (the radial part factors out as a Gamma variable).
+
+Each step moves along a random direction or a coordinate axis. The kernels keep
+the slack ``r = h - G x`` up to date, so a step costs one sparse mat-vec (random
+direction) or one sparse column (coordinate direction) plus a min/max over the
+ratios ``r_i / (G u)_i``; the slack is recomputed from scratch periodically so
+that rounding errors cannot accumulate. Rows of ``G`` are scaled to unit norm
+inside, so slacks are distances to the facets.
+
+Optional rounding samples ``y`` with ``x = x_ref + L y`` for a given shape matrix
+``L``; the kernels then work on ``G L``. (A pilot-covariance rounding was tried and
+dropped: no sampler of the toolkit used it.) The kernel itself, and the truncated
+exponential it draws from, live in :mod:`ensembles.chains.kernels`.
+
+Chains run one after another; every chain draws from its own
+``numpy.random.Generator`` spawned from one root ``SeedSequence``, so results
+depend on the root seed only (not on the number of workers or global state).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import linprog
+
+from ensembles.chains.diagnostics import ChainSummary, summarize
+from ensembles.chains.kernels import (
+    CHORD_SUM,
+    MAX_DRIFT,
+    MIN_SLACK,
+    N_INF,
+    N_OOB,
+    N_STEPS,
+    OK,
+    STATUS,
+    STEP_SUM,
+    UNBOUNDED_CHORD,
+    ChainState,
+    HitRunArrays,
+    hitrun_advance,
+    hitrun_arrays,
+    hitrun_work,
+)
+from ensembles.seeds import child_seed, root_seed
+from polycone.polytope import implicit_equalities
+
+__all__ = [
+    "ChebyshevCenter",
+    "HitRunResult",
+    "chebyshev_center",
+    "sample_exponential",
+    "sample_uniform",
+]
+
+# --------------------------------------------------------------------------- problem setup
+
+
+def _as_csr(G, name: str = "G") -> sp.csr_array:
+    if sp.issparse(G):
+        A = sp.csr_array(G, dtype=float)
+    else:
+        arr = np.asarray(G, dtype=float)
+        if arr.ndim != 2:
+            raise ValueError(f"{name} must be a 2-D matrix, got shape {arr.shape}")
+        A = sp.csr_array(arr)
+    A.sum_duplicates()
+    if not np.all(np.isfinite(A.data)):
+        raise ValueError(f"{name} has non-finite entries")
+    return A
+
+
+def _as_vector(v, n: int, name: str) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        bad = int(np.flatnonzero(~np.isfinite(a))[0])
+        raise ValueError(f"{name} has non-finite entries (first at index {bad})")
+    return a
+
+
+def _normalized(G: sp.csr_array, h: np.ndarray) -> tuple[sp.csr_array, np.ndarray, np.ndarray]:
+    """Scale rows to unit norm and drop zero rows (raising if one is infeasible).
+
+    Returns the scaled matrix and right-hand side and the kept row indices.
+    """
+    norms = np.sqrt(np.asarray(G.multiply(G).sum(axis=1)).ravel())
+    zero = norms == 0.0
+    if np.any(zero & (h < 0.0)):
+        i = int(np.flatnonzero(zero & (h < 0.0))[0])
+        raise ValueError(f"row {i} of G is zero but h[{i}] = {h[i]:.6g} < 0: P is empty")
+    keep = np.flatnonzero(~zero)
+    if keep.size == 0:
+        raise ValueError("G has no non-zero rows: P is the whole space")
+    Gn = sp.csr_array(sp.diags_array(1.0 / norms[keep]) @ G[keep])
+    return Gn, h[keep] / norms[keep], keep
+
+
+@dataclass(frozen=True)
+class ChebyshevCenter:
+    """Centre and radius of the largest ball inside ``{x : G x <= h}``.
+
+    Attributes
+    ----------
+    center : ndarray, shape (d,)
+    radius : float
+        Radius of the ball; capped at ``max_radius`` when P is unbounded.
+    capped : bool
+        True when the radius hit the cap (P contains arbitrarily large balls).
+    """
+
+    center: np.ndarray
+    radius: float
+    capped: bool
+
+
+def chebyshev_center(
+    G,
+    h,
+    *,
+    min_radius: float = 1e-9,
+    max_radius: float = 1.0,
+    eq_tol: float = 1e-9,
+) -> ChebyshevCenter:
+    """Strictly interior point of ``{x : G x <= h}``: its Chebyshev centre, by LP.
+
+    Parameters
+    ----------
+    G : sparse or dense matrix, shape (m, d)
+    h : array, shape (m,)
+    min_radius : float, default 1e-9
+        Smaller inscribed radii (in units of x) raise: P is empty, too thin, or
+        not full-dimensional.
+    max_radius : float, default 1.0
+        Cap on the radius used only when P is unbounded (a cone, say), where the
+        LP would have no optimum; any ball of this radius inside P is returned.
+    eq_tol : float, default 1e-9
+        Slack below which a row counts as an implicit equality in the error.
+
+    Returns
+    -------
+    ChebyshevCenter
+
+    Raises
+    ------
+    ValueError
+        Empty P (LP infeasible), implicit equalities (named rows), or a radius
+        below ``min_radius``.
+    """
+    A = _as_csr(G)
+    m, d = A.shape
+    hv = _as_vector(h, m, "h")
+    Gn, hn, keep = _normalized(A, hv)
+    # rows are unit norm, so G_i x + rho <= h_i puts a ball of radius rho inside row i
+    A_ub = sp.hstack([Gn, sp.csr_array(np.ones((Gn.shape[0], 1)))], format="csr")
+    cost = np.zeros(d + 1)
+    cost[-1] = -1.0
+    bounds = [(None, None)] * d + [(0.0, None)]
+    res = linprog(cost, A_ub=A_ub, b_ub=hn, bounds=bounds, method="highs")
+    capped = False
+    if res.status == 3:  # unbounded: arbitrarily large balls fit
+        bounds[-1] = (0.0, max_radius)
+        res = linprog(cost, A_ub=A_ub, b_ub=hn, bounds=bounds, method="highs")
+        capped = True
+    if res.status == 2:
+        raise ValueError("the polyhedron {G x <= h} is empty (Chebyshev LP infeasible)")
+    if res.status != 0:
+        raise ValueError(f"Chebyshev-centre LP failed: {res.message}")
+    radius = float(res.x[-1])
+    if radius < min_radius:
+        eq = keep[implicit_equalities(Gn, hn, eq_tol=eq_tol)]
+        if eq.size:
+            shown = ", ".join(str(i) for i in eq[:20]) + (" ..." if eq.size > 20 else "")
+            raise ValueError(
+                f"the polyhedron is not full-dimensional: rows [{shown}] of G x <= h hold "
+                f"with equality everywhere (inscribed radius {radius:.3g}); eliminate them "
+                "by a reparametrization before sampling"
+            )
+        raise ValueError(
+            f"the polyhedron is too thin: inscribed radius {radius:.3g} < min_radius "
+            f"= {min_radius:.3g}"
+        )
+    return ChebyshevCenter(center=res.x[:d].copy(), radius=radius, capped=capped)
+
+
+def _check_integrable(Gn: sp.csr_array, c: np.ndarray, tol: float) -> None:
+    """Raise if ``exp(-c x)`` grows along a recession direction of P."""
+    d = Gn.shape[1]
+    res = linprog(
+        c,
+        A_ub=Gn,
+        b_ub=np.zeros(Gn.shape[0]),
+        bounds=[(-1.0, 1.0)] * d,
+        method="highs",
+    )
+    if res.status == 0 and res.fun < -tol:
+        raise ValueError(
+            f"c: exp(-c . x) is not integrable on P, it grows along the recession "
+            f"direction u (|u|_inf <= 1) with c . u = {res.fun:.3g} < 0"
+        )
+
+
+def _check_bounded(Gn: sp.csr_array, max_dense: int) -> None:
+    """Raise if ``{u : G u <= 0}`` contains a ray (Stiemke: no w > 0 with G^T w = 0)."""
+    m, d = Gn.shape
+    # maximize s subject to G^T w = 0, s <= w_i <= 1; P bounded on rays iff s > 0
+    A_eq = sp.hstack([sp.csr_array(Gn.T), sp.csr_array((d, 1))], format="csr")
+    A_ub = sp.hstack([-sp.eye_array(m), sp.csr_array(np.ones((m, 1)))], format="csr")
+    cost = np.zeros(m + 1)
+    cost[-1] = -1.0
+    res = linprog(
+        cost,
+        A_ub=A_ub,
+        b_ub=np.zeros(m),
+        A_eq=A_eq,
+        b_eq=np.zeros(d),
+        bounds=[(0.0, 1.0)] * m + [(None, None)],
+        method="highs",
+    )
+    if res.status != 0 or res.x[-1] <= 1e-12:
+        raise ValueError(
+            "the polyhedron {G x <= h} is unbounded (it contains a ray); the uniform "
+            "target needs a bounded polytope, see sample_exponential for cones"
+        )
+    # lines (G u = 0) need full column rank; checked densely when cheap
+    if m * d <= max_dense and np.linalg.matrix_rank(Gn.toarray()) < d:
+        raise ValueError("the polyhedron {G x <= h} contains a line (G has rank < d)")
+
+
+@dataclass
+class _Problem:
+    """Kernel-ready form of P in the sampled coordinates ``y`` (``x = x_ref + L y``)."""
+
+    G: sp.csr_array  # rows of G L scaled to unit norm
+    Gc: sp.csc_array
+    h: np.ndarray  # (h - G x_ref) scaled alike
+    rate: np.ndarray  # L^T c, zeros for the uniform target
+    x_ref: np.ndarray
+    L: np.ndarray | None
+    keep: np.ndarray  # rows of the user's G kept (zero rows dropped)
+    exponential: bool
+    scale: float  # length scale for the out-of-bounds tolerance
+    arrays: HitRunArrays  # the same, for the kernel
+
+    def to_x(self, y: np.ndarray) -> np.ndarray:
+        return self.x_ref + (y if self.L is None else y @ self.L.T)
+
+    def to_y(self, x: np.ndarray) -> np.ndarray:
+        dx = x - self.x_ref
+        return dx if self.L is None else np.linalg.solve(self.L, dx.T).T
+
+
+def _make_problem(A: sp.csr_array, hv: np.ndarray, c: np.ndarray, x_ref, L) -> _Problem:
+    d = A.shape[1]
+    if L is None:
+        GL, x_ref, rate = A, np.zeros(d), c.copy()
+    else:
+        GL = sp.csr_array(A @ L)
+        GL.eliminate_zeros()
+        rate = L.T @ c  # c . x = c . x_ref + (L^T c) . y
+    Gn, hn, keep = _normalized(GL, hv - A @ x_ref)
+    scale = max(1.0, float(np.max(np.abs(hn))))
+    Gc = sp.csc_array(Gn)
+    return _Problem(Gn, Gc, hn, rate, x_ref, L, keep, bool(np.any(c)), scale,
+                    hitrun_arrays(Gn, Gc, hn, rate))
+
+
+def _start_state(prob: _Problem, y0: np.ndarray, rng: np.random.Generator) -> ChainState:
+    return ChainState(hitrun_work(y0, prob.h - prob.G @ y0), rng)
+
+
+def _run(prob: _Problem, st: ChainState, n_out: int, thin: int, random_dir: bool,
+         refresh_every: int, dir_tol: float, oob_tol: float, rate_tol: float) -> np.ndarray:
+    """Advance one chain by ``n_out * thin`` steps; return the stored ``y``."""
+    out = np.empty((n_out, prob.G.shape[1]))
+    hitrun_advance(prob.arrays, st.work, st.rng, out, thin, random_dir, refresh_every,
+                   dir_tol, oob_tol * prob.scale, rate_tol)
+    status = int(st.work.counts[STATUS])
+    if status != OK and prob.exponential:
+        raise ValueError(
+            "c: exp(-c . x) is not integrable along a sampled chord (c . u <= 0 on a "
+            "recession direction of P)"
+        )
+    if status == UNBOUNDED_CHORD:
+        raise ValueError(
+            "hit-and-run met an unbounded chord: the uniform target needs a bounded "
+            "polytope {G x <= h}"
+        )
+    if status != OK:
+        raise RuntimeError(f"hit-and-run kernel failed with status {status}")
+    return out
+
+
+# --------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class HitRunResult:
+    """Draws and bookkeeping of a hit-and-run run.
+
+    Attributes
+    ----------
+    draws : ndarray
+        ``(n_chains, n_draws, d)`` points, or ``(n_chains, n_draws, ...)`` values
+        of the functional.
+    target, method : str
+        ``'uniform'`` or ``'exponential'``; ``'coordinate'`` or ``'random'``.
+    thin, burn : int
+        Steps per stored draw; stored draws discarded first (each ``thin`` steps).
+    n_steps : ndarray of int, shape (n_chains,)
+        Kernel steps per chain (a coordinate step moves one coordinate).
+    mean_chord : ndarray, shape (n_chains,)
+        Mean length of the finite chords (in the sampled coordinates).
+    mean_step : ndarray, shape (n_chains,)
+        Mean distance moved per step.
+    n_infinite_chords : ndarray of int
+        Chords unbounded on one side (exponential target on unbounded P).
+    n_out_of_bounds : ndarray of int
+        Steps (and slack refreshes) that met a slack below ``-oob_tol``.
+    min_slack, max_drift : ndarray
+        Smallest slack met (distance to a facet) and largest difference between
+        tracked and recomputed slack.
+    wall_seconds, sampling_seconds : float
+        Whole call, and time inside the kernels.
+    seed_entropy : int or tuple of int
+        Entropy of the root ``SeedSequence`` (pass it back as ``seed`` to rerun).
+    spawn_keys : tuple of tuple of int
+        Spawn key of each chain's ``SeedSequence``.
+    x_last : ndarray, shape (n_chains, d)
+        Last state of each chain (to continue from).
+    rounding : ndarray or None
+        The map ``L`` of ``x = x_ref + L y``; ``x_ref`` alongside.
+    """
+
+    draws: np.ndarray
+    target: str
+    method: str
+    thin: int
+    burn: int
+    n_steps: np.ndarray
+    mean_chord: np.ndarray
+    mean_step: np.ndarray
+    n_infinite_chords: np.ndarray
+    n_out_of_bounds: np.ndarray
+    min_slack: np.ndarray
+    max_drift: np.ndarray
+    wall_seconds: float
+    sampling_seconds: float
+    seed_entropy: int | tuple
+    spawn_keys: tuple
+    x_last: np.ndarray
+    rounding: np.ndarray | None
+    x_ref: np.ndarray
+
+    @property
+    def n_chains(self) -> int:
+        """Number of chains."""
+        return self.draws.shape[0]
+
+    @property
+    def n_draws(self) -> int:
+        """Stored draws per chain."""
+        return self.draws.shape[1]
+
+    @property
+    def steps_per_second(self) -> float:
+        """Kernel steps per second of sampling time, all chains together."""
+        return float(self.n_steps.sum() / max(self.sampling_seconds, 1e-12))
+
+    @property
+    def seed_sequences(self) -> tuple[np.random.SeedSequence, ...]:
+        """Each chain's ``SeedSequence``, rebuilt from the root entropy."""
+        return tuple(
+            np.random.SeedSequence(self.seed_entropy, spawn_key=k) for k in self.spawn_keys
+        )
+
+    def summary(self, index=None) -> ChainSummary:
+        """`ensembles.chains.diagnostics.summarize` of one scalar component of the draws.
+
+        Parameters
+        ----------
+        index : int or tuple, optional
+            Component of the trailing axes; none when draws are scalar.
+        """
+        idx = () if index is None else tuple(np.atleast_1d(index))
+        x = self.draws[(slice(None), slice(None), *idx)]
+        if x.ndim != 2:
+            raise ValueError(f"index: draws[..., index] must be scalar per draw, got {x.shape}")
+        return summarize(x)
+
+
+# --------------------------------------------------------------------------- public API
+
+
+Functional = np.ndarray | Callable[[np.ndarray], np.ndarray] | None
+
+
+def _starts(x0, n_chains: int, d: int, A, hv, interior_tol: float) -> np.ndarray:
+    x = np.asarray(x0, dtype=float)
+    if x.ndim == 1:
+        x = np.broadcast_to(x, (n_chains, x.shape[0]))
+    if x.shape != (n_chains, d):
+        raise ValueError(f"x0 must have shape ({d},) or ({n_chains}, {d}), got {np.shape(x0)}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError("x0 has non-finite entries")
+    norms = np.sqrt(np.asarray(A.multiply(A).sum(axis=1)).ravel())
+    for k in range(n_chains):
+        gx = A @ x[k]
+        slack = np.where(norms > 0, (hv - gx) / np.where(norms > 0, norms, 1.0), np.inf)
+        i = int(np.argmin(slack))
+        if slack[i] <= interior_tol:
+            chain = f" (chain {k})" if n_chains > 1 and np.ndim(x0) == 2 else ""
+            raise ValueError(
+                f"x0{chain} is not strictly inside P: row {i} has G[{i}] @ x0 = {gx[i]:.6g} "
+                f"vs h[{i}] = {hv[i]:.6g} (distance {slack[i]:.3g} <= interior_tol = "
+                f"{interior_tol:.3g})"
+            )
+    return np.array(x)
+
+
+def _functional_map(functional: Functional, prob: _Problem):
+    """A function from a block of ``y`` to the values to store."""
+    if functional is None:
+        return prob.to_x
+    if callable(functional):
+        return lambda y: np.asarray(functional(prob.to_x(y)))
+    F = np.asarray(functional, dtype=float)
+    d = prob.G.shape[1]
+    if F.shape[-1] != d or F.ndim > 2:
+        raise ValueError(f"functional must have shape (d,) or (k, d) with d = {d}, got {F.shape}")
+    offset = F @ prob.x_ref
+    FL = F if prob.L is None else F @ prob.L  # F x = F x_ref + (F L) y
+    return lambda y: y @ FL.T + offset
+
+
+def _check_options(n_draws, n_chains, method: str, thin, burn) -> None:
+    for name, val, low in [("n_draws", n_draws, 1), ("n_chains", n_chains, 1),
+                           ("thin", thin, 1), ("burn", burn, 0)]:
+        if not isinstance(val, int | np.integer) or val < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {val!r}")
+    if method not in ("coordinate", "random"):
+        raise ValueError(f"method must be 'coordinate' or 'random', got {method!r}")
+
+
+def _rounding_map(rounding, d: int, start: np.ndarray):
+    """``(L, x_ref)`` of a given rounding matrix (or ``(None, None)``)."""
+    if rounding is None:
+        return None, None
+    try:
+        L = np.asarray(rounding, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"rounding must be None or a (d, d) matrix, got {rounding!r}") from None
+    if L.shape != (d, d) or not np.all(np.isfinite(L)):
+        raise ValueError(f"rounding matrix must be finite with shape ({d}, {d}), got {L.shape}")
+    if np.linalg.matrix_rank(L) < d:
+        raise ValueError("rounding matrix is singular")
+    return L, start.copy()
+
+
+def _sample(G, h, c, x0, n_draws: int, n_chains: int, *, method: str = "coordinate",
+            thin: int = 1, burn: int = 0, seed=None, rounding=None,
+            functional: Functional = None, block_size: int | None = None,
+            refresh_every: int | None = None, dir_tol: float = 1e-12, oob_tol: float = 1e-9,
+            rate_tol: float = 1e-12, interior_tol: float = 0.0, check: bool = True
+            ) -> HitRunResult:
+    t_start = time.perf_counter()
+    _check_options(n_draws, n_chains, method, thin, burn)
+    A = _as_csr(G)
+    m, d = A.shape
+    hv = _as_vector(h, m, "h")
+    cv = np.zeros(d) if c is None else _as_vector(c, d, "c")
+    Gn, _, _ = _normalized(A, hv)
+    if check and c is None:
+        _check_bounded(Gn, max_dense=4_000_000)
+    elif check:
+        _check_integrable(Gn, cv, rate_tol)
+    starts = _starts(chebyshev_center(A, hv).center if x0 is None else x0, n_chains, d, A, hv,
+                     interior_tol)
+    random_dir = method == "random"
+    refresh_every = max(100, 10 * d) if refresh_every is None else refresh_every
+    kernel_args = (random_dir, int(refresh_every), dir_tol, oob_tol, rate_tol)
+    root = root_seed(seed)
+    L, x_ref = _rounding_map(rounding, d, starts[0])
+    prob = _make_problem(A, hv, cv, x_ref, L)
+    to_values = _functional_map(functional, prob)
+    block_size = max(1, min(n_draws, 2**20 // d)) if block_size is None else block_size
+
+    chains, states, t_sampling = [], [], 0.0
+    for k in range(n_chains):
+        st = _start_state(prob, prob.to_y(starts[k]), np.random.default_rng(child_seed(root, k)))
+        t0 = time.perf_counter()
+        if burn:
+            _run(prob, st, 1, burn * thin, *kernel_args)
+        chunks = []
+        for done in range(0, n_draws, block_size):
+            chunks.append(to_values(_run(prob, st, min(block_size, n_draws - done), thin,
+                                         *kernel_args)))
+        t_sampling += time.perf_counter() - t0
+        chains.append(np.concatenate(chunks, axis=0))
+        states.append(st)
+    return _result(np.stack(chains), states, prob, root, target="uniform" if c is None
+                   else "exponential", method=method, thin=thin, burn=burn,
+                   seconds=(time.perf_counter() - t_start, t_sampling))
+
+
+def _result(draws, states, prob, root, *, target, method, thin, burn, seconds) -> HitRunResult:
+    counts = np.array([s.work.counts for s in states])
+    sums = np.array([s.work.sums for s in states])
+    n_steps = counts[:, N_STEPS]
+    finite = np.maximum(n_steps - counts[:, N_INF], 1)
+    return HitRunResult(
+        draws=draws, target=target, method=method, thin=int(thin), burn=int(burn),
+        n_steps=n_steps, mean_chord=sums[:, CHORD_SUM] / finite,
+        mean_step=sums[:, STEP_SUM] / np.maximum(n_steps, 1),
+        n_infinite_chords=counts[:, N_INF], n_out_of_bounds=counts[:, N_OOB],
+        min_slack=sums[:, MIN_SLACK], max_drift=sums[:, MAX_DRIFT],
+        wall_seconds=seconds[0], sampling_seconds=seconds[1],
+        seed_entropy=root.entropy if isinstance(root.entropy, int) else tuple(root.entropy),
+        spawn_keys=tuple((*root.spawn_key, k) for k in range(len(states))),
+        x_last=np.array([prob.to_x(s.work.y) for s in states]), rounding=prob.L,
+        x_ref=prob.x_ref)
+
+
+def sample_uniform(G, h, x0=None, n_draws: int = 1000, n_chains: int = 4, *,
+                   method: Literal["coordinate", "random"] = "coordinate", thin: int = 1,
+                   burn: int = 0, seed: int | np.random.SeedSequence | None = None,
+                   rounding: np.ndarray | None = None, functional: Functional = None,
+                   **options) -> HitRunResult:
+    """Uniform draws on the polytope ``{x : G x <= h}`` by hit-and-run.
+
+    Parameters
+    ----------
+    G : scipy.sparse matrix or array, shape (m, d)
+    h : array, shape (m,)
+    x0 : array, shape (d,) or (n_chains, d), optional
+        Strictly interior start(s); default the Chebyshev centre.
+    n_draws, n_chains : int
+        Stored draws per chain, and independent chains.
+    method : {'coordinate', 'random'}
+        Coordinate axes (one sparse column per step) or uniformly random
+        directions (one sparse mat-vec per step).
+    thin : int, default 1
+        Kernel steps per stored draw; a coordinate step moves one coordinate,
+        so ``thin = d`` is about one sweep.
+    burn : int, default 0
+        Draws (of ``thin`` steps each) discarded at the start of each chain.
+    seed : int or SeedSequence, optional
+        Root seed; chain k uses the child with spawn key ``(k,)``. None draws fresh
+        entropy (recorded).
+    rounding : ndarray (d, d), optional
+        Sample ``y`` with ``x = x_ref + L y`` (``x_ref`` the first start) for a known
+        shape matrix ``L``; the kernels then work on ``G L``.
+    functional : None, array (k, d) or (d,), or callable
+        What to store: the points (None), ``F @ x`` for an array, or
+        ``functional(X)`` for a callable applied to blocks ``X`` of shape (b, d).
+    **options
+        ``block_size`` (draws per kernel call, default about ``2**20 / d``),
+        ``refresh_every`` (steps between recomputations of the slack, default
+        ``max(100, 10 d)``), ``dir_tol`` (1e-12: rows with ``|g_i . u| <= dir_tol``
+        do not bound the chord), ``oob_tol`` (1e-9: slack below ``-oob_tol * scale``,
+        ``scale = max(1, max |h_i| / |g_i|)``, counts as out of bounds), ``rate_tol``
+        (1e-12: exponential chords with ``|rate| length <= rate_tol`` are drawn
+        uniformly), ``interior_tol`` (0: ``x0`` must be farther than this from every
+        facet), ``check`` (True: check by LP that P is bounded, or for
+        :func:`sample_exponential` that the density is integrable).
+
+    Returns
+    -------
+    HitRunResult
+    """
+    return _sample(G, h, None, x0, n_draws, n_chains, method=method, thin=thin, burn=burn,
+                   seed=seed, rounding=rounding, functional=functional, **options)
+
+
+def sample_exponential(G, h, c, x0=None, n_draws: int = 1000, n_chains: int = 4, *,
+                       method: Literal["coordinate", "random"] = "coordinate", thin: int = 1,
+                       burn: int = 0, seed: int | np.random.SeedSequence | None = None,
+                       rounding: np.ndarray | None = None, functional: Functional = None,
+                       **options) -> HitRunResult:
+    """Draws with density ``∝ exp(-c . x)`` on ``{x : G x <= h}`` by hit-and-run.
+
+    P may be unbounded (a cone); the density must be integrable, i.e. ``c . u > 0``
+    on the recession cone. Each step draws a truncated exponential on the chord
+    exactly (inverse CDF), so the coordinate version is a Gibbs sampler.
+
+    Parameters
+    ----------
+    c : array, shape (d,)
+        Rate vector.
+
+    Other parameters (and ``options``) are those of `sample_uniform`; ``check`` tests
+    by LP that ``c . u >= 0`` on the recession cone (a zero rate along an unbounded
+    chord is caught while sampling).
+
+    Returns
+    -------
+    HitRunResult
+    """
+    if c is None:
+        raise ValueError("c must be an array of shape (d,)")
+    return _sample(G, h, c, x0, n_draws, n_chains, method=method, thin=thin, burn=burn,
+                   seed=seed, rounding=rounding, functional=functional, **options)

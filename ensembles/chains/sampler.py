@@ -1,0 +1,571 @@
+"""The max-entropy ensemble: one sampler object with kept chains, and ``max_entropy_slack``.
+
+Sampling (the exponential trick)
+--------------------------------
+The whole cone is sampled with density ``exp(-beta sum T)`` and each draw is rescaled
+to ``<T> = 1``: in polar form ``w = r y`` (``y`` on the slice) the density is
+``r^(d-1) exp(-beta r n_el) dr dy``, so ``y`` is exactly uniform on the slice, and the
+order parameter ``N<S>/<T>`` is scale-free, so it is evaluated on the unscaled draws.
+Without the slice's equality a single cycle can move alone, and the coordinate step is
+an exact Gibbs step: a truncated exponential on the chord (:mod:`ensembles.chains.kernels`).
+
+:class:`MaxEntropySampler` (modelled on emcee's ``EnsembleSampler``) sets up the
+polytope, the chain starts and the kernel once; every chain owns one
+``numpy.random.Generator`` for its whole life, so ``run`` can be called again to
+continue, and a run in pieces equals one long run with the same seed and draw counts,
+bit for bit, for every kernel. Draws are kept in memory and, with ``path``, saved block
+by block (:mod:`ensembles.chains.store`). :func:`max_entropy_slack` is a short function
+over it returning a :class:`MaxEntropyResult`.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+
+from ensembles.chains.diagnostics import summarize
+from ensembles.chains.kernels import GibbsKernel, Kernel, make_kernel
+from ensembles.seeds import child_seed, root_seed
+from polycone.networks import ContactNetwork
+from polycone.polytope import THIN_TOL, TensionPolytope, tension_polytope
+
+__all__ = ["MaxEntropyResult", "MaxEntropySampler", "Observable", "max_entropy_slack"]
+
+_STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
+
+
+# --------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True)
+class MaxEntropyResult:
+    """Max-entropy order parameter ``N<S>/<T>`` of one network at one ``lam``.
+
+    Attributes
+    ----------
+    value, mcse, ess, rhat : float
+        Chain average over the kept draws (after warm-up), its Monte Carlo standard
+        error, bulk ESS and split R-hat (:func:`ensembles.chains.diagnostics.summarize`).
+    converged : bool
+        ``rhat < rhat_tol``, ``ess >= min_ess`` and ``mcse <= target_rel_mcse |value|``.
+    n_draws, n_warmup : int
+        Draws per chain stored, and discarded at its start.
+    n_chains, n_steps : int
+        Chains, and kernel steps over all chains.
+    seconds_setup, seconds_starts, seconds_compile, seconds_sampling, seconds_total : float
+        Polytope and interior-point LP; chain starts; first kernel call (numba
+        compilation or cache load); sampling; all of it.
+    kernel : str
+        ``'scan'``, ``'blocks'`` or ``'generic'`` (:mod:`ensembles.chains.kernels`).
+    counters : dict
+        Kernel counters summed over chains (steps, empty chords, out-of-range points,
+        chords unbounded on one side).
+    trace : DataFrame
+        Error against wall time: one row per check (``seconds`` since the call began,
+        ``n_draws``, ``value``, ``mcse``, ``rel_mcse``, ``ess``, ``rhat``).
+    draws : ndarray, (n_chains, n_draws)
+        ``N<S>/<T>`` of every stored draw, warm-up included.
+    """
+
+    value: float
+    mcse: float
+    ess: float
+    rhat: float
+    converged: bool
+    n_draws: int
+    n_warmup: int
+    n_chains: int
+    n_steps: int
+    seconds_setup: float
+    seconds_starts: float
+    seconds_compile: float
+    seconds_sampling: float
+    seconds_total: float
+    kernel: str
+    block: int
+    thin: int
+    lam: float
+    dim: int
+    depth: float
+    seed: Any
+    network: str
+    trace: pd.DataFrame = field(repr=False)
+    draws: np.ndarray = field(repr=False)
+    starts_R: np.ndarray = field(repr=False)
+    counters: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def rel_mcse(self) -> float:
+        return self.mcse / abs(self.value) if self.value else math.inf
+
+    def record(self) -> dict[str, Any]:
+        """Flat dict for a tidy table (no arrays), in the shared record vocabulary:
+        ``order_parameter`` (``N<S>/<T>``), ``order_parameter_se`` (its MCSE), ``seconds``
+        (wall time of the whole call), ``seed`` (the root seed)."""
+        out = {"order_parameter": self.value, "order_parameter_se": self.mcse,
+               "rel_mcse": self.rel_mcse}
+        out.update({k: getattr(self, k) for k in (
+            "ess", "rhat", "converged", "n_draws", "n_warmup", "n_chains", "n_steps")})
+        out["seconds"] = self.seconds_total
+        out.update({k: getattr(self, k) for k in (
+            "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
+            "block", "thin", "lam", "dim", "depth", "network")})
+        out.update({k: v for k, v in self.counters.items() if k != "n_steps"})
+        out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)
+        return out
+
+
+@dataclass(frozen=True)
+class Observable:
+    """Chain averages of an observable, per component, with their MCSE, ESS and R-hat.
+
+    ``mean``, ``mcse``, ``ess``, ``rhat`` have the observable's shape (``()`` for a
+    scalar); ``x`` labels the components (element index, bin centre, ...).
+    """
+
+    name: str
+    mean: np.ndarray
+    mcse: np.ndarray
+    ess: np.ndarray
+    rhat: np.ndarray
+    n_chains: int
+    n_draws: int
+    x: np.ndarray | None = None
+
+    def frame(self) -> pd.DataFrame:
+        """One row per component: ``x``, ``mean``, ``mcse``, ``ess``, ``rhat``."""
+        x = np.arange(np.size(self.mean)) if self.x is None else self.x
+        return pd.DataFrame({"x": np.ravel(x), "mean": np.ravel(self.mean),
+                             "mcse": np.ravel(self.mcse), "ess": np.ravel(self.ess),
+                             "rhat": np.ravel(self.rhat)})
+
+
+def _summarize_components(name: str, draws: np.ndarray, x=None) -> Observable:
+    """:func:`summarize` of every component of ``draws`` (n_chains, n_draws, ...)."""
+    m, n = draws.shape[:2]
+    flat = draws.reshape(m, n, -1)
+    out = np.full((4, flat.shape[2]), np.nan)
+    for j in range(flat.shape[2]):
+        s = summarize(flat[:, :, j])
+        out[:, j] = (s.mean, s.mcse, s.ess, s.rhat)
+    shape = draws.shape[2:]
+    return Observable(name, *(o.reshape(shape) for o in out), m, n, x)
+
+
+# --------------------------------------------------------------------------- sampler
+
+
+class MaxEntropySampler:
+    """Chains on the uniform law of ``cone ∩ {<T> = 1}`` (max entropy), kept and resumable.
+
+    Parameters
+    ----------
+    net : ContactNetwork or TensionPolytope
+        With a polytope, ``lam`` is taken from it.
+    lam : float
+        Mean transfer coefficient (above the threshold).
+    n_chains : int, default 4
+    seed : int or SeedSequence, optional
+        Root seed: chain k draws from ``Generator(child_seed(seed, k))``, the starts from
+        the child ``2**31 - 2``.
+    kernel : {'auto', 'scan', 'blocks', 'generic'}
+        :func:`ensembles.chains.kernels.make_kernel` (``'auto'``: ``'blocks'``, or
+        ``'generic'`` for a symmetrized network).
+    block : int, optional
+        Block size of ``'blocks'``.
+    thin : int, optional
+        Kernel steps per draw (default one sweep, ``dim`` steps).
+    keep_every : int, default 1
+        Keep the transfer variables of every ``keep_every``-th draw (0: none, only the
+        order parameter, which is kept for every draw). Memory: ``8 n_var`` bytes per
+        kept draw and chain.
+    starts : {'auto', 'lp', 'greedy'}, spread, lp_starts_max, greedy_sweeps
+        Chain starts: the centre for chain 0; the others ``(1 - spread) centre + spread v``
+        with ``v`` a vertex of a random LP (``'lp'``), or greedy walks of
+        ``greedy_sweeps`` sweeps under random objectives (``'greedy'``, no LP).
+        ``'auto'``: LP up to ``lp_starts_max`` elements.
+    workers : int, optional
+        Threads running chains side by side (default ``min(n_chains, cpu count)``).
+    path : str or Path, optional
+        Chain directory (:mod:`ensembles.chains.store`): every block is saved as it is
+        drawn; an existing directory of the same network, ``lam``, seed and settings is
+        resumed (its chains continue bit for bit), another is refused naming the mismatch.
+    thin_tol : float
+        See :func:`polycone.polytope.tension_polytope`.
+    """
+
+    def __init__(self, net: ContactNetwork | TensionPolytope, lam: float | None = None,
+                 n_chains: int = 4, seed: Any = None, *,
+                 kernel: Literal["auto", "scan", "blocks", "generic"] = "auto",
+                 block: int | None = None, thin: int | None = None, keep_every: int = 1,
+                 starts: Literal["auto", "lp", "greedy"] = "auto", spread: float = 0.9,
+                 lp_starts_max: int = 3000, greedy_sweeps: int = 3, workers: int | None = None,
+                 path: str | Path | None = None, thin_tol: float = THIN_TOL) -> None:
+        t0 = time.perf_counter()
+        self.poly = _polytope(net, lam, thin_tol)
+        self.seconds_setup = 0.0 if isinstance(net, TensionPolytope) else time.perf_counter() - t0
+        if not isinstance(n_chains, int | np.integer) or n_chains < 1:
+            raise ValueError(f"n_chains must be an integer >= 1, got {n_chains!r}")
+        if not isinstance(keep_every, int | np.integer) or keep_every < 0:
+            raise ValueError(f"keep_every must be an integer >= 0, got {keep_every!r}")
+        self.n_chains, self.keep_every = int(n_chains), int(keep_every)
+        self.root = root_seed(seed)
+        self.thin = self.poly.dim if thin is None else int(thin)
+        if self.thin < 1:
+            raise ValueError(f"thin must be an integer >= 1, got {thin!r}")
+        # E[sum T] = dim / beta = n_elements: <T> near 1
+        self.beta = self.poly.dim / self.poly.n_elements
+        self.kernel: Kernel = make_kernel(self.poly, kernel, self.beta, block)
+        self.workers = (min(n_chains, os.cpu_count() or 1) if workers is None else int(workers))
+        t0 = time.perf_counter()
+        self.z0 = self._starts(starts, spread, lp_starts_max, greedy_sweeps)
+        self.starts_R = self.poly.order_parameter(self.z0)
+        self.seconds_starts = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        probe = self.kernel.start(self.z0[0], np.random.default_rng(0))
+        self.kernel.advance(probe, 1, 1)  # compiles (or loads the cache)
+        self.seconds_compile = time.perf_counter() - t0
+        self.states = [self.kernel.start(self.z0[k], np.random.default_rng(
+            child_seed(self.root, k))) for k in range(self.n_chains)]
+        self._R: list[np.ndarray] = []
+        self._Z: list[np.ndarray] = []
+        self.trace: list[dict] = []
+        self.seconds_sampling = 0.0
+        self.file = None if path is None else self._open(path)
+
+    # -- setup ------------------------------------------------------------------------
+    def _starts(self, starts: str, spread: float, lp_starts_max: int, sweeps: int) -> np.ndarray:
+        poly, n = self.poly, self.n_chains
+        if starts == "auto":
+            starts = ("lp" if poly.n_elements <= lp_starts_max
+                      or not isinstance(self.kernel, GibbsKernel) else "greedy")
+        if starts == "lp":
+            return poly.starts(n, seed=child_seed(self.root, _STARTS_KEY), spread=spread)
+        if starts != "greedy":
+            raise ValueError(f"starts must be 'auto', 'lp' or 'greedy', got {starts!r}")
+        if not isinstance(self.kernel, GibbsKernel):
+            raise ValueError("starts='greedy' needs a Gibbs kernel ('scan' or 'blocks')")
+        rng = np.random.default_rng(child_seed(self.root, _STARTS_KEY))
+        out = [poly.center.copy()]
+        for _ in range(1, n):  # pushed from the centre by greedy walks, random objectives
+            push = rng.choice([-1.0, 1.0], poly.dim) * rng.uniform(0.5, spread, poly.dim)
+            st = self.kernel.start(poly.center, rng)
+            _, z = self.kernel.advance(st, 1, sweeps * poly.dim, store_z=True, push=push)
+            out.append(z[-1])
+        return np.array(out)
+
+    def _header(self) -> dict[str, Any]:
+        from ensembles.chains.store import network_fingerprint
+
+        r = self.root
+        return {"network": network_fingerprint(self.poly.net), "lam": repr(self.poly.lam),
+                "seed": [str(r.entropy), list(r.spawn_key)], "kernel": self.kernel.name,
+                "block": int(getattr(self.kernel, "block", 0)), "thin": self.thin,
+                "n_chains": self.n_chains, "keep_every": self.keep_every,
+                "network_identity": self.poly.net.identity()}
+
+    def _open(self, path):
+        from ensembles.chains.store import ChainFile
+
+        f = ChainFile(path, self._header())
+        Rs, Zs, states, rngs, metas = f.read(self.n_chains)
+        if Rs:
+            self._R, self._Z = Rs, Zs
+            for k in range(self.n_chains):
+                rng = np.random.default_rng()
+                rng.bit_generator.state = rngs[k]
+                self.states[k] = self.kernel.restore(states[k], rng)
+            self.trace = [m["trace"] for m in metas if m.get("trace")]
+            self.seconds_sampling = float(metas[-1]["seconds_sampling"])
+        return f
+
+    # -- sampling ---------------------------------------------------------------------
+    @property
+    def n_draws(self) -> int:
+        """Draws per chain so far."""
+        return int(sum(r.shape[1] for r in self._R))
+
+    def _advance(self, n: int, pool) -> None:
+        """``n`` more draws on every chain (threads), kept and saved as one block."""
+        start = self.n_draws
+        keep = self.keep_every > 0
+        outs = list(pool.map(lambda st: self.kernel.advance(st, n, self.thin, keep),
+                             self.states))
+        self._R.append(np.array([o[0] for o in outs]))
+        Z = None
+        if keep:
+            first = (-start) % self.keep_every  # global draw indices 0, k, 2k, ...
+            Z = np.array([o[1][first::self.keep_every] for o in outs])
+            self._Z.append(Z)
+
+    def _save(self, traced: bool) -> None:
+        """The last block and the chain states after it, as one atomic file."""
+        if self.file is not None:
+            self.file.write(self._R[-1], self._Z[-1] if self.keep_every > 0 else None,
+                            [s.arrays() for s in self.states],
+                            [s.rng.bit_generator.state for s in self.states],
+                            {"seconds_sampling": self.seconds_sampling,
+                             "trace": self.trace[-1] if traced else None})
+
+    def run(self, seconds: float | None = None, draws: int | None = None,
+            target_rel_mcse: float | None = None, *, check_every: float = 2.0,
+            min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
+            min_ess: float = 400.0, progress: bool = False) -> bool:
+        """Draw more: until ``seconds`` of sampling, ``draws`` more draws per chain, or the
+        order parameter's relative MCSE is ``<= target_rel_mcse`` with ``rhat < rhat_tol``
+        and ``ess >= min_ess`` (whichever comes first). Returns whether it converged.
+
+        Blocks are aimed at ``check_every`` seconds; after each, convergence is checked
+        on the draws after the first ``warmup_fraction`` (a trace row is added). Call
+        again to continue: the draws do not depend on how a run was cut into blocks.
+        """
+        if seconds is None and draws is None and target_rel_mcse is None:
+            raise ValueError("run: give seconds, draws or target_rel_mcse")
+        if not 0.0 <= warmup_fraction < 1.0:
+            raise ValueError(f"warmup_fraction must be in [0, 1), got {warmup_fraction!r}")
+        from concurrent.futures import ThreadPoolExecutor
+
+        from tqdm.auto import tqdm
+
+        goal = math.inf if draws is None else self.n_draws + int(draws)
+        budget = math.inf if seconds is None else float(seconds)
+        block, t0, converged = max(4, min_draws), time.perf_counter(), False
+        bar = tqdm(total=None if draws is None else int(draws), disable=not progress,
+                   unit="draw", desc="max entropy")
+        with ThreadPoolExecutor(max_workers=self.workers) as pool, bar:
+            while self.n_draws < goal:
+                n = int(min(block, goal - self.n_draws))
+                t1 = time.perf_counter()
+                self._advance(n, pool)
+                dt = time.perf_counter() - t1
+                self.seconds_sampling += dt
+                bar.update(n)
+                n_trace = len(self.trace)
+                converged = self._check(warmup_fraction, rhat_tol, min_ess, target_rel_mcse,
+                                        time.perf_counter() - t0)
+                self._save(len(self.trace) > n_trace)
+                elapsed = time.perf_counter() - t0
+                if converged or elapsed >= budget:
+                    break
+                # aim the next block at check_every seconds, within the remaining budget
+                aim = min(check_every, budget - elapsed)
+                block = int(max(4, min(aim / max(dt / n, 1e-9), 4 * self.n_draws)))
+        return converged
+
+    def _check(self, warmup_fraction, rhat_tol, min_ess, target, seconds) -> bool:
+        """Trace row and convergence test of the order parameter."""
+        R = self.order_parameter_draws()
+        kept = R[:, int(warmup_fraction * R.shape[1]):]
+        if kept.shape[1] < 8:
+            return False
+        s = summarize(kept)
+        rel = s.mcse / abs(s.mean) if s.mean else math.inf
+        self.trace.append({"seconds": seconds, "sampling_seconds": self.seconds_sampling,
+                           "n_draws": R.shape[1], "value": s.mean, "mcse": s.mcse,
+                           "rel_mcse": rel, "ess": s.ess, "rhat": s.rhat})
+        return bool(not s.failed and s.rhat < rhat_tol and s.ess >= min_ess
+                    and target is not None and rel <= target)
+
+    # -- draws and observables --------------------------------------------------------
+    def order_parameter_draws(self) -> np.ndarray:
+        """``N<S>/<T>`` of every draw, ``(n_chains, n_draws)``."""
+        if not self._R:
+            return np.empty((self.n_chains, 0))
+        return np.concatenate(self._R, axis=1)
+
+    def chains(self, discard: int | None = None, thin: int = 1,
+               coords: Literal["transfer", "tension"] = "transfer") -> np.ndarray:
+        """Kept draws on the polytope (rescaled to ``<T> = 1``), ``(n_chains, n, ...)``.
+
+        ``discard``: kept draws dropped at the start (default the first 20%); ``thin``:
+        every ``thin``-th of the rest. ``coords``: transfer variables ``z`` (n_var) or
+        element tensions ``T`` (n_elements).
+        """
+        if self.keep_every == 0:
+            raise ValueError("chains: no draws kept (keep_every=0); keep_every >= 1 keeps them")
+        if coords not in ("transfer", "tension"):
+            raise ValueError(f"coords must be 'transfer' or 'tension', got {coords!r}")
+        if not self._Z:
+            return np.empty((self.n_chains, 0, self.poly.n_var))
+        Z = np.concatenate(self._Z, axis=1)
+        discard = int(0.2 * Z.shape[1]) if discard is None else int(discard)
+        Z = Z[:, discard::int(thin)]
+        T = self.poly.tensions(Z)
+        scale = self.poly.n_elements / T.sum(axis=-1, keepdims=True)
+        return T * scale if coords == "tension" else Z * scale
+
+    def observable(self, what: str | Callable[[np.ndarray], np.ndarray] = "order_parameter",
+                   discard: int | None = None, thin: int = 1,
+                   bins: np.ndarray | int = 40) -> Observable:
+        """Chain average of an observable with MCSE, ESS and R-hat per component.
+
+        ``what``: ``'order_parameter'`` (``N<S>/<T>``, every draw), ``'profile'`` (mean
+        tension ``T_e / <T>`` of every element, flat order: the profile ``T(s)`` along
+        each fiber), ``'element_tension'`` (distribution of ``T_e / <T>`` over elements
+        not forced to zero: the fraction in each of ``bins``), ``'contact_slack'``
+        (distribution of the per-contact slack ``S_c / <T>``), or a function of the
+        tensions ``T`` (shape ``(n, n_elements)``, ``<T> = 1``) returning ``(n,)`` or
+        ``(n, k)``. ``bins``: a count (``element_tension`` on ``[0, 4]``, ``contact_slack``
+        on ``[0, 4 lam max xi]``) or the bin edges; values outside are not counted.
+        ``discard``/``thin`` as for :meth:`chains` (for the order parameter, ``discard``
+        counts draws).
+        """
+        if isinstance(what, str) and what == "order_parameter":
+            R = self.order_parameter_draws()
+            discard = int(0.2 * R.shape[1]) if discard is None else int(discard)
+            return _summarize_components(what, R[:, discard::int(thin)])
+        T = self.chains(discard, thin, coords="tension")
+        if callable(what):
+            name, fn, x = getattr(what, "__name__", "function"), what, None
+        else:
+            name, (fn, x) = what, self._builtin(what, bins)
+        vals = np.array([np.asarray(fn(t), dtype=float) for t in T])
+        return _summarize_components(name, vals, x)
+
+    def _builtin(self, what: str, bins):
+        poly = self.poly
+        if what == "profile":
+            return (lambda T: T), np.arange(poly.n_elements)
+        if what == "element_tension":
+            live = ~poly.zero
+            edges = np.linspace(0.0, 4.0, bins + 1) if np.ndim(bins) == 0 else np.asarray(bins)
+            return (lambda T: _histogram(T[:, live], edges)), 0.5 * (edges[1:] + edges[:-1])
+        if what == "contact_slack":
+            top = 4.0 * poly.lam * float(np.max(poly.net.xi))
+            edges = np.linspace(0.0, top, bins + 1) if np.ndim(bins) == 0 else np.asarray(bins)
+            cone = poly.cone
+
+            def slack(T):  # S_c = lam xi_c T_m,c - |D_c| per draw (rows)
+                return poly.lam * (cone.M @ T.T).T - np.abs((cone.D @ T.T).T)
+
+            return (lambda T: _histogram(slack(T), edges)), 0.5 * (edges[1:] + edges[:-1])
+        raise ValueError("what must be 'order_parameter', 'profile', 'element_tension', "
+                         f"'contact_slack' or a function of T, got {what!r}")
+
+    def counters(self) -> dict[str, int]:
+        """Kernel counters summed over chains."""
+        out: dict[str, int] = {}
+        for st in self.states:
+            for k, v in self.kernel.counters(st).items():
+                out[k] = out.get(k, 0) + v
+        return out
+
+    def result(self, warmup_fraction: float = 0.2, converged: bool = False,
+               seconds_total: float | None = None) -> MaxEntropyResult:
+        """The order parameter as a :class:`MaxEntropyResult`."""
+        x = self.order_parameter_draws()
+        n_warm = int(warmup_fraction * x.shape[1])
+        s = summarize(x[:, n_warm:]) if x.shape[1] - n_warm >= 8 else summarize(x)
+        r, c = self.root, self.counters()
+        return MaxEntropyResult(
+            value=s.mean, mcse=s.mcse, ess=s.ess, rhat=s.rhat, converged=converged,
+            n_draws=int(x.shape[1]), n_warmup=n_warm, n_chains=self.n_chains,
+            n_steps=c["n_steps"], seconds_setup=self.seconds_setup,
+            seconds_starts=self.seconds_starts, seconds_compile=self.seconds_compile,
+            seconds_sampling=self.seconds_sampling,
+            seconds_total=(self.seconds_setup + self.seconds_starts + self.seconds_compile
+                           + self.seconds_sampling) if seconds_total is None else seconds_total,
+            kernel=self.kernel.name, block=int(getattr(self.kernel, "block", 0)),
+            thin=self.thin, lam=self.poly.lam, dim=self.poly.dim, depth=self.poly.depth,
+            seed=r.entropy if not r.spawn_key else (r.entropy, r.spawn_key),
+            network=self.poly.net.identity(), trace=pd.DataFrame(self.trace), draws=x,
+            starts_R=self.starts_R, counters=c)
+
+    def to_inference_data(self, discard: int = 0, tensions: bool = True):
+        """The draws as an ``arviz.InferenceData`` (needs arviz: ``pip install arviz``).
+
+        ``posterior``: ``order_parameter`` (chain, draw) of every draw after the first
+        ``discard``. With kept draws and ``tensions``, a group ``kept_draws`` holds ``T``
+        (chain, draw, element; ``<T> = 1``) and ``order_parameter`` at the kept draws
+        (every ``keep_every``-th), so that ``az.summary(idata, group="kept_draws")``
+        works on them too.
+        """
+        try:
+            import arviz as az
+        except ImportError as exc:
+            raise ImportError("to_inference_data needs arviz: pip install arviz") from exc
+        R = self.order_parameter_draws()
+        attrs = {"lam": self.poly.lam, "kernel": self.kernel.name,
+                 "network": self.poly.net.identity(), "keep_every": self.keep_every}
+        idata = az.from_dict(posterior={"order_parameter": R[:, discard:]}, attrs=attrs)
+        if tensions and self.keep_every > 0:
+            k = -(-discard // self.keep_every)
+            kept = az.from_dict(posterior={
+                "T": self.chains(discard=k, coords="tension"),
+                "order_parameter": R[:, ::self.keep_every][:, k:]},
+                dims={"T": ["element"]}, attrs=attrs)
+            idata.add_groups(kept_draws=kept.posterior)
+        return idata
+
+
+def _histogram(values: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Fraction of each row's values in each bin (rows: draws)."""
+    idx = np.searchsorted(edges, values, side="right") - 1
+    n = edges.size - 1
+    out = np.zeros((values.shape[0], n))
+    ok = (idx >= 0) & (idx < n)
+    rows = np.broadcast_to(np.arange(values.shape[0])[:, None], idx.shape)
+    np.add.at(out, (rows[ok], idx[ok]), 1.0)
+    return out / values.shape[1]
+
+
+def _polytope(net, lam, thin_tol) -> TensionPolytope:
+    if isinstance(net, TensionPolytope):
+        return net
+    if lam is None:
+        raise ValueError("lam is required with a network")
+    return tension_polytope(net, lam, thin_tol=thin_tol)
+
+
+# --------------------------------------------------------------------------- one number
+
+
+def max_entropy_slack(
+    net: ContactNetwork | TensionPolytope, lam: float | None = None,
+    target_rel_mcse: float | None = 1e-3, max_seconds: float = 120.0, n_chains: int = 4,
+    seed: Any = None, *, max_draws: int | None = None, check_every: float = 2.0,
+    min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
+    min_ess: float = 400.0, progress: bool = False, **options,
+) -> MaxEntropyResult:
+    """``N<S>/<T>`` under the uniform law on ``cone ∩ {<T> = 1}``, with honest MC errors.
+
+    A :class:`MaxEntropySampler` (keeping no transfer variables) run until ``rhat <
+    rhat_tol``, ``ess >= min_ess`` and the relative MCSE is at most ``target_rel_mcse``,
+    or until ``max_seconds`` of sampling or ``max_draws`` draws per chain.
+
+    Parameters
+    ----------
+    net, lam, n_chains, seed
+        As for :class:`MaxEntropySampler`.
+    target_rel_mcse : float or None, default 1e-3
+        Stop when ``mcse <= target_rel_mcse * |value|`` (with the R-hat and ESS
+        conditions); None runs to ``max_draws`` or ``max_seconds``.
+    max_seconds : float, default 120
+        Wall budget for sampling (setup not included).
+    max_draws : int, optional
+        Draws per chain at most; with ``target_rel_mcse=None`` the run is then
+        deterministic given the seed (bit for bit, whatever ``check_every``).
+    check_every, min_draws, warmup_fraction, rhat_tol, min_ess, progress
+        As for :meth:`MaxEntropySampler.run`.
+    **options
+        ``kernel``, ``block``, ``thin``, ``starts``, ``spread``, ``lp_starts_max``,
+        ``greedy_sweeps``, ``workers``, ``path``, ``thin_tol`` of :class:`MaxEntropySampler`.
+
+    Returns
+    -------
+    MaxEntropyResult
+    """
+    t0 = time.perf_counter()
+    s = MaxEntropySampler(net, lam, n_chains, seed, keep_every=0, **options)
+    ok = s.run(max_seconds, max_draws, target_rel_mcse, check_every=check_every,
+               min_draws=min_draws, warmup_fraction=warmup_fraction, rhat_tol=rhat_tol,
+               min_ess=min_ess, progress=progress)
+    return s.result(warmup_fraction, ok, seconds_total=time.perf_counter() - t0)
