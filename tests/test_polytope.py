@@ -133,6 +133,37 @@ def test_generic_kernel_matches_rejection(tiny):
     assert res.rhat < 1.01 and abs(res.value - exact.mean()) < Z_TOL * se
 
 
+@pytest.fixture(scope="module", params=[(4, 4, 1), (6, 2, 1)], ids=["yarn441", "yarn621"])
+def small_yarn(request):
+    """Multi-fiber polytopes with closure cycles across fibers, and their exact law."""
+    net = yarn(*request.param, seed=1)
+    lam = 2 * threshold(net).lam
+    poly = tension_polytope(net, lam)
+    assert not poly.self_loops and poly.dim >= 5
+    cone, T_exact = rejection_draws(net, lam, 20_000, seed=11)
+    return poly, cone, T_exact
+
+
+@pytest.mark.parametrize("kernel", ["scan", "blocks", "generic"])
+def test_yarn_kernels_match_rejection(small_yarn, kernel):
+    from ensembles import MaxEntropySampler
+
+    poly, cone, T_exact = small_yarn
+    s = MaxEntropySampler(poly, n_chains=4, seed=12, kernel=kernel, block=4, keep_every=1)
+    s.run(draws=4000)
+    T = s.chains(discard=400, coords="tension")
+    R_ex = order_parameter(cone, T_exact, poly.lam)
+    R = poly.order_parameter(s.chains(discard=400))
+    compare(f"{kernel} N<S>/<T>", R, R_ex)
+    q = np.quantile(R_ex, 0.8)
+    compare(f"{kernel} 1[R > q80]", (R > q).astype(float), (R_ex > q).astype(float))
+    moving = np.flatnonzero(T_exact.std(axis=0) > 1e-9)
+    for e in moving:
+        compare(f"{kernel} T[{e}]/<T>", T[:, :, e], T_exact[:, e])
+    fixed = np.setdiff1d(np.arange(poly.n_elements), moving)
+    np.testing.assert_allclose(T[:, :, fixed].std(axis=(0, 1)), 0.0, atol=1e-9)
+
+
 def test_yarn_closure_respected():
     net = yarn(8, 4, 2, seed=3)
     lam = 2 * threshold(net).lam

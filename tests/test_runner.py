@@ -257,17 +257,19 @@ CHILD = """
 import sys
 from ensembles.disorder.runner import run_ensemble
 from test_runner import toy
-run_ensemble(toy, {"scale": 1.0, "sleep": 0.03}, 40, seed=123, path=sys.argv[1], workers=2,
-             progress=False)
+run_ensemble(toy, {"scale": 1.0, "sleep": 0.03, "counter": sys.argv[2]}, 40, seed=123,
+             path=sys.argv[1], workers=2, progress=False)
 """
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="flock and SIGKILL are POSIX")
 def test_resume_after_sigkill(tmp_path):
-    path = tmp_path / "run.jsonl"
+    path, counter = tmp_path / "run.jsonl", tmp_path / "calls.txt"
+    params = {"scale": 1.0, "sleep": 0.03, "counter": str(counter)}
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), str(TESTS)])}
     proc = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(path)], env=env, cwd=tmp_path, start_new_session=True
+        [sys.executable, "-c", CHILD, str(path), str(counter)], env=env, cwd=tmp_path,
+        start_new_session=True,
     )
     try:
         deadline = time.monotonic() + 60
@@ -278,20 +280,27 @@ def test_resume_after_sigkill(tmp_path):
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the runner and its workers, as in a node crash
         proc.wait()
-    n_before = path.read_bytes().count(b"\n") - 1
-    assert 6 <= n_before < 40
+    _, before = read_results(path)
+    on_disk = set(before["sample"])
+    assert 6 <= len(on_disk) < 40
+    counter.unlink()
 
-    resumed = run_ensemble(
-        toy, {"scale": 1.0, "sleep": 0.03}, 40, seed=123, path=path, workers=2, progress=False
-    )
+    resumed = run_ensemble(toy, params, 40, seed=123, path=path, workers=2, progress=False)
+    # exactly the samples missing from the file were computed again, each once
+    assert sorted(calls(counter)) == sorted(set(range(40)) - on_disk)
     records = [json.loads(line) for line in path.read_bytes().splitlines()]
     assert records[0]["kind"] == "header"
     indices = [r["sample"] for r in records[1:]]
     assert sorted(indices) == list(range(40))  # every sample exactly once
-    clean = run_ensemble(toy, {"scale": 1.0, "sleep": 0}, 40, seed=123, workers=1, progress=False)
+    # the samples on disk were read back as they were (wall times included)
     pd.testing.assert_frame_equal(
-        values(resumed).drop(columns="sleep"), values(clean).drop(columns="sleep")
-    )
+        resumed[resumed["sample"].isin(on_disk)].reset_index(drop=True),
+        before.reset_index(drop=True))
+    clean = run_ensemble(toy, {**params, "sleep": 0, "counter": ""}, 40, seed=123, workers=1,
+                         progress=False)
+    drop = ["sleep", "counter"]
+    pd.testing.assert_frame_equal(values(resumed).drop(columns=drop),
+                                  values(clean).drop(columns=drop))
 
 
 def test_import_does_not_load_dask():

@@ -18,7 +18,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -373,6 +373,45 @@ def bootstrap_power_law(
     noise in re-estimated weights. Replicates that cannot be fitted (a mean
     ``<= 0`` in the window, too few points) are dropped and counted.
     """
+    _check_bootstrap(table, omega, level, n_boot, pool, columns)
+    rng = np.random.default_rng(seed)
+    cs, ce, cv, cse = columns
+    pts = _bootstrap_points(table, pool, columns)
+    x_all, y_all, s_all = pts["x"], pts["y"], pts["s"]
+    keep = (x_all >= window[0]) & (x_all <= window[1])
+    if pool == "mean" and np.any(pts["cnt"][keep] < 2):
+        raise ValueError(f"{ce} = {x_all[keep][pts['cnt'][keep] < 2]} in the window has fewer "
+                         "than 2 samples: no between-sample error")
+    names = (ce, cv, "se of the mean" if pool == "mean" else cse)
+    fit = fit_power_law(x_all[keep], y_all[keep], s_all[keep], window, omega=omega,
+                        omega_bounds=omega_bounds, names=names)
+    n_s = pts["n_samples"]
+    counts = rng.multinomial(n_s, np.full(n_s, 1.0 / n_s), size=n_boot).astype(float)
+    if pool == "mean":
+        n_b = counts @ pts["M"][:, keep]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            yb = (counts @ pts["V"][:, keep]) / n_b
+        wb = np.where(n_b > 0, 1.0, 0.0)
+    else:
+        wb = counts[:, pts["sample_idx"][keep]]
+        yb = np.broadcast_to(y_all[keep], wb.shape)
+    draws = _fit_replicates(x_all[keep], yb, wb, (s_all / y_all)[keep], omega, omega_bounds,
+                            len(fit.params))
+    n_failed = n_boot - draws.shape[0]
+    if draws.shape[0] < 2:
+        raise ValueError(f"only {draws.shape[0]} of {n_boot} bootstrap replicates could be fitted")
+    if n_failed > 0.05 * n_boot:
+        warnings.warn(f"{n_failed} of {n_boot} bootstrap replicates failed and were dropped",
+                      RuntimeWarning, stacklevel=2)
+    q = (1 - level) / 2
+    se = {p: float(np.std(draws[:, i], ddof=1)) for i, p in enumerate(fit.params)}
+    interval = {p: (float(np.quantile(draws[:, i], q)), float(np.quantile(draws[:, i], 1 - q)))
+                for i, p in enumerate(fit.params)}
+    return BootstrapFit(fit=fit, se=se, interval=interval, level=level, n_boot=n_boot,
+                        n_failed=n_failed, draws=draws)
+
+
+def _check_bootstrap(table, omega, level, n_boot, pool, columns) -> None:
     _check_omega(omega)
     if not 0 < level < 1:
         raise ValueError(f"level must lie in (0, 1), got {level}")
@@ -384,47 +423,38 @@ def bootstrap_power_law(
     missing = [c for c in (cs, ce, cv) + ((cse,) if pool == "points" else ()) if c not in table]
     if missing:
         raise ValueError(f"table lacks column(s) {missing}")
-    rng = np.random.default_rng(seed)
+
+
+def _bootstrap_points(table: pd.DataFrame, pool: str, columns) -> dict[str, Any]:
+    """Points to fit (``x``, ``y``, ``s``) and, for ``pool="mean"``, the sample-by-epsilon
+    values ``V``, mask ``M`` and counts ``cnt`` that replicates re-average."""
+    cs, ce, cv, cse = columns
     ids, sample_idx = np.unique(table[cs].to_numpy(), return_inverse=True)
-    n_s = ids.size
-    if n_s < 2:
-        raise ValueError(f"table holds {n_s} sample(s) in column {cs!r}; need >= 2")
+    if ids.size < 2:
+        raise ValueError(f"table holds {ids.size} sample(s) in column {cs!r}; need >= 2")
     eps = table[ce].to_numpy(dtype=float)
     val = table[cv].to_numpy(dtype=float)
+    out: dict[str, Any] = {"n_samples": ids.size, "sample_idx": sample_idx}
+    if pool == "points":
+        return {**out, "x": eps, "y": val, "s": table[cse].to_numpy(dtype=float)}
+    if table.duplicated([cs, ce]).any():
+        raise ValueError(f"table repeats (sample, epsilon) pairs in ({cs!r}, {ce!r})")
+    grid, col = np.unique(eps, return_inverse=True)
+    V = np.zeros((ids.size, grid.size))
+    M = np.zeros((ids.size, grid.size))
+    V[sample_idx, col] = val
+    M[sample_idx, col] = 1.0
+    cnt = M.sum(axis=0)
+    ybar = V.sum(axis=0) / cnt
+    var = ((V - ybar) ** 2 * M).sum(axis=0) / np.maximum(cnt - 1, 1)
+    se_mean = np.where(cnt > 1, np.sqrt(var / cnt), np.nan)
+    return {**out, "x": grid, "y": ybar, "s": se_mean, "V": V, "M": M, "cnt": cnt}
 
-    if pool == "mean":
-        if table.duplicated([cs, ce]).any():
-            raise ValueError(f"table repeats (sample, epsilon) pairs in ({cs!r}, {ce!r})")
-        grid, col = np.unique(eps, return_inverse=True)
-        V = np.zeros((n_s, grid.size))
-        M = np.zeros((n_s, grid.size))
-        V[sample_idx, col] = val
-        M[sample_idx, col] = 1.0
-        cnt = M.sum(axis=0)
-        ybar = V.sum(axis=0) / cnt
-        var = ((V - ybar) ** 2 * M).sum(axis=0) / np.maximum(cnt - 1, 1)
-        se_mean = np.where(cnt > 1, np.sqrt(var / cnt), np.nan)
-        x_all, y_all, s_all = grid, ybar, se_mean
-    else:
-        x_all, y_all, s_all = eps, val, table[cse].to_numpy(dtype=float)
-    keep = (x_all >= window[0]) & (x_all <= window[1])
-    if pool == "mean" and np.any(cnt[keep] < 2):
-        raise ValueError(f"{ce} = {x_all[keep][cnt[keep] < 2]} in the window has fewer than 2 "
-                         "samples: no between-sample error")
-    names = (ce, cv, "se of the mean" if pool == "mean" else cse)
-    fit = fit_power_law(x_all[keep], y_all[keep], s_all[keep], window, omega=omega,
-                        omega_bounds=omega_bounds, names=names)
-    x, sig_log = x_all[keep], (s_all / y_all)[keep]
-    counts = rng.multinomial(n_s, np.full(n_s, 1.0 / n_s), size=n_boot).astype(float)
-    if pool == "mean":
-        n_b = counts @ M[:, keep]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            yb = (counts @ V[:, keep]) / n_b
-        wb = np.where(n_b > 0, 1.0, 0.0)
-    else:
-        wb = counts[:, sample_idx[keep]]
-        yb = np.broadcast_to(y_all[keep], wb.shape)
-    # a point weighs 1/sigma^2 times its multiplicity; zero weight drops it
+
+def _fit_replicates(x, yb, wb, sig_log, omega, omega_bounds, n_params) -> np.ndarray:
+    """Parameters (``A`` first) of every replicate that can be fitted: replicate ``b`` has
+    values ``yb[b]`` with multiplicities ``wb[b]`` (a point weighs 1/sigma^2 times its
+    multiplicity; zero weight drops it)."""
     ok = (np.sum(wb > 0, axis=1) >= max(3, _n_params(omega))) & np.all(
         (yb > 0) | (wb == 0), axis=1)
     ly = np.log(np.where(wb > 0, yb, 1.0))
@@ -439,21 +469,9 @@ def bootstrap_power_law(
                 p, _, _, _ = _power_core(x[m], np.exp(ly[b, m]), sig_log[m] / np.sqrt(wb[b, m]),
                                          omega, omega_bounds)
             except (ValueError, np.linalg.LinAlgError):
-                ok[b] = False
                 continue
-            rows.append(p[: len(fit.params)])
-        draws = np.asarray(rows).reshape(-1, len(fit.params))
+            rows.append(p[:n_params])
+        draws = np.asarray(rows).reshape(-1, n_params)
     draws = draws.copy()
     draws[:, 0] = np.exp(draws[:, 0])
-    n_failed = n_boot - draws.shape[0]
-    if draws.shape[0] < 2:
-        raise ValueError(f"only {draws.shape[0]} of {n_boot} bootstrap replicates could be fitted")
-    if n_failed > 0.05 * n_boot:
-        warnings.warn(f"{n_failed} of {n_boot} bootstrap replicates failed and were dropped",
-                      RuntimeWarning, stacklevel=2)
-    q = (1 - level) / 2
-    se = {p: float(np.std(draws[:, i], ddof=1)) for i, p in enumerate(fit.params)}
-    interval = {p: (float(np.quantile(draws[:, i], q)), float(np.quantile(draws[:, i], 1 - q)))
-                for i, p in enumerate(fit.params)}
-    return BootstrapFit(fit=fit, se=se, interval=interval, level=level, n_boot=n_boot,
-                        n_failed=n_failed, draws=draws)
+    return draws

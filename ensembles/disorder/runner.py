@@ -452,97 +452,26 @@ def run_ensemble(
         The Dask scheduler could not be reached (``distributed.comm.timeouts.connect``).
     """
     params = _check_params(params)
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed must be a non-negative int, not {seed!r}")
-    seed = int(seed)
-    if isinstance(n_samples, bool) or not isinstance(n_samples, int | np.integer):
-        raise ValueError(f"n_samples must be an int, not {n_samples!r}")
-    n_samples = int(n_samples)
-    if n_samples < 0:
-        raise ValueError(f"n_samples must be >= 0, got {n_samples}")
-    workers = _default_workers() if workers is None else int(workers)
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
-    if int(chunksize) < 1:
-        raise ValueError(f"chunksize must be >= 1, got {chunksize}")
-    chunksize = int(chunksize)
-    if isinstance(retries, bool) or not isinstance(retries, int | np.integer) or retries < 0:
-        raise ValueError(f"retries must be a non-negative int, not {retries!r}")
-    if scheduler is None and workers != 1:
-        scheduler = os.environ.get("DASK_SCHEDULER_ADDRESS") or None
-    elif scheduler is not None and not isinstance(scheduler, str):
-        raise ValueError(f"scheduler must be an address string, not {type(scheduler).__name__}")
-
+    seed, n_samples, workers, chunksize, scheduler = _check_run_args(
+        seed, n_samples, workers, chunksize, retries, scheduler)
     store = _Store(Path(path)) if path is not None else None
     try:
-        samples: dict[int, dict] = {}
-        if store is not None:
-            header, samples, recorded, good_end = _parse(store.read(), store.path)
-            if good_end < os.fstat(store.fd).st_size:
-                store.truncate(good_end)
-            if header is None:
-                store.append(
-                    {
-                        "kind": "header",
-                        "params": params,
-                        "root_seed": seed,
-                        "n_samples": n_samples,
-                        "versions": _versions(),
-                        "fn": f"{getattr(fn, '__module__', '?')}.{getattr(fn, '__qualname__', fn)}",
-                    }
-                )
-            else:
-                _check_header(header, params, seed, store.path)
-                if n_samples > recorded:
-                    store.append({"kind": "extend", "n_samples": n_samples})
-
+        samples = {} if store is None else _open_store(store, fn, params, seed, n_samples)
         children = np.random.SeedSequence(seed).spawn(n_samples)
         todo = [i for i in range(n_samples) if i not in samples]
-        chunks = [
-            [(i, children[i]) for i in todo[k : k + chunksize]]
-            for k in range(0, len(todo), chunksize)
-        ]
-        bar = tqdm(
-            total=n_samples,
-            initial=n_samples - len(todo),
-            desc=desc,
-            unit="sample",
-            disable=not progress,
-            file=sys.stderr,
-            dynamic_ncols=True,
-        )
+        chunks = [[(i, children[i]) for i in todo[k : k + chunksize]]
+                  for k in range(0, len(todo), chunksize)]
+        bar = tqdm(total=n_samples, initial=n_samples - len(todo), desc=desc, unit="sample",
+                   disable=not progress, file=sys.stderr, dynamic_ncols=True)
         try:
-
-            def record(outcomes) -> tuple[int, BaseException, str | None] | None:
-                """Store finished samples; return the failure, if any."""
-                for i, values, exc, tb in outcomes:
-                    if exc is not None:
-                        return i, exc, tb
-                    if i in samples:
-                        continue
-                    if store is not None:
-                        store.append({"kind": "sample", "sample": i, "values": values})
-                    samples[i] = values
-                    bar.update(1)
-                return None
-
-            if not chunks:
-                failure = None
-            elif scheduler:
-                failure = _run_dask(fn, params, chunks, scheduler, int(retries), record)
-            elif workers == 1:
-                failure = None
-                for chunk in chunks:
-                    if failure := record(_run_chunk(fn, params, chunk, remote=False)):
-                        break
-            else:
-                failure = _run_pool(fn, params, chunks, workers, start_method, record)
+            failure = _execute(fn, params, chunks, _Recorder(store, samples, bar), workers=workers,
+                               start_method=start_method, scheduler=scheduler,
+                               retries=int(retries))
         finally:
             bar.close()
     finally:
         if store is not None:
             store.close()
-
     if failure is not None:
         i, exc, tb = failure
         if tb is not None:
@@ -552,6 +481,80 @@ def run_ensemble(
             f"{type(exc).__name__}: {exc}"
         ) from exc
     return _table(params, seed, samples, range(n_samples))
+
+
+def _check_run_args(seed, n_samples, workers, chunksize, retries, scheduler):
+    """Checked ``(seed, n_samples, workers, chunksize, scheduler)``; ValueError naming one."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative int, not {seed!r}")
+    if isinstance(n_samples, bool) or not isinstance(n_samples, int | np.integer):
+        raise ValueError(f"n_samples must be an int, not {n_samples!r}")
+    if int(n_samples) < 0:
+        raise ValueError(f"n_samples must be >= 0, got {n_samples}")
+    workers = _default_workers() if workers is None else int(workers)
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if int(chunksize) < 1:
+        raise ValueError(f"chunksize must be >= 1, got {chunksize}")
+    if isinstance(retries, bool) or not isinstance(retries, int | np.integer) or retries < 0:
+        raise ValueError(f"retries must be a non-negative int, not {retries!r}")
+    if scheduler is None and workers != 1:
+        scheduler = os.environ.get("DASK_SCHEDULER_ADDRESS") or None
+    elif scheduler is not None and not isinstance(scheduler, str):
+        raise ValueError(f"scheduler must be an address string, not {type(scheduler).__name__}")
+    return int(seed), int(n_samples), workers, int(chunksize), scheduler
+
+
+def _open_store(store: _Store, fn, params: dict, seed: int, n_samples: int) -> dict[int, dict]:
+    """Samples already in the file (a half-written last line cut off); writes the header
+    of a new file, checks that of an old one, records a larger ``n_samples``."""
+    header, samples, recorded, good_end = _parse(store.read(), store.path)
+    if good_end < os.fstat(store.fd).st_size:
+        store.truncate(good_end)
+    if header is None:
+        store.append({"kind": "header", "params": params, "root_seed": seed,
+                      "n_samples": n_samples, "versions": _versions(),
+                      "fn": f"{getattr(fn, '__module__', '?')}."
+                            f"{getattr(fn, '__qualname__', fn)}"})
+    else:
+        _check_header(header, params, seed, store.path)
+        if n_samples > recorded:
+            store.append({"kind": "extend", "n_samples": n_samples})
+    return samples
+
+
+class _Recorder:
+    """Stores finished samples (file first, then memory) and advances the bar."""
+
+    def __init__(self, store: _Store | None, samples: dict[int, dict], bar) -> None:
+        self.store, self.samples, self.bar = store, samples, bar
+
+    def __call__(self, outcomes) -> tuple[int, BaseException, str | None] | None:
+        """Store finished samples; return the failure, if any."""
+        for i, values, exc, tb in outcomes:
+            if exc is not None:
+                return i, exc, tb
+            if i in self.samples:
+                continue
+            if self.store is not None:
+                self.store.append({"kind": "sample", "sample": i, "values": values})
+            self.samples[i] = values
+            self.bar.update(1)
+        return None
+
+
+def _execute(fn, params, chunks, record, *, workers, start_method, scheduler, retries):
+    """Run the chunks here, on a process pool or on Dask; the first failure, if any."""
+    if not chunks:
+        return None
+    if scheduler:
+        return _run_dask(fn, params, chunks, scheduler, retries, record)
+    if workers > 1:
+        return _run_pool(fn, params, chunks, workers, start_method, record)
+    for chunk in chunks:
+        if failure := record(_run_chunk(fn, params, chunk, remote=False)):
+            return failure
+    return None
 
 
 def _run_pool(fn, params, chunks, workers, start_method, record):
