@@ -171,7 +171,12 @@ class TensionPolytope:
         return T.reshape(*lead, self.n_elements)
 
     def order_parameter(self, z: np.ndarray) -> np.ndarray:
-        """``N<S>/<T>`` of transfer variables ``z`` (shape (..., n_var)); scale-free."""
+        """``N<S>/<T>`` of transfer variables ``z`` (shape (..., n_var)); scale-free.
+
+        Sums run left to right along each row (``cumsum``), so that a draw's value does
+        not depend on how many draws are evaluated with it (``ndarray.sum`` changes its
+        summation order with the array's shape, by one ulp or so).
+        """
         T = self.tensions(z)
         c = self.cone
         lx = self.lam * self.net.xi
@@ -181,7 +186,9 @@ class TensionPolytope:
             Tm = (T[..., c.o0] + T[..., c.o1]) / 2
         delta = np.asarray(z)[..., : self.net.n_contacts]
         S = lx * Tm - np.abs(delta)
-        return self.net.N_mean * (S.sum(axis=-1) / (2 * self.net.n_contacts)) / T.mean(axis=-1)
+        sum_S = np.cumsum(S, axis=-1)[..., -1]
+        sum_T = np.cumsum(T, axis=-1)[..., -1]
+        return self.net.N_mean * (sum_S / (2 * self.net.n_contacts)) / (sum_T / self.n_elements)
 
     def to_w(self, z: np.ndarray) -> np.ndarray:
         """Cycle coordinates ``w`` of ``z`` (shape (..., n_var) -> (..., dim))."""

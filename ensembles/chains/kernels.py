@@ -353,50 +353,50 @@ def _refresh(a, w, B):
 
 
 @njit(cache=True, nogil=True)
-def _chord(a, w, B, m):
+def _chord(m, el_slot, o0, o1, lx, seg_ptr, seg_lo, seg_hi, seg_coef, cap_ptr, cap_c, cap_u,
+           cap_h, B, z, V, lazy, bmin, counts):
     """The chord ``[lo, hi]`` of move ``m`` through the current state."""
-    V, lazy, bmin = w.V, w.lazy, w.bmin
     lo = -np.inf
     hi = np.inf
-    for s in range(a.seg_ptr[m], a.seg_ptr[m + 1]):
-        mn = _range_min(V, lazy, bmin, B, a.seg_lo[s], a.seg_hi[s])
+    for s in range(seg_ptr[m], seg_ptr[m + 1]):
+        mn = _range_min(V, lazy, bmin, B, seg_lo[s], seg_hi[s])
         if mn < 0.0:
-            w.counts[N_OOB] += 1
+            counts[N_OOB] += 1
             mn = 0.0  # rounding put it just outside: treat it as on the facet
-        cf = a.seg_coef[s]
+        cf = seg_coef[s]
         if cf > 0.0:
             lo = max(lo, -mn / cf)
         else:
             hi = min(hi, mn / -cf)
-    for p in range(a.cap_ptr[m], a.cap_ptr[m + 1]):
-        c = a.cap_c[p]
-        tm = 0.5 * (_get(V, lazy, B, a.el_slot[a.o0[c]]) + _get(V, lazy, B, a.el_slot[a.o1[c]]))
-        d = w.z[c] / a.lx[c]
-        u = a.cap_u[p] / a.lx[c]
-        h = a.cap_h[p]
+    for p in range(cap_ptr[m], cap_ptr[m + 1]):
+        c = cap_c[p]
+        tm = 0.5 * (_get(V, lazy, B, el_slot[o0[c]]) + _get(V, lazy, B, el_slot[o1[c]]))
+        d = z[c] / lx[c]
+        u = cap_u[p] / lx[c]
+        h = cap_h[p]
         # q(t) = tm + h t - |d + u t| >= 0 is two linear rows a + b t >= 0
         for sgn in (-1.0, 1.0):
-            a0 = max(tm + sgn * d, 0.0)
+            a = max(tm + sgn * d, 0.0)
             b = h + sgn * u
             if b > 0.0:
-                lo = max(lo, -a0 / b)
+                lo = max(lo, -a / b)
             elif b < 0.0:
-                hi = min(hi, a0 / -b)
+                hi = min(hi, a / -b)
     return lo, hi
 
 
 @njit(cache=True, nogil=True)
-def _move(a, w, B, m, t):
+def _move(m, t, el_slot, o0, o1, lx, qslot, seg_ptr, seg_lo, seg_hi, seg_coef, mv_ptr, mv_var,
+          mv_coef, cap_ptr, cap_c, B, z, V, lazy, bmin):
     """Apply move ``m`` by ``t``: range adds, variables, and the moved contacts' caps."""
-    V, lazy, bmin = w.V, w.lazy, w.bmin
-    for s in range(a.seg_ptr[m], a.seg_ptr[m + 1]):
-        _range_add(V, lazy, bmin, B, a.seg_lo[s], a.seg_hi[s], a.seg_coef[s] * t)
-    for p in range(a.mv_ptr[m], a.mv_ptr[m + 1]):
-        w.z[a.mv_var[p]] += a.mv_coef[p] * t
-    for p in range(a.cap_ptr[m], a.cap_ptr[m + 1]):
-        c = a.cap_c[p]
-        tm = 0.5 * (_get(V, lazy, B, a.el_slot[a.o0[c]]) + _get(V, lazy, B, a.el_slot[a.o1[c]]))
-        _set(V, lazy, bmin, B, a.qslot[c], tm - abs(w.z[c]) / a.lx[c])
+    for s in range(seg_ptr[m], seg_ptr[m + 1]):
+        _range_add(V, lazy, bmin, B, seg_lo[s], seg_hi[s], seg_coef[s] * t)
+    for p in range(mv_ptr[m], mv_ptr[m + 1]):
+        z[mv_var[p]] += mv_coef[p] * t
+    for p in range(cap_ptr[m], cap_ptr[m + 1]):
+        c = cap_c[p]
+        tm = 0.5 * (_get(V, lazy, B, el_slot[o0[c]]) + _get(V, lazy, B, el_slot[o1[c]]))
+        _set(V, lazy, bmin, B, qslot[c], tm - abs(z[c]) / lx[c])
 
 
 @njit(cache=True, nogil=True)
@@ -407,16 +407,23 @@ def _gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
     ``push`` (one entry per move, or empty) turns the steps into a greedy walk for
     overdispersed starts: move ``m`` goes the fraction ``|push[m]|`` of the way to the
     chord's end on the side of ``sign(push[m])`` (not at all when that end is infinite).
+    The tables are unpacked into locals once: the step functions take plain arrays,
+    which LLVM keeps in registers (a NamedTuple argument measured 0.7x as fast).
     """
-    n_moves = a.g.shape[0]
+    el_slot, o0, o1, lx, qslot = a.el_slot, a.o0, a.o1, a.lx, a.qslot
+    seg_ptr, seg_lo, seg_hi, seg_coef = a.seg_ptr, a.seg_lo, a.seg_hi, a.seg_coef
+    mv_ptr, mv_var, mv_coef = a.mv_ptr, a.mv_var, a.mv_coef
+    cap_ptr, cap_c, cap_u, cap_h, g = a.cap_ptr, a.cap_c, a.cap_u, a.cap_h, a.g
+    z, V, lazy, bmin, counts = w.z, w.V, w.lazy, w.bmin, w.counts
+    n_moves = g.shape[0]
     store_z = out_z.shape[0] > 0
     greedy = push.shape[0] > 0
-    counts = w.counts
     for k in range(out_R.shape[0]):
         for _ in range(thin):
             counts[N_STEPS] += 1
             m = rng.integers(0, n_moves)
-            lo, hi = _chord(a, w, B, m)
+            lo, hi = _chord(m, el_slot, o0, o1, lx, seg_ptr, seg_lo, seg_hi, seg_coef, cap_ptr,
+                            cap_c, cap_u, cap_h, B, z, V, lazy, bmin, counts)
             if not lo < hi:
                 counts[N_EMPTY] += 1
                 continue
@@ -427,14 +434,15 @@ def _gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
             else:
                 if not np.isfinite(hi - lo):
                     counts[N_INF] += 1
-                t, status = truncated_exponential(lo, hi, beta * a.g[m], rng.random(), rate_tol)
+                t, status = truncated_exponential(lo, hi, beta * g[m], rng.random(), rate_tol)
                 if status != OK:
                     counts[STATUS] = IMPROPER_CHORD
                     return
-            _move(a, w, B, m, t)
+            _move(m, t, el_slot, o0, o1, lx, qslot, seg_ptr, seg_lo, seg_hi, seg_coef, mv_ptr,
+                  mv_var, mv_coef, cap_ptr, cap_c, B, z, V, lazy, bmin)
         out_R[k] = _refresh(a, w, B)
         if store_z:
-            out_z[k, :] = w.z
+            out_z[k, :] = z
 
 
 class GibbsKernel(Kernel):
@@ -551,7 +559,7 @@ def _refresh_slack(P, w, oob_tol):
         w.counts[N_OOB] += 1
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, inline="always")
 def _hr_chord(P, w, u, gu, random_dir, rng, dir_tol, oob_tol):
     """Direction (random, or coordinate ``j``) and chord through ``y``."""
     lo = -np.inf
