@@ -239,6 +239,7 @@ class MaxEntropySampler:
         self._Z: list[np.ndarray] = []
         self.trace: list[dict] = []
         self.seconds_sampling = 0.0
+        self.converged = False  # as judged by the last run
         self.file = None if path is None else self._open(path)
 
     # -- setup ------------------------------------------------------------------------
@@ -358,6 +359,7 @@ class MaxEntropySampler:
                 # aim the next block at check_every seconds, within the remaining budget
                 aim = min(check_every, budget - elapsed)
                 block = int(max(4, min(aim / max(dt / n, 1e-9), 4 * self.n_draws)))
+        self.converged = converged
         return converged
 
     def _check(self, warmup_fraction, rhat_tol, min_ess, target, seconds) -> bool:
@@ -458,9 +460,11 @@ class MaxEntropySampler:
                 out[k] = out.get(k, 0) + v
         return out
 
-    def result(self, warmup_fraction: float = 0.2, converged: bool = False,
+    def result(self, warmup_fraction: float = 0.2, converged: bool | None = None,
                seconds_total: float | None = None) -> MaxEntropyResult:
-        """The order parameter as a :class:`MaxEntropyResult`."""
+        """The order parameter as a :class:`MaxEntropyResult` (``converged``: as judged
+        by the last :meth:`run`, unless given)."""
+        converged = self.converged if converged is None else converged
         x = self.order_parameter_draws()
         n_warm = int(warmup_fraction * x.shape[1])
         s = summarize(x[:, n_warm:]) if x.shape[1] - n_warm >= 8 else summarize(x)
