@@ -309,42 +309,46 @@ def _set(V, lazy, bmin, B, i, x):
 def _refresh(a, w, B):
     """Recompute ``T`` and ``V`` from ``z`` (re-projected on closure); return ``N<S>/<T>``."""
     z, V, T = w.z, w.V, w.T
+    key_var, mv_ptr, mv_var, mv_coef = a.key_var, a.mv_ptr, a.mv_var, a.mv_coef
+    var_pos, var_sgn, el_fiber_start, zero, el_slot = (a.var_pos, a.var_sgn, a.el_fiber_start,
+                                                       a.zero, a.el_slot)
+    o0, o1, lx, qslot = a.o0, a.o1, a.lx, a.qslot
     n_var = z.shape[0]
     if a.project:
-        cw = np.empty(a.key_var.shape[0])
-        for m in range(a.key_var.shape[0]):
-            cw[m] = z[a.key_var[m]]
+        cw = np.empty(key_var.shape[0])
+        for m in range(key_var.shape[0]):
+            cw[m] = z[key_var[m]]
         for v in range(n_var):
             z[v] = 0.0
-        for m in range(a.key_var.shape[0]):
-            for p in range(a.mv_ptr[m], a.mv_ptr[m + 1]):
-                z[a.mv_var[p]] += a.mv_coef[p] * cw[m]
+        for m in range(key_var.shape[0]):
+            for p in range(mv_ptr[m], mv_ptr[m + 1]):
+                z[mv_var[p]] += mv_coef[p] * cw[m]
     ne = T.shape[0]
     for e in range(ne):
         T[e] = 0.0
     for v in range(n_var):
         for j in range(2):
-            if a.var_sgn[v, j] != 0.0:
-                T[a.var_pos[v, j]] += a.var_sgn[v, j] * z[v]
+            if var_sgn[v, j] != 0.0:
+                T[var_pos[v, j]] += var_sgn[v, j] * z[v]
     for e in range(ne):
-        if e > a.el_fiber_start[e]:
+        if e > el_fiber_start[e]:
             T[e] += T[e - 1]
     sum_T = 0.0
     for e in range(ne):
-        if a.zero[e]:
+        if zero[e]:
             T[e] = 0.0
         sum_T += T[e]
     for i in range(V.shape[0]):
         V[i] = np.inf
     for e in range(ne):
-        if not a.zero[e]:
-            V[a.el_slot[e]] = T[e]
+        if not zero[e]:
+            V[el_slot[e]] = T[e]
     sum_S = 0.0
     for c in range(a.n_contacts):
-        tm = 0.5 * (T[a.o0[c]] + T[a.o1[c]])
-        sum_S += a.lx[c] * tm - abs(z[c])
-        if a.qslot[c] >= 0:
-            V[a.qslot[c]] = tm - abs(z[c]) / a.lx[c]
+        tm = 0.5 * (T[o0[c]] + T[o1[c]])
+        sum_S += lx[c] * tm - abs(z[c])
+        if qslot[c] >= 0:
+            V[qslot[c]] = tm - abs(z[c]) / lx[c]
     if B > 0:
         for k in range(w.lazy.shape[0]):
             w.lazy[k] = 0.0
@@ -559,45 +563,52 @@ def _refresh_slack(P, w, oob_tol):
         w.counts[N_OOB] += 1
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _hr_chord(P, w, u, gu, random_dir, rng, dir_tol, oob_tol):
-    """Direction (random, or coordinate ``j``) and chord through ``y``."""
+@njit(cache=True, nogil=True)
+def _coordinate_chord(colptr, rowidx, cdata, r, j, sums, dir_tol, oob_tol):
+    """Chord along axis ``j`` (one sparse column); also: was the point outside a row?"""
     lo = -np.inf
     hi = np.inf
     outside = False
-    j = 0
-    r = w.r
-    if random_dir:
-        norm2 = 0.0
-        for q in range(u.shape[0]):
-            u[q] = rng.standard_normal()
-            norm2 += u[q] * u[q]
-        inv = 1.0 / np.sqrt(norm2)
-        slope = 0.0
-        for q in range(u.shape[0]):
-            u[q] *= inv
-            slope += P.rate[q] * u[q]
-        for i in range(P.h.shape[0]):
-            a = 0.0
-            for p in range(P.indptr[i], P.indptr[i + 1]):
-                a += P.data[p] * u[P.indices[p]]
-            gu[i] = a
-            lo, hi, bad = _ratio_bound(r[i], a, lo, hi, dir_tol, oob_tol)
-            outside |= bad
-            if r[i] < w.sums[MIN_SLACK]:
-                w.sums[MIN_SLACK] = r[i]
-    else:
-        j = rng.integers(0, u.shape[0])
-        slope = P.rate[j]
-        for p in range(P.colptr[j], P.colptr[j + 1]):
-            i = P.rowidx[p]
-            lo, hi, bad = _ratio_bound(r[i], P.cdata[p], lo, hi, dir_tol, oob_tol)
-            outside |= bad
-            if r[i] < w.sums[MIN_SLACK]:
-                w.sums[MIN_SLACK] = r[i]
-    if outside:
-        w.counts[N_OOB] += 1
-    return lo, hi, slope, j
+    for p in range(colptr[j], colptr[j + 1]):
+        i = rowidx[p]
+        lo, hi, bad = _ratio_bound(r[i], cdata[p], lo, hi, dir_tol, oob_tol)
+        outside |= bad
+        if r[i] < sums[MIN_SLACK]:
+            sums[MIN_SLACK] = r[i]
+    return lo, hi, outside
+
+
+@njit(cache=True, nogil=True)
+def _random_chord(indptr, indices, data, r, u, gu, sums, dir_tol, oob_tol):
+    """Chord along the unit direction ``u`` (one sparse mat-vec, kept in ``gu``)."""
+    lo = -np.inf
+    hi = np.inf
+    outside = False
+    for i in range(r.shape[0]):
+        a = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            a += data[p] * u[indices[p]]
+        gu[i] = a
+        lo, hi, bad = _ratio_bound(r[i], a, lo, hi, dir_tol, oob_tol)
+        outside |= bad
+        if r[i] < sums[MIN_SLACK]:
+            sums[MIN_SLACK] = r[i]
+    return lo, hi, outside
+
+
+@njit(cache=True, nogil=True)
+def _random_direction(u, rate, rng):
+    """Fill ``u`` with a uniformly random unit vector; return the rate along it."""
+    norm2 = 0.0
+    for q in range(u.shape[0]):
+        u[q] = rng.standard_normal()
+        norm2 += u[q] * u[q]
+    inv = 1.0 / np.sqrt(norm2)
+    slope = 0.0
+    for q in range(u.shape[0]):
+        u[q] *= inv
+        slope += rate[q] * u[q]
+    return slope
 
 
 @njit(cache=True, nogil=True)
@@ -607,17 +618,30 @@ def hitrun_advance(P, w, rng, out, thin, random_dir, refresh_every, dir_tol, oob
 
     ``P.rate`` is all zeros for the uniform target. The slack is recomputed every
     ``refresh_every`` steps (counted over the chain's life, so pieces equal one run).
+    The step functions take plain arrays (unpacked once), as in the Gibbs kernel.
     """
-    d = w.y.shape[0]
+    y, r, counts, sums = w.y, w.r, w.counts, w.sums
+    colptr, rowidx, cdata, rate = P.colptr, P.rowidx, P.cdata, P.rate
+    d = y.shape[0]
     u = np.empty(d)
-    gu = np.empty(P.h.shape[0])
-    counts = w.counts
+    gu = np.empty(r.shape[0])
     for k in range(out.shape[0]):
         for _ in range(thin):
             counts[N_STEPS] += 1
             if refresh_every > 0 and counts[N_STEPS] % refresh_every == 0:
                 _refresh_slack(P, w, oob_tol)
-            lo, hi, slope, j = _hr_chord(P, w, u, gu, random_dir, rng, dir_tol, oob_tol)
+            j = 0
+            if random_dir:
+                slope = _random_direction(u, rate, rng)
+                lo, hi, outside = _random_chord(P.indptr, P.indices, P.data, r, u, gu, sums,
+                                                dir_tol, oob_tol)
+            else:
+                j = rng.integers(0, d)
+                slope = rate[j]
+                lo, hi, outside = _coordinate_chord(colptr, rowidx, cdata, r, j, sums, dir_tol,
+                                                    oob_tol)
+            if outside:
+                counts[N_OOB] += 1
             if not lo < hi:
                 counts[N_EMPTY] += 1
             t, status = truncated_exponential(lo, hi, slope, rng.random(), rate_tol)
@@ -625,20 +649,20 @@ def hitrun_advance(P, w, rng, out, thin, random_dir, refresh_every, dir_tol, oob
                 counts[STATUS] = status
                 return
             if np.isfinite(hi - lo):
-                w.sums[CHORD_SUM] += hi - lo
+                sums[CHORD_SUM] += hi - lo
             else:
                 counts[N_INF] += 1
-            w.sums[STEP_SUM] += abs(t)
+            sums[STEP_SUM] += abs(t)
             if random_dir:
                 for q in range(d):
-                    w.y[q] += t * u[q]
-                for i in range(P.h.shape[0]):
-                    w.r[i] -= t * gu[i]
+                    y[q] += t * u[q]
+                for i in range(r.shape[0]):
+                    r[i] -= t * gu[i]
             else:
-                w.y[j] += t
-                for p in range(P.colptr[j], P.colptr[j + 1]):
-                    w.r[P.rowidx[p]] -= t * P.cdata[p]
-        out[k, :] = w.y
+                y[j] += t
+                for p in range(colptr[j], colptr[j + 1]):
+                    r[rowidx[p]] -= t * cdata[p]
+        out[k, :] = y
 
 
 def hitrun_arrays(Gn, Gc, hn: np.ndarray, rate: np.ndarray) -> HitRunArrays:
