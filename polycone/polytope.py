@@ -582,12 +582,34 @@ def tension_polytope(
     lam = float(lam)
     if not (math.isfinite(lam) and lam > 0):
         raise ValueError(f"lam must be finite and > 0, got {lam!r}")
-    nc, ne = net.n_contacts, net.n_elements
-    off = net.offsets
     zero = cone.forced_zeros(lam)
     if np.all(zero):
         raise PolytopeError(f"every element is forced to zero at lam = {lam!r}: the cone is "
                             f"{{0}} (network: {net.identity()})")
+    var_pos, var_sgn, var_fiber, active = _variables(net, zero)
+    cycles, keys = _cycles(net, active, var_fiber)
+    if not cycles:
+        raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
+                            f"(network: {net.identity()})")
+    moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
+    # the maps need no interior point: build the polytope, fill in centre and depth below
+    poly = TensionPolytope(
+        cone=cone, lam=lam, n_var=var_pos.shape[0], var_pos=var_pos, var_sgn=var_sgn,
+        var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
+        self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
+        seconds=math.nan,
+        info={"n_cycles": len(cycles), "n_active_contacts": int(active[:net.n_contacts].sum()),
+              "n_zero": int(zero.sum())})
+    center, depth, s_star = _interior_point(poly, thin_tol, eq_tol)
+    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
+                   info={"lp_depth": s_star, **poly.info})
+
+
+def _variables(net: ContactNetwork, zero: np.ndarray):
+    """Transfer variables: jump positions and signs, fiber of each loaded start, and the
+    variables not forced to zero."""
+    nc = net.n_contacts
+    off = net.offsets
     loaded = np.flatnonzero(~net.free_start)
     n_var = nc + loaded.size
     var_pos = np.zeros((n_var, 2), dtype=np.int64)
@@ -605,24 +627,17 @@ def tension_polytope(
     active = np.ones(n_var, dtype=bool)
     active[:nc] = ~(jump_dead[var_pos[:nc, 0]] | jump_dead[var_pos[:nc, 1]])
     active[nc:] = ~zero[var_pos[nc:, 0]]
-    cycles, keys = _cycles(net, active, var_fiber)
-    if not cycles:
-        raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
-                            f"(network: {net.identity()})")
-    moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
-    # the maps need no interior point: build the polytope, fill in centre and depth below
-    poly = TensionPolytope(
-        cone=cone, lam=lam, n_var=n_var, var_pos=var_pos, var_sgn=var_sgn,
-        var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
-        self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
-        seconds=math.nan,
-        info={"n_cycles": len(cycles), "n_active_contacts": int(active[:nc].sum()),
-              "n_zero": int(zero.sum())})
-    x = _cone_lp(cone, lam, zero, active, depth=True)
+    return var_pos, var_sgn, var_fiber, active
+
+
+def _interior_point(poly: TensionPolytope, thin_tol: float, eq_tol: float):
+    """``(center, depth, lp_depth)`` by the depth LP; PolytopeError naming why not."""
+    cone, lam, net = poly.cone, poly.lam, poly.net
+    x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
     s_star = float(x[-1])
     if s_star <= thin_tol:
-        eq = (_implicit_equality_names(cone, lam, zero, active, eq_tol) if s_star <= eq_tol
-              else [])
+        eq = (_implicit_equality_names(cone, lam, poly.zero, poly.active, eq_tol)
+              if s_star <= eq_tol else [])
         if eq:
             shown = "; ".join(eq[:10]) + (" ..." if len(eq) > 10 else "")
             raise PolytopeError(
@@ -633,12 +648,11 @@ def tension_polytope(
             f"the tension polytope at lam = {lam!r} is too thin to sample: its deepest point "
             f"has slack {s_star:.3g} <T> < thin_tol = {thin_tol:.3g} (too close to the "
             f"threshold; network: {net.identity()})")
-    center = _z_of_T(poly, x[:ne])
+    center = _z_of_T(poly, x[:poly.n_elements])
     depth = _depth(poly, center)
     if not depth > 0:
         raise PolytopeError(
             f"the interior point of the tension polytope at lam = {lam!r} lost its depth "
             f"{s_star:.3g} in the transfer coordinates (depth {depth:.3g}): too thin for the "
             f"arithmetic (network: {net.identity()})")
-    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
-                   info={"lp_depth": s_star, **poly.info})
+    return center, depth, s_star
