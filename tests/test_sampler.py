@@ -188,12 +188,12 @@ def test_inference_data_matches_toolkit_diagnostics(polys):
     tab = az.summary(idata, var_names=["order_parameter"], round_to="none")
     ours = summarize(s.order_parameter_draws()[:, 100:])
     row = tab.loc["order_parameter"]
-    # legacy arviz (0.x) computes ESS with its own autocovariance truncation: ~1% apart;
-    # arviz-stats (the new ArviZ) agrees with the toolkit to 1e-8 (test_diagnostics)
+    # 400 draws with ESS ~ 40: the Geyer sequence runs to the end of the split chains,
+    # where the toolkit was 0.8% off ArviZ before it stopped at the same lag
     np.testing.assert_allclose(row["mean"], ours.mean, rtol=1e-12)
-    np.testing.assert_allclose(row["ess_bulk"], ours.ess, rtol=2e-2)
-    np.testing.assert_allclose(row["r_hat"], ours.rhat, rtol=1e-3)
-    np.testing.assert_allclose(row["mcse_mean"], ours.mcse, rtol=2e-2)
+    np.testing.assert_allclose(row["ess_bulk"], ours.ess, rtol=1e-8)
+    np.testing.assert_allclose(row["r_hat"], ours.rhat, rtol=1e-10)
+    np.testing.assert_allclose(row["mcse_mean"], ours.mcse, rtol=1e-8)
     try:
         from arviz_stats.base import array_stats
     except ImportError:
