@@ -1,11 +1,14 @@
 """Geometry of feasible-tension cones of friction-held fiber assemblies.
 
 Contact networks and their builders (:mod:`polycone.networks`), the tension cone
-(:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`), strength and
-progressive failure by LP (:mod:`polycone.failure`), supercritical states
-by LP — max slack and random extreme rays (:mod:`polycone.supercritical`) — a plain baseline
-(:mod:`polycone.naive`), the mean-field theory (:mod:`polycone.theory`) and ways of
-rewriting a network without changing it (:mod:`polycone.transforms`, for metamorphic tests).
+(:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`, exact roots from the
+locked support's pencil in :mod:`polycone.pencil`), strength and progressive failure by
+LP (:mod:`polycone.failure`), supercritical states by LP — max slack and random extreme
+rays (:mod:`polycone.supercritical`) — the tension polytope in transfer coordinates with
+its cycle basis and move tables (:mod:`polycone.polytope`, sampled by
+:mod:`ensembles.chains`), a plain baseline (:mod:`polycone.naive`), the mean-field theory
+(:mod:`polycone.theory`) and ways of rewriting a network without changing it
+(:mod:`polycone.transforms`, for metamorphic tests).
 Importing this package loads neither numba, dask nor seaborn.
 """
 
@@ -33,6 +36,7 @@ from .networks import (
     write_network,
     yarn,
 )
+from .polytope import PolytopeError, TensionPolytope, tension_polytope
 from .supercritical import (
     EdgeSample,
     MaxSlackLP,
@@ -64,9 +68,11 @@ __all__ = [
     "MaxSlackResult",
     "NaiveThresholdResult",
     "NetworkError",
+    "PolytopeError",
     "SliceLP",
     "StrengthLP",
     "StrengthResult",
+    "TensionPolytope",
     "ThresholdResult",
     "break_element",
     "draw_lengths",
@@ -89,6 +95,7 @@ __all__ = [
     "strength",
     "swap_sides",
     "tension_cone",
+    "tension_polytope",
     "threshold",
     "write_network",
     "yarn",

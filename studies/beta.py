@@ -11,7 +11,7 @@ epsilon is relative to each sample's own threshold (``--reference own``, the def
 to the mean-field ``Lambda_c = 4 x0^2`` (``--reference mean_field``). Per scenario and N:
 the local exponent ``d ln(N<S>/<T>) / d ln epsilon`` of the disorder mean over three
 consecutive grid points, with a bootstrap error over samples (which holds the MCSE too)
-and its Monte Carlo part (:func:`ensembles.exponents.local_exponents`); the exponent over
+and its Monte Carlo part (:func:`ensembles.disorder.exponents.local_exponents`); the exponent over
 fixed windows, extrapolated to N -> infinity as ``beta_inf + b N^-omega`` (omega fixed
 to the collapse's ``1/nu``); and a scaling collapse ``N^(beta/nu) y`` against
 ``epsilon N^(1/nu)`` with both exponents fitted (nu is *fitted*, not taken from the
@@ -32,8 +32,8 @@ import numpy as np
 import pandas as pd
 
 from ensembles import collapse, collapsed_frame, run_ensemble
-from ensembles.exponents import extrapolate_exponent, local_exponents
-from ensembles.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
+from ensembles.disorder.exponents import extrapolate_exponent, local_exponents
+from ensembles.disorder.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
 from polycone import theory
 from studies._common import figure, integer, parser, real, save
 

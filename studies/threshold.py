@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
-from ensembles.tasks import yarn_threshold
+from ensembles.disorder.tasks import yarn_threshold
 from polycone import yarn
 from polycone.networks import XI_DISTRIBUTIONS
 from studies._common import check_builder, figure, integer, parser, real, save

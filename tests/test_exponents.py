@@ -1,11 +1,11 @@
-"""Local exponents and their extrapolation (ensembles.exponents), on curves whose local
+"""Local exponents and their extrapolation (ensembles.disorder.exponents), on curves whose local
 exponent is known in closed form, and a bootstrap checked against fresh re-draws."""
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from ensembles.exponents import extrapolate_exponent, local_exponents
+from ensembles.disorder.exponents import extrapolate_exponent, local_exponents
 
 GRID = np.logspace(-3, 1, 13)  # 3 points a decade
 

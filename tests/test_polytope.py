@@ -11,10 +11,17 @@ import pytest
 import scipy.linalg
 from scipy.optimize import linprog
 
-from ensembles.diagnostics import summarize
-from ensembles.gibbs import ChainState, gibbs_data, run_chain
-from ensembles.polytope import PolytopeError, max_entropy_slack, tension_polytope
-from polycone import self_coupled_fiber, tension_cone, threshold, yarn
+from ensembles.chains.diagnostics import summarize
+from ensembles.chains.kernels import GibbsKernel
+from ensembles.chains.sampler import max_entropy_slack
+from polycone import (
+    PolytopeError,
+    self_coupled_fiber,
+    tension_cone,
+    tension_polytope,
+    threshold,
+    yarn,
+)
 
 Z_TOL = 4.5  # |difference| < Z_TOL * combined standard error
 
@@ -57,14 +64,13 @@ def order_parameter(cone, T, lam):
 
 
 def gibbs_draws(poly, n_draws, n_chains, seed, block):
-    data = gibbs_data(poly)
-    beta = poly.dim / poly.n_elements
+    kern = GibbsKernel(poly, poly.dim / poly.n_elements, block=block)
     ss = np.random.SeedSequence(seed)
     starts = poly.starts(n_chains, seed=ss.spawn(1)[0])
     zs = []
     for k, child in enumerate(ss.spawn(n_chains)):
-        st = ChainState.start(data, starts[k], np.random.default_rng(child), block)
-        _, z = run_chain(data, st, beta, n_draws, poly.dim, store_z=True)
+        st = kern.start(starts[k], np.random.default_rng(child))
+        _, z = kern.advance(st, n_draws, poly.dim, store_z=True)
         zs.append(z)
     return np.array(zs)
 
@@ -127,6 +133,37 @@ def test_generic_kernel_matches_rejection(tiny):
     assert res.rhat < 1.01 and abs(res.value - exact.mean()) < Z_TOL * se
 
 
+@pytest.fixture(scope="module", params=[(4, 4, 1), (6, 2, 1)], ids=["yarn441", "yarn621"])
+def small_yarn(request):
+    """Multi-fiber polytopes with closure cycles across fibers, and their exact law."""
+    net = yarn(*request.param, seed=1)
+    lam = 2 * threshold(net).lam
+    poly = tension_polytope(net, lam)
+    assert not poly.self_loops and poly.dim >= 5
+    cone, T_exact = rejection_draws(net, lam, 20_000, seed=11)
+    return poly, cone, T_exact
+
+
+@pytest.mark.parametrize("kernel", ["scan", "blocks", "generic"])
+def test_yarn_kernels_match_rejection(small_yarn, kernel):
+    from ensembles import MaxEntropySampler
+
+    poly, cone, T_exact = small_yarn
+    s = MaxEntropySampler(poly, n_chains=4, seed=12, kernel=kernel, block=4, keep_every=1)
+    s.run(draws=4000)
+    T = s.chains(discard=400, coords="tension")
+    R_ex = order_parameter(cone, T_exact, poly.lam)
+    R = poly.order_parameter(s.chains(discard=400))
+    compare(f"{kernel} N<S>/<T>", R, R_ex)
+    q = np.quantile(R_ex, 0.8)
+    compare(f"{kernel} 1[R > q80]", (R > q).astype(float), (R_ex > q).astype(float))
+    moving = np.flatnonzero(T_exact.std(axis=0) > 1e-9)
+    for e in moving:
+        compare(f"{kernel} T[{e}]/<T>", T[:, :, e], T_exact[:, e])
+    fixed = np.setdiff1d(np.arange(poly.n_elements), moving)
+    np.testing.assert_allclose(T[:, :, fixed].std(axis=(0, 1)), 0.0, atol=1e-9)
+
+
 def test_yarn_closure_respected():
     net = yarn(8, 4, 2, seed=3)
     lam = 2 * threshold(net).lam
@@ -174,6 +211,17 @@ def test_determinism_by_seed(tiny):
     np.testing.assert_array_equal(a.draws, b.draws)
     assert not np.array_equal(a.draws, c.draws)
     assert a.draws.shape == (3, 300)
+
+
+@pytest.mark.parametrize("kernel", ["scan", "blocks", "generic"])
+def test_max_draws_is_bit_for_bit_whatever_the_blocks(tiny, kernel):
+    # check_every sets the block sizes from measured timing: the draws must not depend on it
+    _, _, poly = tiny
+    kw = dict(target_rel_mcse=None, max_draws=300, n_chains=2, seed=13, kernel=kernel)
+    a = max_entropy_slack(poly, check_every=1e-4, **kw)
+    b = max_entropy_slack(poly, check_every=10.0, **kw)
+    assert len(a.trace) > len(b.trace)  # really cut into other blocks
+    np.testing.assert_array_equal(a.draws, b.draws)
 
 
 def test_polytope_maps(tiny):

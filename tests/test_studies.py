@@ -96,8 +96,7 @@ def test_parser_output_folder_defaults_to_the_study_name():
 
 @pytest.fixture(scope="module")
 def small_polytope():
-    from ensembles.polytope import tension_polytope
-    from polycone import self_coupled_fiber, threshold
+    from polycone import self_coupled_fiber, tension_polytope, threshold
 
     net = self_coupled_fiber(12, seed=7)
     return tension_polytope(net, 2 * threshold(net).lam)
@@ -105,7 +104,7 @@ def small_polytope():
 
 def test_hopsy_benchmark_agrees_with_the_toolkit(small_polytope):
     pytest.importorskip("hopsy")
-    from ensembles.polytope import max_entropy_slack
+    from ensembles import max_entropy_slack
     from studies.bench_sampler import run_hopsy_limited
 
     ours = max_entropy_slack(small_polytope, target_rel_mcse=None, max_seconds=2, seed=1)
@@ -124,3 +123,28 @@ def test_hopsy_benchmark_records_a_stopped_setup(small_polytope):
     assert [r["sampler"] for r in rows] == ["hopsy-coordinate-polyround",
                                            "hopsy-billiard-polyround"]
     assert all(r["ess"] == 0.0 and r["note"].startswith("stopped after") for r in rows)
+
+
+def test_max_entropy_study_seeds_do_not_change_on_resume(tmp_path, monkeypatch):
+    """A run stopped after the first epsilon and resumed uses a fresh run's chain seeds,
+    and does not recompute the finished point."""
+    import pandas as pd
+
+    import studies.max_entropy as me
+
+    monkeypatch.setattr(me, "_figure", lambda *a, **k: None)  # the theory curves cost ~10 s
+    base = ["--N", "16", "--samples", "2", "--target", "0.5", "--budget", "0.2"]
+    me.main([*base, "--eps", "1", "3", "--out", str(tmp_path / "fresh")])
+    me.main([*base, "--eps", "1", "--out", str(tmp_path / "resumed")])  # "interrupted"
+    first = pd.read_parquet(tmp_path / "resumed" / "points.parquet")
+    me.main([*base, "--eps", "1", "3", "--out", str(tmp_path / "resumed")])
+    fresh = pd.read_parquet(tmp_path / "fresh" / "points.parquet")
+    resumed = pd.read_parquet(tmp_path / "resumed" / "points.parquet")
+    key = ["sample", "epsilon"]
+    fresh, resumed = fresh.sort_values(key), resumed.sort_values(key)
+    assert len(fresh) == 4 and (fresh.status == "ok").all()
+    assert fresh.chain_seed.tolist() == resumed.chain_seed.tolist()
+    assert fresh.chain_seed.nunique() == 2  # one stream per sample, never a spawn count
+    # the point finished before the interruption is read back, not recomputed
+    kept = resumed[resumed.epsilon == 1].order_parameter.to_numpy()
+    np.testing.assert_array_equal(kept, first.sort_values(key).order_parameter.to_numpy())

@@ -41,10 +41,11 @@ def eps_grid(eps_lo: float, eps_hi: float, per_decade: int) -> np.ndarray:
 
 
 def _self_coupled_at(params: dict, seed: np.random.SeedSequence):
-    """The sample's fiber (seed child 0) and ``lam_c`` (its own, or mean field)."""
+    """The sample's fiber (seed child ``(0,)``) and the ``lam_c`` its epsilon refers to:
+    its own threshold (``reference="own"``, the default) or the mean field's
+    ``2 Lambda_c / N`` (``"mean_field"``, ``Lambda_c = 4 x0^2``)."""
+    from ensembles.seeds import child_seed
     from polycone import self_coupled_fiber, theory, threshold
-
-    from .seeds import child_seed
 
     N = params["N"]
     net = self_coupled_fiber(N, sigma=params.get("sigma", 0.0), seed=child_seed(seed, 0))
@@ -57,10 +58,10 @@ def self_coupled_max_slack(params: dict, seed: np.random.SeedSequence) -> dict:
     """Max slack ``N<S>/<T>`` of one self-coupled fiber on a log grid of epsilon.
 
     ``params``: ``N``, ``sigma``, ``eps_lo``, ``eps_hi``, ``per_decade`` (see
-    :func:`eps_grid`) and ``reference``: ``"own"`` (``lam = (1 + eps) lam_c`` of the
-    sample) or ``"mean_field"`` (``Lambda = (1 + eps) Lambda_c``, ``Lambda_c = 4 x0^2``;
-    points below the sample's threshold are NaN). Values come back as
-    ``order_parameter_<k>`` for grid point ``k``.
+    :func:`eps_grid`) and ``reference`` (as in :func:`_self_coupled_at`; with the mean
+    field, points below the sample's threshold are NaN). The fiber is the one
+    :func:`self_coupled_max_entropy` uses for the same sample. Values come back as
+    ``order_parameter_<k>`` for grid point ``k`` (a record holds scalars only).
     """
     from polycone import LPError, MaxSlackLP
 
@@ -76,28 +77,31 @@ def self_coupled_max_slack(params: dict, seed: np.random.SeedSequence) -> dict:
 
 
 def self_coupled_max_entropy(params: dict, seed: np.random.SeedSequence) -> dict:
-    """Max-entropy ``N<S>/<T>`` of one self-coupled fiber at one epsilon.
+    """Max-entropy ``N<S>/<T>`` of one self-coupled fiber at ``lam = lam_c (1 + eps)``.
 
-    ``params``: ``N``, ``sigma``, ``eps``, ``reference`` (as in
-    :func:`self_coupled_max_slack`), ``target`` (relative MCSE), ``budget`` (sampling
-    seconds) and ``threads`` (for the chains, default 1: samples run in parallel). The
-    fiber is the one :func:`self_coupled_max_slack` uses for the same sample; the chains
-    are seeded by the sample's seed child 1. A polytope that cannot be sampled (below
-    threshold, too thin) gives ``status`` with the reason and NaN values.
+    ``params``: ``N``, ``eps``, ``target`` (relative MCSE), ``budget`` (sampling seconds),
+    optional ``sigma``, ``reference`` (which ``lam_c``, as in :func:`_self_coupled_at`)
+    and ``threads`` (for the chains; default the sampler's). The network uses the child
+    ``(0,)`` of ``seed``, the chains the child ``(1,)`` (by key, never by ``spawn``: the
+    same on a fresh and a resumed run). A polytope that cannot be sampled gives
+    ``status`` = the error, not a failure. The error-against-time trace comes back as a
+    JSON string ``trace``.
     """
-    from .polytope import PolytopeError, max_entropy_slack
-    from .seeds import child_seed
+    from ensembles.chains.sampler import max_entropy_slack
+    from ensembles.seeds import child_seed
+    from polycone import PolytopeError
 
     net, lam_c = _self_coupled_at(params, seed)
     lam = lam_c * (1 + params["eps"])
-    base = {"lam": lam, "lam_c": lam_c, "Lambda_c": params["N"] * lam_c / 2}
+    chain_seed = child_seed(seed, 1)
+    base = {"lam": lam, "lam_c": lam_c, "Lambda": net.N_mean * lam / 2,
+            "Lambda_c": net.N_mean * lam_c / 2, "chain_seed": str(chain_seed.spawn_key)}
     try:
         r = max_entropy_slack(net, lam, target_rel_mcse=params["target"],
-                              max_seconds=params["budget"], seed=child_seed(seed, 1),
-                              workers=params.get("threads", 1))
+                              max_seconds=params["budget"], seed=chain_seed,
+                              workers=params.get("threads"))
     except PolytopeError as exc:
-        return {**base, "status": f"PolytopeError: {exc}", "order_parameter": float("nan"),
-                "order_parameter_se": float("nan"), "ess": 0.0, "rhat": float("nan"),
-                "n_draws": 0, "converged": False}
-    return {**base, "status": "ok", "order_parameter": r.value, "order_parameter_se": r.mcse,
-            "ess": r.ess, "rhat": r.rhat, "n_draws": r.n_draws, "converged": r.converged}
+        return {**base, "status": f"PolytopeError: {exc}"}
+    rec = {k: v for k, v in r.record().items() if k not in ("lam", "seed")}
+    return {**base, **rec, "status": "ok",
+            "trace": r.trace.to_json(orient="records")}

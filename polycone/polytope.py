@@ -22,23 +22,15 @@ by construction. What is left:
   loaded starts that are forced to zero. No other equality is left.
 
 A move along cycle ``m`` by ``t`` adds ``+-t`` to a few contiguous ranges of elements (one
-per fiber on the cycle), the property the Gibbs kernels of :mod:`ensembles.gibbs` exploit:
+per fiber on the cycle), the property the Gibbs kernels of :mod:`ensembles.chains.kernels` exploit:
 a chord needs the minimum of ``T`` (and of the caps of contacts inside the ranges, which
 change alike) over those ranges, plus the caps of the moved contacts themselves.
 
-Sampling (the exponential trick)
---------------------------------
-The whole cone is sampled with density ``exp(-beta sum T)`` and each draw is rescaled
-to ``<T> = 1``: in polar form ``w = r y`` (``y`` on the slice) the density is
-``r^(d-1) exp(-beta r n_el) dr dy``, so ``y`` is exactly uniform on the slice, and the
-order parameter ``N<S>/<T>`` is scale-free, so it is evaluated on the unscaled draws.
-Without the slice's equality a single cycle can move alone, and the coordinate step is
-an exact Gibbs step: a truncated exponential on the chord.
-
 Contents: :func:`tension_polytope` builds a :class:`TensionPolytope` (with a strictly
-interior point by LP and chain starts spread towards LP vertices);
-:func:`max_entropy_slack` runs chains until a target relative MCSE or a wall budget and
-returns a :class:`MaxEntropyResult` record with the error-against-time trace.
+interior point by LP, chain starts spread towards LP vertices, and the move tables the
+samplers of :mod:`ensembles.chains` use); :func:`implicit_equalities` finds the
+inequalities that hold with equality on a whole polyhedron (shared with
+:func:`ensembles.chains.hitrun.chebyshev_center`). No numba here.
 """
 
 from __future__ import annotations
@@ -47,25 +39,17 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass, field, replace
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
-import pandas as pd
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
-from ensembles.seeds import child_seed, root_seed
 from polycone._highs import new_highs
 from polycone.cone import Cone, tension_cone
 from polycone.networks import ContactNetwork
 
-__all__ = [
-    "MaxEntropyResult",
-    "PolytopeError",
-    "TensionPolytope",
-    "max_entropy_slack",
-    "tension_polytope",
-]
+__all__ = ["PolytopeError", "TensionPolytope", "implicit_equalities", "tension_polytope"]
 
 #: Default smallest depth of the interior point (min over facets of the slack, in units
 #: of the mean tension; caps measured as ``S_c / (lam xi_c)``) accepted for sampling.
@@ -188,7 +172,12 @@ class TensionPolytope:
         return T.reshape(*lead, self.n_elements)
 
     def order_parameter(self, z: np.ndarray) -> np.ndarray:
-        """``N<S>/<T>`` of transfer variables ``z`` (shape (..., n_var)); scale-free."""
+        """``N<S>/<T>`` of transfer variables ``z`` (shape (..., n_var)); scale-free.
+
+        Sums run left to right along each row (``cumsum``), so that a draw's value does
+        not depend on how many draws are evaluated with it (``ndarray.sum`` changes its
+        summation order with the array's shape, by one ulp or so).
+        """
         T = self.tensions(z)
         c = self.cone
         lx = self.lam * self.net.xi
@@ -198,7 +187,9 @@ class TensionPolytope:
             Tm = (T[..., c.o0] + T[..., c.o1]) / 2
         delta = np.asarray(z)[..., : self.net.n_contacts]
         S = lx * Tm - np.abs(delta)
-        return self.net.N_mean * (S.sum(axis=-1) / (2 * self.net.n_contacts)) / T.mean(axis=-1)
+        sum_S = np.cumsum(S, axis=-1)[..., -1]
+        sum_T = np.cumsum(T, axis=-1)[..., -1]
+        return self.net.N_mean * (sum_S / (2 * self.net.n_contacts)) / (sum_T / self.n_elements)
 
     def to_w(self, z: np.ndarray) -> np.ndarray:
         """Cycle coordinates ``w`` of ``z`` (shape (..., n_var) -> (..., dim))."""
@@ -229,7 +220,7 @@ class TensionPolytope:
     def inequalities(self) -> tuple[sp.csr_array, np.ndarray]:
         """``(G, c)`` in cycle coordinates: the cone is ``{G w <= 0}``, ``c = d(sum T)/dw``.
 
-        For the generic samplers of :mod:`ensembles.hitrun`. Rows: ``-T_e`` on elements not
+        For the generic samplers of :mod:`ensembles.chains.hitrun`. Rows: ``-T_e`` on elements not
         forced to zero, then the ``+`` and ``-`` caps of active contacts (any ``T_m``).
         """
         BZ = self.tension_map()
@@ -494,13 +485,45 @@ def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: 
     }
 
 
-def _implicit_equalities(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                         eq_tol: float) -> list[str]:
-    """Names of the constraints that hold with equality on the whole slice.
+def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
+                        eq_tol: float = 1e-9) -> np.ndarray:
+    """Rows of ``A_ub x <= b_ub`` that hold with equality on the whole polyhedron.
 
-    Repeatedly maximizes the sum of the candidates' slacks (each capped at 1) and drops
-    the rows that become positive, until an LP frees no new row.
+    The polyhedron is ``{A_ub x <= b_ub, A_eq x = b_eq, bounds}`` (``bounds`` as for
+    :func:`scipy.optimize.linprog`, default free). Repeatedly maximizes the sum of the
+    candidate rows' slacks, each capped at 1 (so rows should be scaled alike), and drops
+    the rows whose slack is above ``eq_tol``, until an LP frees no new row.
+
+    Returns
+    -------
+    ndarray of int
+        The implicit equalities (empty when the polyhedron is full-dimensional in the
+        inequalities). Raises ValueError when an LP fails (an empty polyhedron, say).
     """
+    A = sp.csr_array(A_ub)
+    m, d = A.shape
+    bounds = [(None, None)] * d if bounds is None else list(bounds)
+    cand = np.arange(m)
+    while cand.size:
+        k = cand.size
+        S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(m, k))
+        eq = {} if A_eq is None else {
+            "A_eq": sp.hstack([sp.csr_array(A_eq), sp.csr_array((A_eq.shape[0], k))],
+                              format="csr"), "b_eq": b_eq}
+        res = linprog(np.r_[np.zeros(d), -np.ones(k)], A_ub=sp.hstack([A, S], format="csr"),
+                      b_ub=b_ub, bounds=bounds + [(0.0, 1.0)] * k, method="highs", **eq)
+        if res.status != 0:
+            raise ValueError(f"implicit-equality LP failed: {res.message}")
+        freed = res.x[d:] > eq_tol
+        if not np.any(freed):
+            break
+        cand = cand[~freed]
+    return cand
+
+
+def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
+                             eq_tol: float) -> list[str]:
+    """Names of the constraints that hold with equality on the whole slice."""
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
     act = np.flatnonzero(active[:nc])
@@ -512,25 +535,15 @@ def _implicit_equalities(cone: Cone, lam: float, zero: np.ndarray, active: np.nd
     A = sp.csr_array(sp.diags_array(1.0 / scale) @ sp.vstack(rows, format="csr"))
     names = ([f"T >= 0 at element {e}" for e in free]
              + [f"cap + at contact {c}" for c in act] + [f"cap - at contact {c}" for c in act])
-    cand = np.arange(A.shape[0])
     A_eq = sp.vstack([cone.E, sp.csr_array(np.ones((1, ne)))], format="csr")
-    b_eq = np.r_[np.zeros(nc), float(ne)]
-    while cand.size:
-        k = cand.size
-        S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(A.shape[0], k))
-        A_ub = sp.hstack([A, S], format="csr")
-        cost = np.r_[np.zeros(ne), -np.ones(k)]
-        bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)] + [(0.0, 1.0)] * k
-        res = linprog(cost, A_ub=A_ub, b_ub=np.zeros(A.shape[0]),
-                      A_eq=sp.hstack([A_eq, sp.csr_array((A_eq.shape[0], k))], format="csr"),
-                      b_eq=b_eq, bounds=bounds, method="highs")
-        if res.status != 0:
-            break
-        freed = res.x[ne:] > eq_tol
-        if not np.any(freed):
-            break
-        cand = cand[~freed]
-    return [names[i] for i in cand]
+    bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)]
+    try:
+        eq = implicit_equalities(A, np.zeros(A.shape[0]), A_eq=A_eq,
+                                 b_eq=np.r_[np.zeros(nc), float(ne)], bounds=bounds,
+                                 eq_tol=eq_tol)
+    except ValueError:
+        return []  # reported as a thin polytope instead
+    return [names[i] for i in eq]
 
 
 def tension_polytope(
@@ -569,12 +582,34 @@ def tension_polytope(
     lam = float(lam)
     if not (math.isfinite(lam) and lam > 0):
         raise ValueError(f"lam must be finite and > 0, got {lam!r}")
-    nc, ne = net.n_contacts, net.n_elements
-    off = net.offsets
     zero = cone.forced_zeros(lam)
     if np.all(zero):
         raise PolytopeError(f"every element is forced to zero at lam = {lam!r}: the cone is "
                             f"{{0}} (network: {net.identity()})")
+    var_pos, var_sgn, var_fiber, active = _variables(net, zero)
+    cycles, keys = _cycles(net, active, var_fiber)
+    if not cycles:
+        raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
+                            f"(network: {net.identity()})")
+    moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
+    # the maps need no interior point: build the polytope, fill in centre and depth below
+    poly = TensionPolytope(
+        cone=cone, lam=lam, n_var=var_pos.shape[0], var_pos=var_pos, var_sgn=var_sgn,
+        var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
+        self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
+        seconds=math.nan,
+        info={"n_cycles": len(cycles), "n_active_contacts": int(active[:net.n_contacts].sum()),
+              "n_zero": int(zero.sum())})
+    center, depth, s_star = _interior_point(poly, thin_tol, eq_tol)
+    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
+                   info={"lp_depth": s_star, **poly.info})
+
+
+def _variables(net: ContactNetwork, zero: np.ndarray):
+    """Transfer variables: jump positions and signs, fiber of each loaded start, and the
+    variables not forced to zero."""
+    nc = net.n_contacts
+    off = net.offsets
     loaded = np.flatnonzero(~net.free_start)
     n_var = nc + loaded.size
     var_pos = np.zeros((n_var, 2), dtype=np.int64)
@@ -592,23 +627,17 @@ def tension_polytope(
     active = np.ones(n_var, dtype=bool)
     active[:nc] = ~(jump_dead[var_pos[:nc, 0]] | jump_dead[var_pos[:nc, 1]])
     active[nc:] = ~zero[var_pos[nc:, 0]]
-    cycles, keys = _cycles(net, active, var_fiber)
-    if not cycles:
-        raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
-                            f"(network: {net.identity()})")
-    moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
-    # the maps need no interior point: build the polytope, fill in centre and depth below
-    poly = TensionPolytope(
-        cone=cone, lam=lam, n_var=n_var, var_pos=var_pos, var_sgn=var_sgn,
-        var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
-        self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
-        seconds=math.nan,
-        info={"n_cycles": len(cycles), "n_active_contacts": int(active[:nc].sum()),
-              "n_zero": int(zero.sum())})
-    x = _cone_lp(cone, lam, zero, active, depth=True)
+    return var_pos, var_sgn, var_fiber, active
+
+
+def _interior_point(poly: TensionPolytope, thin_tol: float, eq_tol: float):
+    """``(center, depth, lp_depth)`` by the depth LP; PolytopeError naming why not."""
+    cone, lam, net = poly.cone, poly.lam, poly.net
+    x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
     s_star = float(x[-1])
     if s_star <= thin_tol:
-        eq = _implicit_equalities(cone, lam, zero, active, eq_tol) if s_star <= eq_tol else []
+        eq = (_implicit_equality_names(cone, lam, poly.zero, poly.active, eq_tol)
+              if s_star <= eq_tol else [])
         if eq:
             shown = "; ".join(eq[:10]) + (" ..." if len(eq) > 10 else "")
             raise PolytopeError(
@@ -619,319 +648,11 @@ def tension_polytope(
             f"the tension polytope at lam = {lam!r} is too thin to sample: its deepest point "
             f"has slack {s_star:.3g} <T> < thin_tol = {thin_tol:.3g} (too close to the "
             f"threshold; network: {net.identity()})")
-    center = _z_of_T(poly, x[:ne])
+    center = _z_of_T(poly, x[:poly.n_elements])
     depth = _depth(poly, center)
     if not depth > 0:
         raise PolytopeError(
             f"the interior point of the tension polytope at lam = {lam!r} lost its depth "
             f"{s_star:.3g} in the transfer coordinates (depth {depth:.3g}): too thin for the "
             f"arithmetic (network: {net.identity()})")
-    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
-                   info={"lp_depth": s_star, **poly.info})
-
-
-# --------------------------------------------------------------------------- max entropy
-
-
-@dataclass(frozen=True)
-class MaxEntropyResult:
-    """Max-entropy order parameter ``N<S>/<T>`` of one network at one ``lam``.
-
-    Attributes
-    ----------
-    value, mcse, ess, rhat : float
-        Chain average over the kept draws (after warm-up), its Monte Carlo standard
-        error, bulk ESS and split R-hat (:func:`ensembles.diagnostics.summarize`).
-    converged : bool
-        ``rhat < rhat_tol``, ``ess >= min_ess`` and ``mcse <= target_rel_mcse |value|``.
-    n_draws, n_warmup : int
-        Draws per chain stored, and discarded at its start.
-    n_chains, n_steps : int
-        Chains, and Gibbs steps over all chains.
-    seconds_setup, seconds_starts, seconds_compile, seconds_sampling, seconds_total : float
-        Polytope and interior-point LP; chain starts; first kernel call (numba
-        compilation or cache load); sampling; all of it.
-    kernel : str
-        ``'scan'``, ``'blocks'`` or ``'generic'`` (:func:`ensembles.hitrun.sample_exponential`).
-    trace : DataFrame
-        Error against wall time: one row per check (``seconds`` since the call began,
-        ``n_draws``, ``value``, ``mcse``, ``rel_mcse``, ``ess``, ``rhat``).
-    draws : ndarray, (n_chains, n_draws)
-        ``N<S>/<T>`` of every stored draw, warm-up included.
-    """
-
-    value: float
-    mcse: float
-    ess: float
-    rhat: float
-    converged: bool
-    n_draws: int
-    n_warmup: int
-    n_chains: int
-    n_steps: int
-    seconds_setup: float
-    seconds_starts: float
-    seconds_compile: float
-    seconds_sampling: float
-    seconds_total: float
-    kernel: str
-    block: int
-    thin: int
-    lam: float
-    dim: int
-    depth: float
-    seed: Any
-    network: str
-    trace: pd.DataFrame = field(repr=False)
-    draws: np.ndarray = field(repr=False)
-    starts_R: np.ndarray = field(repr=False)
-
-    @property
-    def rel_mcse(self) -> float:
-        return self.mcse / abs(self.value) if self.value else math.inf
-
-    def record(self) -> dict[str, Any]:
-        """Flat dict for a tidy table (no arrays)."""
-        out = {k: getattr(self, k) for k in (
-            "value", "mcse", "ess", "rhat", "converged", "n_draws", "n_warmup", "n_chains",
-            "n_steps", "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling",
-            "seconds_total", "kernel", "block", "thin", "lam", "dim", "depth", "network")}
-        out["rel_mcse"] = self.rel_mcse
-        out["seed"] = str(self.seed)
-        return out
-
-
-_STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
-
-
-def _greedy_starts(poly: TensionPolytope, data, n_chains: int, rng: np.random.Generator,
-                   block: int, sweeps: int, frac: tuple[float, float]) -> np.ndarray:
-    """Starts pushed from the centre by greedy walks under random objectives."""
-    from ensembles.gibbs import ChainState, run_chain
-
-    out = [poly.center.copy()]
-    for _ in range(1, n_chains):
-        push = rng.choice([-1.0, 1.0], poly.dim) * rng.uniform(*frac, poly.dim)
-        st = ChainState.start(data, poly.center, rng, block)
-        _, z = run_chain(data, st, 0.0, 1, sweeps * poly.dim, store_z=True, push=push)
-        out.append(z[-1])
-    return np.array(out)
-
-
-def max_entropy_slack(
-    net: ContactNetwork | TensionPolytope,
-    lam: float | None = None,
-    target_rel_mcse: float | None = 1e-3,
-    max_seconds: float = 120.0,
-    n_chains: int = 4,
-    seed: Any = None,
-    *,
-    kernel: Literal["auto", "scan", "blocks", "generic"] = "auto",
-    block: int | None = None,
-    thin: int | None = None,
-    check_every: float = 2.0,
-    max_draws: int | None = None,
-    min_draws: int = 100,
-    warmup_fraction: float = 0.2,
-    rhat_tol: float = 1.01,
-    min_ess: float = 400.0,
-    starts: Literal["auto", "lp", "greedy"] = "auto",
-    spread: float = 0.9,
-    lp_starts_max: int = 3000,
-    greedy_sweeps: int = 3,
-    workers: int | None = None,
-    thin_tol: float = THIN_TOL,
-) -> MaxEntropyResult:
-    """``N<S>/<T>`` under the uniform law on ``cone ∩ {<T> = 1}``, with honest MC errors.
-
-    Gibbs sampling of ``exp(-beta sum T)`` on the cone in transfer coordinates (the
-    exponential trick, module docstring); ``n_chains`` chains from one root seed, started
-    far apart (the centre, and points pulled towards LP vertices or pushed by greedy walks),
-    run until ``rhat < rhat_tol``, ``ess >= min_ess`` and the relative MCSE is at most
-    ``target_rel_mcse``, or until ``max_seconds`` or ``max_draws``.
-
-    Parameters
-    ----------
-    net : ContactNetwork or TensionPolytope
-        With a polytope, ``lam`` is taken from it and its setup is not re-timed.
-    lam : float
-        Mean transfer coefficient (above the threshold).
-    target_rel_mcse : float or None, default 1e-3
-        Stop when ``mcse <= target_rel_mcse * |value|`` (with the R-hat and ESS
-        conditions); None runs to ``max_draws`` or ``max_seconds``.
-    max_seconds : float, default 120
-        Wall budget for sampling (setup not included).
-    n_chains : int, default 4
-    seed : int or SeedSequence, optional
-        Root seed: chain k uses its child ``(k,)``, the starts the child ``(2**31 - 2,)``.
-    kernel : {'auto', 'scan', 'blocks', 'generic'}
-        Gibbs kernel of :mod:`ensembles.gibbs` (range scan, or square-root blocks), or the
-        coordinate hit-and-run of :func:`ensembles.hitrun.sample_exponential` on the sparse
-        ``G`` in cycle coordinates. ``'auto'``: ``'blocks'``, ``'generic'`` if symmetrized.
-    block : int, optional
-        Block size of ``'blocks'`` (default :func:`ensembles.gibbs.default_block`).
-    thin : int, optional
-        Gibbs steps per stored draw (default: one sweep, ``dim`` steps).
-    check_every : float, default 2
-        Seconds of sampling between convergence checks (each adds a trace row).
-    max_draws : int, optional
-        Stored draws per chain at most; with ``target_rel_mcse=None`` the run is then
-        deterministic given the seed.
-    min_draws : int, default 100
-        Draws per chain before the first check.
-    warmup_fraction : float, default 0.2
-        Fraction of each chain discarded at every check.
-    rhat_tol, min_ess : float
-        Convergence conditions (R-hat below, bulk ESS at least).
-    starts : {'auto', 'lp', 'greedy'}
-        Chain starts: the centre for chain 0; the others ``(1 - spread) centre + spread v``
-        with ``v`` a vertex of a random LP (``'lp'``), or greedy walks of ``greedy_sweeps``
-        sweeps under random objectives (``'greedy'``, no LP). ``'auto'``: LP up to
-        ``lp_starts_max`` elements.
-    workers : int, optional
-        Threads running chains side by side (default ``min(n_chains, cpu count)``).
-    thin_tol : float
-        See :func:`tension_polytope`.
-
-    Returns
-    -------
-    MaxEntropyResult
-    """
-    import os
-    from concurrent.futures import ThreadPoolExecutor
-
-    t_begin = time.perf_counter()
-    if isinstance(net, TensionPolytope):
-        poly = net
-        t_setup = 0.0
-    else:
-        if lam is None:
-            raise ValueError("lam is required with a network")
-        poly = tension_polytope(net, lam, thin_tol=thin_tol)
-        t_setup = time.perf_counter() - t_begin
-    if not isinstance(n_chains, int | np.integer) or n_chains < 1:
-        raise ValueError(f"n_chains must be an integer >= 1, got {n_chains!r}")
-    if not 0.0 <= warmup_fraction < 1.0:
-        raise ValueError(f"warmup_fraction must be in [0, 1), got {warmup_fraction!r}")
-    if kernel == "auto":
-        kernel = "generic" if poly.net.symmetrized else "blocks"
-    if kernel not in ("scan", "blocks", "generic"):
-        raise ValueError(f"kernel must be 'auto', 'scan', 'blocks' or 'generic', got {kernel!r}")
-    root = root_seed(seed)
-    thin = poly.dim if thin is None else int(thin)
-    beta = poly.dim / poly.n_elements  # E[sum T] = dim / beta = n_elements: <T> near 1
-    workers = min(n_chains, os.cpu_count() or 1) if workers is None else int(workers)
-
-    # -- starts ---------------------------------------------------------------------------
-    t0 = time.perf_counter()
-    srng = np.random.default_rng(child_seed(root, _STARTS_KEY))
-    if starts == "auto":
-        starts = "lp" if poly.n_elements <= lp_starts_max or kernel == "generic" else "greedy"
-    data = None
-    blk = 0
-    if kernel != "generic":
-        from ensembles.gibbs import ChainState, default_block, gibbs_data, run_chain
-
-        data = gibbs_data(poly)
-        blk = 0 if kernel == "scan" else (default_block(data.n_slots) if block is None
-                                          else int(block))
-    if starts == "lp":
-        z0 = poly.starts(n_chains, seed=child_seed(root, _STARTS_KEY), spread=spread)
-    elif starts == "greedy":
-        if data is None:
-            raise ValueError("starts='greedy' needs a Gibbs kernel ('scan' or 'blocks')")
-        z0 = _greedy_starts(poly, data, n_chains, srng, blk, greedy_sweeps, (0.5, spread))
-    else:
-        raise ValueError(f"starts must be 'auto', 'lp' or 'greedy', got {starts!r}")
-    starts_R = poly.order_parameter(z0)
-    t_starts = time.perf_counter() - t0
-
-    # -- chains ---------------------------------------------------------------------------
-    rngs = [np.random.default_rng(child_seed(root, k)) for k in range(n_chains)]
-    chunks: list[list[np.ndarray]] = [[] for _ in range(n_chains)]
-    t0 = time.perf_counter()
-    if kernel == "generic":
-        from ensembles.hitrun import sample_exponential
-
-        G, gsum = poly.inequalities()
-        w_state = poly.to_w(z0)
-        kseeds = [child_seed(root, k) for k in range(n_chains)]
-        n_calls = [0] * n_chains
-
-        def advance(k: int, n: int) -> None:
-            res = sample_exponential(
-                G, np.zeros(G.shape[0]), beta * gsum, w_state[k], n, 1, thin=thin,
-                seed=child_seed(kseeds[k], n_calls[k]), check=False,
-                functional=lambda W: poly.order_parameter(poly.to_z(W)))
-            n_calls[k] += 1
-            w_state[k] = res.x_last[0]
-            chunks[k].append(res.draws[0])
-            steps[k] += int(res.n_steps[0])
-
-        steps = [0] * n_chains
-        advance_fn = advance
-        probe = sample_exponential(G, np.zeros(G.shape[0]), beta * gsum, w_state[0], 1, 1,
-                                   thin=1, seed=0, check=True)
-        del probe
-    else:
-        states = [ChainState.start(data, z0[k], rngs[k], blk) for k in range(n_chains)]
-        probe = ChainState.start(data, z0[0], np.random.default_rng(0), blk)
-        run_chain(data, probe, beta, 1, 1)  # compiles (or loads the cache)
-        steps = None
-
-        def advance_fn(k: int, n: int) -> None:
-            R, _ = run_chain(data, states[k], beta, n, thin)
-            chunks[k].append(R)
-
-    t_compile = time.perf_counter() - t0
-
-    from ensembles.diagnostics import summarize
-
-    trace = []
-    t_sample0 = time.perf_counter()
-    n_done = 0
-    block_draws = max(4, min_draws)
-    summary = None
-    converged = False
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        while True:
-            n = block_draws if max_draws is None else min(block_draws, max_draws - n_done)
-            t1 = time.perf_counter()
-            list(pool.map(lambda k, n=n: advance_fn(k, n), range(n_chains)))
-            dt = time.perf_counter() - t1
-            n_done += n
-            x = np.array([np.concatenate(c) for c in chunks])
-            n_warm = int(warmup_fraction * n_done)
-            kept = x[:, n_warm:]
-            if kept.shape[1] >= 8:
-                summary = summarize(kept)
-                rel = summary.mcse / abs(summary.mean) if summary.mean else math.inf
-                trace.append({"seconds": time.perf_counter() - t_begin,
-                              "sampling_seconds": time.perf_counter() - t_sample0,
-                              "n_draws": n_done, "value": summary.mean, "mcse": summary.mcse,
-                              "rel_mcse": rel, "ess": summary.ess, "rhat": summary.rhat})
-                converged = bool(
-                    not summary.failed and summary.rhat < rhat_tol and summary.ess >= min_ess
-                    and target_rel_mcse is not None and rel <= target_rel_mcse)
-            elapsed = time.perf_counter() - t_sample0
-            if converged or elapsed >= max_seconds or (max_draws is not None
-                                                        and n_done >= max_draws):
-                break
-            # aim the next block at check_every seconds, within the remaining budget
-            per_draw = dt / max(n, 1)
-            budget = min(check_every, max_seconds - elapsed)
-            block_draws = int(max(4, min(budget / max(per_draw, 1e-9), 4 * n_done)))
-    t_sampling = time.perf_counter() - t_sample0
-    x = np.array([np.concatenate(c) for c in chunks])
-    n_steps = int(sum(steps)) if steps is not None else int(sum(s.counts[0] for s in states))
-    if summary is None:
-        summary = summarize(x)
-    return MaxEntropyResult(
-        value=summary.mean, mcse=summary.mcse, ess=summary.ess, rhat=summary.rhat,
-        converged=converged, n_draws=int(x.shape[1]), n_warmup=int(warmup_fraction * x.shape[1]),
-        n_chains=n_chains, n_steps=n_steps, seconds_setup=t_setup, seconds_starts=t_starts,
-        seconds_compile=t_compile, seconds_sampling=t_sampling,
-        seconds_total=time.perf_counter() - t_begin, kernel=kernel, block=blk, thin=thin,
-        lam=poly.lam, dim=poly.dim, depth=poly.depth,
-        seed=root.entropy if not root.spawn_key else (root.entropy, root.spawn_key),
-        network=poly.net.identity(), trace=pd.DataFrame(trace), draws=x, starts_R=starts_R)
+    return center, depth, s_star
