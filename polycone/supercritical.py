@@ -389,6 +389,15 @@ class MaxSlackResult:
     def max_residual(self) -> float:
         return self.check.max_residual
 
+    def record(self) -> dict:
+        """A flat record in the shared vocabulary: ``order_parameter`` (``N<S>/<T>``, an LP
+        value, so ``order_parameter_se`` is 0), ``lam``, ``seconds``, plus own fields."""
+        return {"order_parameter": self.slack, "order_parameter_se": 0.0, "lam": self.lam,
+                "lp_order_parameter": self.lp_slack, "bound": self.bound,
+                "max_residual": self.max_residual, "mean_error": self.mean_error,
+                "iterations": self.iterations, "polish_rounds": self.polish_rounds,
+                "seconds": self.seconds, "network": self.network}
+
 
 def slack_bound(cone: Cone, lam: float) -> float:
     """Upper bound on ``N<S>/<T>`` over the cone at ``lam``, from ``S_c <= lam xi_c T_m,c``.
@@ -650,6 +659,15 @@ class EdgeSample:
     @property
     def rays_per_second(self) -> float:
         return self.n / self.seconds if self.seconds > 0 else math.inf
+
+    def record(self) -> dict:
+        """A flat record in the shared vocabulary: ``order_parameter`` (the mean over the
+        verified draws) with ``order_parameter_se``, ``n_edges`` (verified draws),
+        ``lam``, ``seconds``, plus own fields."""
+        return {"order_parameter": self.mean, "order_parameter_se": self.se,
+                "n_edges": int(np.sum(self.extreme)), "n_failed": self.n_failed,
+                "n_distinct": self.n_distinct, "lam": self.lam, "objective": self.objective,
+                "warm": self.warm, "seconds": self.seconds, "network": self.network}
 
 
 def _gaussian(rng: np.random.Generator, n: int) -> np.ndarray:

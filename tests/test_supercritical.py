@@ -344,3 +344,20 @@ def test_random_edges_rejects_a_draw_that_fails_the_cone_check(monkeypatch):
     _inject(monkeypatch, SliceLP, {1: (ray, bad)})
     r = random_edges(net, lam, 3, seed=0)
     assert not r.extreme[1] and r.n_failed == 1
+
+
+def test_records_use_the_shared_vocabulary():
+    from polycone import max_slack, random_edges, self_coupled_fiber, threshold
+
+    net = self_coupled_fiber(40, seed=5)
+    lam = 2 * threshold(net).lam
+    ms = max_slack(net, lam)
+    r = ms.record()
+    assert r["order_parameter"] == ms.slack and r["order_parameter_se"] == 0.0
+    assert r["lam"] == lam and r["seconds"] == ms.seconds
+    ed = random_edges(net, lam, 12, seed=3)
+    e = ed.record()
+    ok = ed.slack[ed.extreme]
+    assert e["n_edges"] == ok.size and e["order_parameter"] == pytest.approx(ok.mean())
+    assert e["order_parameter_se"] == pytest.approx(ok.std(ddof=1) / np.sqrt(ok.size))
+    assert e["order_parameter"] <= ms.slack + 1e-9  # no edge beats the max-slack optimum
