@@ -98,8 +98,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     args = ap.parse_args(argv)
     N = args.N or (32 if args.quick else 64)
-    check_builder(ap, yarn if args.model == "yarn" else self_coupled_fiber,
-                  {"N": "--N", "sigma": "--sigma"}, N=N, sigma=args.sigma)
+    if args.model == "yarn":  # the study's yarn is m = 6, r = 2 (sample_tensions)
+        check_builder(ap, yarn, {"N": "--N", "sigma": "--sigma"}, N=N, m=6, r=2,
+                      sigma=args.sigma)
+    else:
+        check_builder(ap, self_coupled_fiber, {"N": "--N", "sigma": "--sigma"}, N=N,
+                      sigma=args.sigma)
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
     n = args.samples or (12 if args.quick else 200)

@@ -24,7 +24,7 @@ BAD_FLAGS = {
                                                                      "--workers")],
     "theory": [(["--no-such-flag"], "--no-such-flag")],
     "profile": [(["--eps", "0"], "--eps"), (["--model", "self_coupled", "--N", "33"], "--N"),
-                (["--sigma", "nan"], "--sigma")],
+                (["--sigma", "nan"], "--sigma"), (["--sigma", "0.6"], "--sigma")],
     "slack": [(["--N", "7"], "--N"), (["--edges", "1"], "--edges"), (["--sigma", "-1"],
                                                                       "--sigma")],
     "bench_edges": [(["--rays", "0"], "--rays"), (["--eps", "-1"], "--eps")],
@@ -148,3 +148,12 @@ def test_max_entropy_study_seeds_do_not_change_on_resume(tmp_path, monkeypatch):
     # the point finished before the interruption is read back, not recomputed
     kept = resumed[resumed.epsilon == 1].order_parameter.to_numpy()
     np.testing.assert_array_equal(kept, first.sort_values(key).order_parameter.to_numpy())
+
+
+@pytest.mark.parametrize("model", ["yarn", "self_coupled"])
+def test_valid_flags_pass_the_checks(model, tmp_path):
+    # the up-front builder probe must accept what the study itself builds
+    from studies.profile import main
+
+    main(["--model", model, "--N", "8", "--samples", "2", "--out", str(tmp_path)])
+    assert (tmp_path / "profile.parquet").is_file()
