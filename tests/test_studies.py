@@ -155,5 +155,5 @@ def test_valid_flags_pass_the_checks(model, tmp_path):
     # the up-front builder probe must accept what the study itself builds
     from studies.profile import main
 
-    main(["--model", model, "--N", "8", "--samples", "2", "--out", str(tmp_path)])
+    main(["--model", model, "--N", "16", "--samples", "3", "--out", str(tmp_path)])
     assert (tmp_path / "profile.parquet").is_file()
