@@ -16,6 +16,7 @@ STUDIES = {
     "fss": "finite-size scaling of thresholds; critical exponents beta with errors",
     "error_time": "error reached against wall seconds, every estimator",
     "beta": "the max-entropy exponent beta as N -> infinity (local exponents, collapse)",
+    "me_profile": "max-entropy tension profile T(s) against critical, stretch-slip, max slack",
     "paper": "the paper's studies in order (quick mode: --quick)",
     "blends": "thresholds vs fibre-length CV and two-type blend fraction (length, friction)",
     "failure": "yarn strength, Weibull fit, progressive failure vs N, fibre bundle comparison",
