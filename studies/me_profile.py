@@ -220,7 +220,7 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
                     alpha=0.7 if k == "max_slack" else 1,
                     label=f"{k.replace('_', ' ')} (rms {getattr(r, f'rms_{k}'):.3f})")
         ax.set(xlabel="s", ylabel="T / (mean over s)",
-               title=f"{model} N={r.N}, eps={r.eps:g}: closest {r.closest}")
+               title=f"{model} N={r.N}, eps={r.eps:g}\nclosest: {r.closest}")
         ax.legend(fontsize=7)
     ax = axes[-1]
     for i, r in enumerate(cases.itertuples()):
@@ -231,7 +231,12 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
         ax.step(x, h.density_max_slack.where(h.density_max_slack > 0), where="mid",
                 color=f"C{i}", ls="--", lw=1,
                 label=f"max slack ({h.max_slack_zero.iloc[0]:.0%} at 0)")
+    sub = hist[hist.model == model]
+    hit = sub[(sub.density > 0) | (sub.density_max_slack > 0)]
+    top = max(sub.density.max(), sub.density_max_slack.max())
     ax.set_yscale("log")
+    ax.set_xlim(0, 1.05 * hit.hi.max())
+    ax.set_ylim(1e-4 * top, 2 * top)
     ax.set(xlabel=r"element tension $T_e/\langle T\rangle$", ylabel="density",
            title="element tensions (max slack: zeros apart)")
     ax.legend(fontsize=7)
@@ -283,12 +288,13 @@ def main(argv: list[str] | None = None) -> None:
             t = run_ensemble(case_task, params, args.samples, args.seed,
                              path=args.out / "runs" / f"{tag}.jsonl", workers=1, desc=tag)
             row, prof, hist = _case(t, params)
+            row["seed"] = args.seed
             rows.append(row)
             profs.append(prof)
             hists.append(hist)
             print(f"{tag}: rms to critical {row['rms_critical']:.4f}, stretch-slip "
                   f"{row['rms_stretch_slip']:.4f}, max slack {row['rms_max_slack']:.4f} "
-                  f"(noise {row['noise_rms']:.4f}; profile R-hat <= {row['profile_rhat']:.3f})"
+                  f"(noise {row['noise_rms']:.2g}; profile R-hat <= {row['profile_rhat']:.3f})"
                   f" -> {row['closest']}", flush=True)
     dist = pd.DataFrame(rows)
     prof, hist = pd.concat(profs, ignore_index=True), pd.concat(hists, ignore_index=True)

@@ -34,6 +34,7 @@ PARTS: dict[str, tuple[str, list[str], str]] = {
     "error_time": ("error_time", ["--max-entropy", "{out}/max_entropy"],
                    "error against run time for every estimator"),
     "beta": ("beta", [], "beta as N -> infinity: local exponents, windows, collapse"),
+    "me_profile": ("me_profile", [], "max-entropy tension profile T(s): closest scenario"),
 }
 
 
@@ -166,9 +167,24 @@ def _beta_lines(out: Path) -> list[str]:
     return lines
 
 
+def _me_profile_lines(out: Path) -> list[str]:
+    d = pd.read_parquet(out / "distances.parquet")
+    lines = ["| model | N | epsilon (own lam_c) | rms to critical | to stretch-slip | "
+             "to max slack (LP) | closest | MCSE noise (rms) | profile R-hat max | samples |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.model} | {r.N} | {r.eps:g} | {r.rms_critical:.4f} | "
+              f"{r.rms_stretch_slip:.4f} | {r.rms_max_slack:.4f} | **{r.closest}** | "
+              f"{r.noise_rms:.2g} | {r.profile_rhat:.3f} | {r.n_samples} |"
+              for r in d.itertuples()]
+    lines.append("- rms over s = (e + 1/2)/(N + 1) of the unit-mean fiber-mean profiles; "
+                 "stretch and slip at the same relative epsilon")
+    return lines
+
+
 REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines, "fss": _fss_lines,
              "threshold": _threshold_lines, "theory": _theory_lines,
-             "profile": _profile_lines, "slack": _slack_lines, "beta": _beta_lines}
+             "profile": _profile_lines, "slack": _slack_lines, "beta": _beta_lines,
+             "me_profile": _me_profile_lines}
 
 
 def main(argv: list[str] | None = None) -> None:
