@@ -36,7 +36,9 @@ Outputs in ``--out`` (default ``results/me_profile``): ``distances.parquet`` and
 ``noise_rms``, the profile's worst R-hat and least ESS, ``order_parameter`` with its
 MCSE, ``seconds``), ``profile.parquet`` (one row per case and ``e``),
 ``element_tension.parquet`` (the distribution of ``T_e / <T>`` over the elements not
-forced to zero, max entropy with MCSE and max slack, as densities on the same bins),
+forced to zero, as densities on bins of width 1/8 on ``[0, 8]``: max entropy with its
+MCSE, and ``beyond`` its fraction above 8; max slack, whose exact zeros, a finite
+fraction ``max_slack_zero``, are counted apart as in Fig. 4's inset),
 and ``me_profile_<model>.png`` (one panel per eps, and the distributions).
 
 Run as ``python -m studies me_profile [--quick]``.
@@ -243,11 +245,8 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
     save(fig, path)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the study (see the module docstring)."""
-    from ensembles import run_ensemble
-    from polycone import self_coupled_fiber, yarn
-
+def _parser():
+    """The study's flags (every one typed: a bad value is one argparse error)."""
     ap = parser("me_profile", __doc__)
     ap.add_argument("--quick", action="store_true",
                     help="fiber N = 200, yarn N = 16, eps 0.1 and 1, 4 s each")
@@ -267,6 +266,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--models", choices=("self_coupled", "yarn"), nargs="+",
                     default=["self_coupled", "yarn"])
     ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    from ensembles import run_ensemble
+    from polycone import self_coupled_fiber, yarn
+
+    ap = _parser()
     args = ap.parse_args(argv)
     q = args.quick
     sizes = {"self_coupled": args.N or (200 if q else 2000),
