@@ -40,6 +40,8 @@ from studies._common import figure, integer, parser, real, save
 __all__ = ["main"]
 
 WINDOWS = ((1e-3, 1e-2), (1e-2, 1e-1), (1e-1, 1.0))
+#: the curve tables' columns, as local_exponents reads them
+COLUMNS = ("sample", "epsilon", "order_parameter", "order_parameter_se")
 THEORY = {"max_slack": 0.5, "max_entropy": 0.75}  # the paper's values
 
 
@@ -108,9 +110,7 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
             continue
         mf = _mean_field_slope(np.unique(sub.epsilon))
         for N, g in sub.groupby("N"):
-            loc = local_exponents(g.rename(columns={"order_parameter": "value",
-                                                    "order_parameter_se": "se"}),
-                                  points=g.epsilon.nunique(), seed=seed)
+            loc = local_exponents(g, points=g.epsilon.nunique(), seed=seed, columns=COLUMNS)
             if len(loc):
                 rows.append({"window": f"{lo:g}..{hi:g}", "N": N, **loc.iloc[0].to_dict(),
                              "mean_field": mf})
@@ -128,10 +128,10 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
 
 @functools.lru_cache(maxsize=64)
 def _mean_field_slope_of(eps: tuple[float, ...]) -> float:
-    x = np.log(eps)
-    y = np.log(theory.max_slack_curve(np.asarray(eps)))
-    x = x - x.mean()
-    return float(x @ (y - y.mean()) / (x @ x))
+    # the same slope local_exponents takes of the data, on the exact curve
+    curve = pd.DataFrame({"sample": 0, "epsilon": eps,
+                          "order_parameter": theory.max_slack_curve(np.asarray(eps))})
+    return float(local_exponents(curve, points=len(eps), columns=COLUMNS).beta.iloc[0])
 
 
 def _mean_field_slope(eps: np.ndarray) -> float:
@@ -232,9 +232,7 @@ def main(argv: list[str] | None = None) -> None:
         fit, frame = _collapse(g, THEORY[sc])
         colls.append(frame.assign(scenario=sc))
         for N, h in g.groupby("N"):
-            loc = local_exponents(h.rename(columns={"order_parameter": "value",
-                                                    "order_parameter_se": "se"}),
-                                  seed=args.seed)
+            loc = local_exponents(h, seed=args.seed, columns=COLUMNS)
             local.append(loc.assign(scenario=sc, N=N))
         win, limits = _windows(g, fit["b"], args.seed)
         windows.append(win.assign(scenario=sc))
