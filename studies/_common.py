@@ -12,7 +12,8 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["parser", "integer", "real", "existing_dir", "check_builder", "figure", "save"]
+__all__ = ["parser", "integer", "real", "existing_dir", "check_builder", "point_key", "figure",
+           "save"]
 
 
 def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentParser:
@@ -101,6 +102,12 @@ def check_builder(ap: argparse.ArgumentParser, builder: Callable, flags: dict[st
                     None) or next((f for name, f in flags.items() if name in msg),
                                   ", ".join(flags.values()))
         ap.error(f"argument {flag}: {msg}")
+
+
+def point_key(params: dict) -> str:
+    """The file stem of one parameter point's resumable samples (``N32_m6_r2...``): the
+    same point always maps to the same file, whatever the order of ``params``."""
+    return "_".join(f"{k}{v}" for k, v in sorted(params.items()))
 
 
 def figure(ncols: int = 1, figsize: tuple[float, float] = (7.5, 5), *,

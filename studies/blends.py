@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
-from studies._common import figure, integer, parser, real, save
+from studies._common import figure, integer, parser, point_key, real, save
 
 __all__ = ["blend_threshold", "main", "points"]
 
@@ -171,7 +171,7 @@ def main(argv: list[str] | None = None) -> None:
     for p in points(args.quick, args.N, args.m, args.r, args.sigma, args.long_N,
                     args.xi_scale, args.cv, args.phi, args.laws, args.samples):
         n = p.pop("n")
-        key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
+        key = point_key(p)
         df = run_ensemble(blend_threshold, p, n, args.seed,
                           path=args.out / "samples" / f"{key}.jsonl", workers=args.workers,
                           desc=f"{p['scan']} {p['length']} cv={p['cv']:g} phi={p['phi']:g}",

@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import run_ensemble
-from studies._common import figure, integer, parser, real, save
+from studies._common import figure, integer, parser, point_key, real, save
 
 __all__ = ["els_curve", "main", "points", "weibull_fit", "yarn_failure"]
 
@@ -224,7 +224,7 @@ def main(argv: list[str] | None = None) -> None:
     for p in points(args.quick, args.N, args.factors, args.samples, args.m, args.r,
                     args.sigma, args.tie_break):
         n = p.pop("n")
-        key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
+        key = point_key(p)
         t1 = time.perf_counter()
         df = run_ensemble(yarn_failure, p, n, args.seed, path=args.out / "samples" /
                           f"{key}.jsonl", workers=args.workers,

@@ -51,7 +51,7 @@ import numpy as np
 import pandas as pd
 
 from polycone import self_coupled_fiber
-from studies._common import check_builder, figure, integer, parser, real, save
+from studies._common import check_builder, figure, integer, parser, point_key, real, save
 
 __all__ = ["edge_task", "main", "mean_field_table", "self_coupled_sweep"]
 
@@ -226,7 +226,7 @@ def main(argv: list[str] | None = None) -> None:
         for e in y_eps:
             p = {"N": Ny, "m": 6, "r": 2, "sigma": args.sigma, "variant": "baseline",
                  "eps": e, "n_edges": n_e}
-            key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
+            key = point_key(p)
             df = run_ensemble(edge_task, p, n_y, args.seed + 1, workers=args.workers,
                               path=args.out / "samples" / f"{key}.jsonl", progress=False)
             for j, rec in enumerate(df.to_dict("records")):

@@ -28,7 +28,7 @@ from ensembles import locking_curve, run_ensemble, summarize_thresholds
 from ensembles.disorder.tasks import yarn_threshold
 from polycone import yarn
 from polycone.networks import XI_DISTRIBUTIONS
-from studies._common import check_builder, figure, integer, parser, real, save
+from studies._common import check_builder, figure, integer, parser, point_key, real, save
 
 __all__ = ["main", "points"]
 
@@ -118,7 +118,7 @@ def main(argv: list[str] | None = None) -> None:
     for p in points(args.quick, args.N, args.samples, args.m, args.r, args.sigma,
                     args.distribution, variants=not args.no_variants):
         n = p.pop("n")
-        key = "_".join(f"{k}{v}" for k, v in sorted(p.items()))
+        key = point_key(p)
         t1 = time.perf_counter()
         df = run_ensemble(yarn_threshold, p, n, args.seed, path=args.out / "samples" /
                           f"{key}.jsonl", workers=args.workers, desc=f"N={p['N']} {_label(p)}",
