@@ -19,6 +19,7 @@ STUDIES = {
     "me_profile": "max-entropy tension profile T(s) against critical, stretch-slip, max slack",
     "paper": "the paper's studies in order (quick mode: --quick)",
     "blends": "thresholds vs fibre-length CV and two-type blend fraction (length, friction)",
+    "yarn_slack": "the Fig. 5 yarn claim: edge averages against max entropy as N grows",
     "failure": "yarn strength, Weibull fit, progressive failure vs N, fibre bundle comparison",
 }
 

@@ -47,6 +47,9 @@ BAD_FLAGS = {
                 (["--sigma", "0.6"], "--sigma")],
     "beta": [(["--N", "999"], "--N"), (["--eps-lo", "20"], "--eps-lo"),
              (["--scenarios", "edges"], "--scenarios")],
+    "yarn_slack": [(["--N", "3"], "--N"), (["--samples", "1"], "--samples"),
+                   (["--laws", "uniform"], "--laws"), (["--eps", "0"], "--eps"),
+                   (["--sc-N", "301"], "--sc-N")],
 }
 
 

@@ -1,0 +1,39 @@
+"""The yarn-claim study's pieces: one point's record, the averages and the trend in N."""
+
+import numpy as np
+import pandas as pd
+
+from studies.yarn_slack import answer, summarize, yarn_point
+
+
+def test_yarn_point_record():
+    p = {"N": 8, "m": 4, "r": 2, "sigma": 0.0, "eps": 1.0, "n_edges": 6, "laws": "gaussian",
+         "me_seconds": 0.5, "me_target": 1e-2}
+    rec = yarn_point(p, np.random.SeedSequence(3))
+    assert rec["status"] == "ok"
+    assert np.isclose(rec["lam"], 2 * rec["lam_c"])
+    assert rec["edges_gaussian_n"] == 6
+    # every scenario is an average over the cone's points: below the max slack
+    assert 0 < rec["edges_gaussian"] <= rec["max_slack"] * (1 + 1e-9)
+    assert 0 < rec["order_parameter"] <= rec["max_slack"] * (1 + 1e-9)
+    # the same sample index is the same network at another eps
+    rec2 = yarn_point({**p, "eps": 0.5}, np.random.SeedSequence(3))
+    assert rec2["lam_c"] == rec["lam_c"]
+
+
+def test_summary_and_trend_recover_a_known_limit():
+    rng = np.random.default_rng(0)
+    rows = []
+    for N in (32, 64, 128, 256):
+        for s in range(40):
+            me = 4.0 + rng.normal(0, 0.1)
+            q = 0.9 - 1.5 * N ** -0.5 + rng.normal(0, 0.01)  # ratio -> 0.9
+            rows.append({"N": N, "eps": 1.0, "sample": s, "status": "ok", "converged": True,
+                         "rhat": 1.0, "order_parameter": me, "max_slack": 2 * me,
+                         "edges_gaussian": q * me})
+    summ = summarize(pd.DataFrame(rows), ["gaussian"])
+    assert len(summ) == 4 and (summ.n_samples == 40).all()
+    ans = answer(summ, ["gaussian"], omega=0.5).iloc[0]
+    assert abs(ans.ratio_inf - 0.9) < 4 * ans.ratio_inf_se
+    assert ans.ratio_inf_se < 0.02
+    assert ans.z_from_1 < -5  # the limit 0.9 is told apart from 1
