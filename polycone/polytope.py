@@ -349,12 +349,15 @@ def _depth(poly: TensionPolytope, z: np.ndarray) -> float:
 
 
 def _cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarray,
-            ) -> tuple[list[dict[int, int]], np.ndarray]:
+            rng: np.random.Generator | None = None) -> tuple[list[dict[int, int]], np.ndarray]:
     """Cycle basis of the closure multigraph: a list of ``{var: coef}`` and key variables.
 
     Nodes: fibers with a free end; every fiber with a loaded end is the ground node
     (no closure row). Edge of contact ``c``: head ``fiber_a`` (+1 in its closure row),
     tail ``fiber_b`` (-1); a loaded start of fiber ``f``: head ``f``, tail ground.
+    With ``rng``, the edges and the roots are visited in a random order, giving the
+    fundamental cycles of another breadth-first spanning forest (the extra moves of
+    :func:`polycone.moves.move_set`); without, the order is the variables' own.
     """
     nc, nf = net.n_contacts, net.n_fibers
     ground = nf
@@ -362,6 +365,10 @@ def _cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarray,
     head = np.concatenate([node[net.fiber_a], node[var_fiber[nc:]]]).astype(np.int64)
     tail = np.concatenate([node[net.fiber_b], np.full(var_fiber.size - nc, ground)])
     edges = np.flatnonzero(active)
+    roots = [ground, *range(nf)]
+    if rng is not None:
+        edges = rng.permutation(edges)
+        roots = [ground, *rng.permutation(nf).tolist()]
     adj: list[list[int]] = [[] for _ in range(nf + 1)]
     cycles: list[dict[int, int]] = []
     keys: list[int] = []
@@ -376,7 +383,7 @@ def _cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarray,
     parent_edge = np.full(nf + 1, -1)
     depth = np.full(nf + 1, -1)
     in_tree = np.zeros(active.size, dtype=bool)
-    for root in [ground, *range(nf)]:
+    for root in roots:
         if depth[root] >= 0 or not adj[root]:
             continue
         depth[root] = 0

@@ -144,12 +144,17 @@ def small_yarn(request):
     return poly, cone, T_exact
 
 
-@pytest.mark.parametrize("kernel", ["scan", "blocks", "generic"])
-def test_yarn_kernels_match_rejection(small_yarn, kernel):
+@pytest.mark.parametrize("kernel,moves", [("scan", "auto"), ("blocks", "auto"),
+                                          ("blocks", "basis"), ("generic", "basis")])
+def test_yarn_kernels_match_rejection(small_yarn, kernel, moves):
+    """Each kernel, with the basis alone and with the overcomplete move set of
+    :func:`polycone.moves.move_set` (random spanning forests and short cycles)."""
     from ensembles import MaxEntropySampler
 
     poly, cone, T_exact = small_yarn
-    s = MaxEntropySampler(poly, n_chains=4, seed=12, kernel=kernel, block=4, keep_every=1)
+    s = MaxEntropySampler(poly, n_chains=4, seed=12, kernel=kernel, block=4, keep_every=1,
+                          moves=moves)
+    assert s.kernel.n_moves > poly.dim if moves == "auto" else True
     s.run(draws=4000)
     T = s.chains(discard=400, coords="tension")
     R_ex = order_parameter(cone, T_exact, poly.lam)

@@ -17,22 +17,24 @@ sparse inequalities ``G w <= 0`` in cycle coordinates, for symmetrized networks 
 
 Gibbs kernels
 -------------
-Each step picks a cycle move ``m`` at random and draws its coefficient ``t`` from the
-exact conditional, a truncated exponential with rate ``beta g_m`` on the chord. A move
-adds ``coef * t`` to a few contiguous element ranges, so the state is kept in one
-*interleaved* array ``V`` per chain: slot ``2e - f`` holds the tension of flat element
-``e`` on fiber ``f``, and the slot just before it (between elements ``e - 1`` and ``e``)
-holds, if that position is the over-wrapped side of a contact, the contact's cap slack in
-tension units, ``q_c = T_m,c - |delta_c| / (lam xi_c)`` (else ``+inf``; forced zeros are
-``+inf`` too, since no move touches them). An element range ``[i, j]`` is then the slot
-range ``[2i - f, 2j - f]``, which holds exactly the caps of the contacts strictly inside
-it, whose ``T_m`` changes by the same ``coef * t``; the caps of the moved contacts (at the
-range ends) are handled one by one. So a chord is a range minimum and a move a range add.
-``block = 0`` scans the ranges (O(range) per step, best for small N); ``block = B > 0``
-keeps a lazy add and a minimum per block of ``B`` slots (O(B + range / B) per step).
-Every stored draw recomputes ``T`` and ``V`` from ``z`` (prefix sums; for cycle moves
-``z`` is re-projected onto the closure subspace), so that rounding cannot accumulate.
-Non-symmetrized networks only (a symmetrized ``T_m`` mixes two fibers' ranges).
+Each step picks a cycle move ``m`` at random (from the basis, or from an overcomplete
+:class:`polycone.moves.MoveSet` whose first moves are the basis) and draws its
+coefficient ``t`` from the exact conditional, a truncated exponential with rate ``beta
+g_m`` on the chord. A move adds ``coef * t`` to a few contiguous element ranges, so the
+state is kept in one *interleaved* array ``V`` per chain: slot ``2e - f`` holds the
+tension of flat element ``e`` on fiber ``f``, and the slot just before it (between
+elements ``e - 1`` and ``e``) holds, if that position is the over-wrapped side of a
+contact, the contact's cap slack in tension units, ``q_c = T_m,c - |delta_c| / (lam
+xi_c)`` (else ``+inf``; forced zeros are ``+inf`` too, since no move touches them). An
+element range ``[i, j]`` is then the slot range ``[2i - f, 2j - f]``, which holds
+exactly the caps of the contacts strictly inside it, whose ``T_m`` changes by the same
+``coef * t``; the caps of the moved contacts (at the range ends) are handled one by one.
+So a chord is a range minimum and a move a range add. ``block = 0`` scans the ranges
+(O(range) per step, best for small N); ``block = B > 0`` keeps a lazy add and a minimum
+per block of ``B`` slots (O(B + range / B) per step). Every stored draw recomputes ``T``
+and ``V`` from ``z`` (prefix sums; for cycle moves ``z`` is re-projected onto the
+closure subspace), so that rounding cannot accumulate. Non-symmetrized networks only (a
+symmetrized ``T_m`` mixes two fibers' ranges).
 
 Shared numba pieces: :func:`truncated_exponential` (the one inverse CDF), the status
 codes and counter slots, and the hit-and-run step of :mod:`ensembles.chains.hitrun`.
@@ -188,8 +190,12 @@ class GibbsWork(NamedTuple):
     counts: np.ndarray
 
 
-def gibbs_arrays(poly) -> GibbsArrays:
-    """Kernel tables of a ``TensionPolytope`` (raises for symmetrized networks)."""
+def gibbs_arrays(poly, moves=None) -> GibbsArrays:
+    """Kernel tables of a ``TensionPolytope`` (raises for symmetrized networks).
+
+    ``moves``: a :class:`polycone.moves.MoveSet` whose moves replace the basis as step
+    directions (its first ``dim`` moves are the basis, used for the closure projection).
+    """
     net = poly.net
     if net.symmetrized:
         raise ValueError("the Gibbs kernels need non-symmetrized caps (T_m on one fiber); "
@@ -199,20 +205,25 @@ def gibbs_arrays(poly) -> GibbsArrays:
     cone = poly.cone
     nc = net.n_contacts
     qslot = np.where(poly.active[:nc], el_slot[cone.o1] - 1, -1)
-    fib_seg = fib[poly.seg_lo]
+    t = {k: getattr(poly, k) for k in _MOVE_KEYS} if moves is None else moves.tables
+    fib_seg = fib[t["seg_lo"]]
     return GibbsArrays(
         el_slot=el_slot.astype(np.int64),
         el_fiber_start=net.offsets[:-1][fib].astype(np.int64),
         var_pos=poly.var_pos, var_sgn=poly.var_sgn.astype(np.float64),
         o0=cone.o0.astype(np.int64), o1=cone.o1.astype(np.int64),
         lx=poly.lam * net.xi, qslot=qslot.astype(np.int64), zero=poly.zero,
-        seg_ptr=poly.seg_ptr, seg_lo=(2 * poly.seg_lo - fib_seg).astype(np.int64),
-        seg_hi=(2 * poly.seg_hi - fib_seg).astype(np.int64), seg_coef=poly.seg_coef,
-        mv_ptr=poly.mv_ptr, mv_var=poly.mv_var, mv_coef=poly.mv_coef,
-        cap_ptr=poly.cap_ptr, cap_c=poly.cap_c, cap_u=poly.cap_u, cap_h=poly.cap_h,
-        g=poly.g, key_var=poly.key_var, project=not poly.self_loops,
+        seg_ptr=t["seg_ptr"], seg_lo=(2 * t["seg_lo"] - fib_seg).astype(np.int64),
+        seg_hi=(2 * t["seg_hi"] - fib_seg).astype(np.int64), seg_coef=t["seg_coef"],
+        mv_ptr=t["mv_ptr"], mv_var=t["mv_var"], mv_coef=t["mv_coef"],
+        cap_ptr=t["cap_ptr"], cap_c=t["cap_c"], cap_u=t["cap_u"], cap_h=t["cap_h"],
+        g=t["g"], key_var=poly.key_var, project=not poly.self_loops,
         N_mean=float(net.N_mean), n_contacts=nc,
     )
+
+
+_MOVE_KEYS = ("seg_ptr", "seg_lo", "seg_hi", "seg_coef", "mv_ptr", "mv_var", "mv_coef",
+              "cap_ptr", "cap_c", "cap_u", "cap_h", "g")
 
 
 def default_block(n_slots: int) -> int:
@@ -461,12 +472,17 @@ class GibbsKernel(Kernel):
         Slots per block (0: scan; default :func:`default_block`).
     rate_tol : float
         Chords with ``|rate| length <= rate_tol`` are drawn uniformly.
+    moves : polycone.moves.MoveSet, optional
+        Step directions (default: the basis alone); each step picks one uniformly.
     """
 
     _work_type = GibbsWork
 
-    def __init__(self, poly, beta: float, block: int | None = None, rate_tol: float = 1e-12):
-        self.arrays = gibbs_arrays(poly)
+    def __init__(self, poly, beta: float, block: int | None = None, rate_tol: float = 1e-12,
+                 moves=None):
+        self.arrays = gibbs_arrays(poly, moves)
+        self.moves = moves
+        self.n_moves = int(self.arrays.g.size)
         self.n_slots = int(2 * poly.n_elements - poly.net.n_fibers)
         self.block = default_block(self.n_slots) if block is None else int(block)
         self.name = "scan" if self.block == 0 else "blocks"
@@ -708,15 +724,17 @@ class CoordinateKernel(Kernel):
         return self.poly.order_parameter(z), (z if store_z else None)
 
 
-def make_kernel(poly, kernel: str, beta: float, block: int | None = None) -> Kernel:
+def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
+                moves=None) -> Kernel:
     """The kernel named ``kernel`` ('auto', 'scan', 'blocks', 'generic') for ``poly``.
 
-    ``'auto'``: ``'blocks'``, or ``'generic'`` for a symmetrized network.
+    ``'auto'``: ``'blocks'``, or ``'generic'`` for a symmetrized network. ``moves`` (a
+    :class:`polycone.moves.MoveSet`) sets the Gibbs kernels' step directions.
     """
     if kernel == "auto":
         kernel = "generic" if poly.net.symmetrized else "blocks"
     if kernel == "generic":
         return CoordinateKernel(poly, beta)
     if kernel in ("scan", "blocks"):
-        return GibbsKernel(poly, beta, block=0 if kernel == "scan" else block)
+        return GibbsKernel(poly, beta, block=0 if kernel == "scan" else block, moves=moves)
     raise ValueError(f"kernel must be 'auto', 'scan', 'blocks' or 'generic', got {kernel!r}")

@@ -40,6 +40,7 @@ from polycone.polytope import THIN_TOL, TensionPolytope, tension_polytope
 __all__ = ["MaxEntropyResult", "MaxEntropySampler", "Observable", "max_entropy_slack"]
 
 _STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
+_MOVES_KEY = 2**31 - 3  # child of the root seed that orders the extra spanning forests
 
 
 # --------------------------------------------------------------------------- results
@@ -65,6 +66,9 @@ class MaxEntropyResult:
         compilation or cache load); sampling; all of it.
     kernel : str
         ``'scan'``, ``'blocks'`` or ``'generic'`` (:mod:`ensembles.chains.kernels`).
+    n_moves : int
+        Step directions of the kernel (``dim`` for the basis alone; more with an
+        overcomplete :class:`polycone.moves.MoveSet`).
     counters : dict
         Kernel counters summed over chains (steps, empty chords, out-of-range points,
         chords unbounded on one side).
@@ -101,6 +105,7 @@ class MaxEntropyResult:
     draws: np.ndarray = field(repr=False)
     starts_R: np.ndarray = field(repr=False)
     counters: dict = field(default_factory=dict, repr=False)
+    n_moves: int = 0
 
     @property
     def rel_mcse(self) -> float:
@@ -117,7 +122,7 @@ class MaxEntropyResult:
         out["seconds"] = self.seconds_total
         out.update({k: getattr(self, k) for k in (
             "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
-            "block", "thin", "lam", "dim", "depth", "network")})
+            "block", "n_moves", "thin", "lam", "dim", "depth", "network")})
         out.update({k: v for k, v in self.counters.items() if k != "n_steps"})
         out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)
         return out
@@ -181,6 +186,11 @@ class MaxEntropySampler:
         ``'generic'`` for a symmetrized network).
     block : int, optional
         Block size of ``'blocks'``.
+    moves : 'auto', 'basis' or MoveSet
+        Step directions of the Gibbs kernels: ``'auto'`` is
+        :func:`polycone.moves.move_set` (the basis, 16 random spanning-forest cycle sets
+        and a short cycle basis; the basis alone for the self-coupled fiber), seeded
+        from ``seed``; ``'basis'`` the cycle basis alone.
     thin : int, optional
         Kernel steps per draw (default one sweep, ``dim`` steps).
     keep_every : int, default 1
@@ -205,7 +215,8 @@ class MaxEntropySampler:
     def __init__(self, net: ContactNetwork | TensionPolytope, lam: float | None = None,
                  n_chains: int = 4, seed: Any = None, *,
                  kernel: Literal["auto", "scan", "blocks", "generic"] = "auto",
-                 block: int | None = None, thin: int | None = None, keep_every: int = 1,
+                 block: int | None = None, moves: Any = "auto", thin: int | None = None,
+                 keep_every: int = 1,
                  starts: Literal["auto", "lp", "greedy"] = "auto", spread: float = 0.9,
                  lp_starts_max: int = 3000, greedy_sweeps: int = 3, workers: int | None = None,
                  path: str | Path | None = None, thin_tol: float = THIN_TOL) -> None:
@@ -223,7 +234,10 @@ class MaxEntropySampler:
             raise ValueError(f"thin must be an integer >= 1, got {thin!r}")
         # E[sum T] = dim / beta = n_elements: <T> near 1
         self.beta = self.poly.dim / self.poly.n_elements
-        self.kernel: Kernel = make_kernel(self.poly, kernel, self.beta, block)
+        t0 = time.perf_counter()
+        self.moves = self._moves(moves, kernel)
+        self.seconds_setup += time.perf_counter() - t0  # the move set is part of the setup
+        self.kernel: Kernel = make_kernel(self.poly, kernel, self.beta, block, self.moves)
         self.workers = (min(n_chains, os.cpu_count() or 1) if workers is None else int(workers))
         t0 = time.perf_counter()
         self.z0 = self._starts(starts, spread, lp_starts_max, greedy_sweeps)
@@ -243,6 +257,20 @@ class MaxEntropySampler:
         self.file = None if path is None else self._open(path)
 
     # -- setup ------------------------------------------------------------------------
+    def _moves(self, moves, kernel: str):
+        """The MoveSet of ``moves`` (None: the basis alone, or a non-Gibbs kernel)."""
+        from polycone.moves import MoveSet, move_set
+
+        if isinstance(moves, MoveSet):
+            return moves
+        if moves not in ("auto", "basis"):
+            raise ValueError(f"moves must be 'auto', 'basis' or a MoveSet, got {moves!r}")
+        gibbs = kernel in ("scan", "blocks") or (kernel == "auto" and not self.poly.net.symmetrized)
+        if moves == "basis" or not gibbs or self.poly.self_loops:
+            return None
+        seed = int(child_seed(self.root, _MOVES_KEY).generate_state(1)[0])
+        return move_set(self.poly, seed=seed)
+
     def _starts(self, starts: str, spread: float, lp_starts_max: int, sweeps: int) -> np.ndarray:
         poly, n = self.poly, self.n_chains
         if starts == "auto":
@@ -257,7 +285,8 @@ class MaxEntropySampler:
         rng = np.random.default_rng(child_seed(self.root, _STARTS_KEY))
         out = [poly.center.copy()]
         for _ in range(1, n):  # pushed from the centre by greedy walks, random objectives
-            push = rng.choice([-1.0, 1.0], poly.dim) * rng.uniform(0.5, spread, poly.dim)
+            k = self.kernel.n_moves
+            push = rng.choice([-1.0, 1.0], k) * rng.uniform(0.5, spread, k)
             st = self.kernel.start(poly.center, rng)
             _, z = self.kernel.advance(st, 1, sweeps * poly.dim, store_z=True, push=push)
             out.append(z[-1])
@@ -271,7 +300,8 @@ class MaxEntropySampler:
                 "seed": [str(r.entropy), list(r.spawn_key)], "kernel": self.kernel.name,
                 "block": int(getattr(self.kernel, "block", 0)), "thin": self.thin,
                 "n_chains": self.n_chains, "keep_every": self.keep_every,
-                "network_identity": self.poly.net.identity()}
+                "network_identity": self.poly.net.identity(),
+                **({} if self.moves is None else {"moves": self.moves.spec})}
 
     def _open(self, path):
         from ensembles.chains.store import ChainFile
@@ -481,7 +511,8 @@ class MaxEntropySampler:
             thin=self.thin, lam=self.poly.lam, dim=self.poly.dim, depth=self.poly.depth,
             seed=r.entropy if not r.spawn_key else (r.entropy, r.spawn_key),
             network=self.poly.net.identity(), trace=pd.DataFrame(self.trace), draws=x,
-            starts_R=self.starts_R, counters=c)
+            starts_R=self.starts_R, counters=c,
+            n_moves=int(getattr(self.kernel, "n_moves", self.poly.dim)))
 
     def to_inference_data(self, discard: int = 0, tensions: bool = True):
         """The draws as an ``arviz.InferenceData`` (needs arviz: ``pip install arviz``).
@@ -560,7 +591,7 @@ def max_entropy_slack(
     check_every, min_draws, warmup_fraction, rhat_tol, min_ess, progress
         As for :meth:`MaxEntropySampler.run`.
     **options
-        ``kernel``, ``block``, ``thin``, ``starts``, ``spread``, ``lp_starts_max``,
+        ``kernel``, ``block``, ``moves``, ``thin``, ``starts``, ``spread``, ``lp_starts_max``,
         ``greedy_sweeps``, ``workers``, ``path``, ``thin_tol`` of :class:`MaxEntropySampler`.
 
     Returns
