@@ -1,4 +1,8 @@
-"""Benchmark: effective samples of ``N<S>/<T>`` per second on self-coupled fibers at eps = 1.
+"""Benchmark: effective samples of ``N<S>/<T>`` per second at eps = 1, against hopsy.
+
+Families (``--family``): self-coupled fibers ``self_coupled_fiber(N)`` and the abstract
+yarn ``yarn(N, 6, 2)`` (``--m``, ``--r``), both at ``lam = 2 lam_c`` (own threshold);
+networks from ``--net-seed`` (default ``--seed``).
 
 Each sampler runs 4 chains on the same polytope for a fixed sampling budget, on one core
 (``--workers`` gives the toolkit's chains more threads; hopsy runs one); ESS is the
@@ -8,8 +12,10 @@ rounding, numba compilation or cache load, all included). A chain that never mov
 counts as failed (ESS 0). Samplers:
 
 * ``blocks``, ``scan``: the Gibbs kernels of :mod:`ensembles.chains.kernels` (exponential
-  trick,
-  transfer coordinates; square-root blocks or range scans);
+  trick, transfer coordinates; square-root blocks or range scans) with the sampler's
+  default move set (:func:`polycone.moves.move_set`: on yarns the cycle basis, 16 random
+  spanning forests' cycles and a short cycle basis); ``blocks-basis``: the basis alone
+  (the sampler before the move sets);
 * ``generic``: coordinate hit-and-run (:class:`ensembles.chains.kernels.CoordinateKernel`) on
   the sparse ``G`` in cycle coordinates (same target);
 * ``hopsy-*`` (optional, skipped if hopsy is missing): uniform coordinate hit-and-run
@@ -116,9 +122,9 @@ def _hopsy_name(method: str, rounding: str) -> str:
     return f"hopsy-{method}" + ("" if rounding == "none" else f"-{rounding}")
 
 
-def _hopsy_child(queue, poly, rounding, seconds, n_chains, seed) -> None:
+def _hopsy_child(queue, poly, rounding, seconds, n_chains, seed, methods) -> None:
     try:
-        run_hopsy(poly, rounding, seconds, n_chains, seed,
+        run_hopsy(poly, rounding, seconds, n_chains, seed, methods=methods,
                   progress=lambda stage: queue.put(("stage", stage, time.time())),
                   on_row=lambda row: queue.put(("row", row, time.time())))
         queue.put(("done", None, time.time()))
@@ -127,7 +133,7 @@ def _hopsy_child(queue, poly, rounding, seconds, n_chains, seed) -> None:
 
 
 def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: int,
-                      limit: float) -> list[dict]:
+                      limit: float, methods=HOPSY_METHODS) -> list[dict]:
     """:func:`run_hopsy` in a child process stopped after ``limit`` wall seconds.
 
     A stopped or failed run is a result: one row per walk with ESS 0 and a note naming
@@ -138,7 +144,8 @@ def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: 
 
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
-    proc = ctx.Process(target=_hopsy_child, args=(q, poly, rounding, seconds, n_chains, seed),
+    proc = ctx.Process(target=_hopsy_child, args=(q, poly, rounding, seconds, n_chains, seed,
+                                                    tuple(methods)),
                        daemon=True)  # ended when the benchmark exits
     t0 = time.time()
     proc.start()
@@ -177,7 +184,7 @@ def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: 
     done = {r["sampler"] for r in rows}
     return rows + [{"sampler": _hopsy_name(m, rounding), "ess": 0.0, "note": note,
                     "seconds_total": time.time() - t0}
-                   for m in HOPSY_METHODS if _hopsy_name(m, rounding) not in done]
+                   for m in methods if _hopsy_name(m, rounding) not in done]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -186,10 +193,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--N", type=integer(4, even=True), nargs="+", default=[200, 1000, 2000])
     ap.add_argument("--seconds", type=real(0, open_min=True), default=20.0,
                     help="sampling budget per sampler")
-    ap.add_argument("--kernels", nargs="+", choices=("blocks", "scan", "generic"),
+    ap.add_argument("--family", choices=("self_coupled", "yarn"), default="self_coupled")
+    ap.add_argument("--m", type=integer(2, even=True), default=6, help="yarn rows")
+    ap.add_argument("--r", type=integer(1), default=2, help="yarn row length L = r N")
+    ap.add_argument("--net-seed", type=integer(0), default=None,
+                    help="seed of the networks (default --seed)")
+    ap.add_argument("--kernels", nargs="+", choices=("blocks", "scan", "generic", "blocks-basis"),
                     default=["blocks", "scan", "generic"])
     ap.add_argument("--no-hopsy", action="store_true")
     ap.add_argument("--hopsy-max-N", type=integer(2), default=1000, help="skip hopsy above this N")
+    ap.add_argument("--hopsy-methods", nargs="+", choices=HOPSY_METHODS,
+                    default=list(HOPSY_METHODS), help="hopsy walks")
     ap.add_argument("--hopsy-rounding", nargs="+", choices=HOPSY_ROUNDINGS,
                     default=list(HOPSY_ROUNDINGS))
     ap.add_argument("--hopsy-limit", type=real(0, open_min=True), nargs="+", default=[1800.0],
@@ -213,28 +227,35 @@ def main(argv: list[str] | None = None) -> None:
 
     args.out.mkdir(parents=True, exist_ok=True)
     rows = []
+    net_seed = args.seed if args.net_seed is None else args.net_seed
     for N in args.N:
-        net = self_coupled_fiber(N, seed=args.seed)
+        net = (self_coupled_fiber(N, seed=net_seed) if args.family == "self_coupled"
+               else yarn(N, args.m, args.r, seed=net_seed))
         t0 = time.perf_counter()
         lam = 2 * threshold(net).lam
         poly = tension_polytope(net, lam)
         t_poly = time.perf_counter() - t0
-        base = {"N": N, "dim": poly.dim, "segment_work": poly.segment_work}
+        base = {"family": args.family, "N": N, "dim": poly.dim,
+                "segment_work": poly.segment_work}
         for kern in args.kernels:
             r = max_entropy_slack(poly, target_rel_mcse=None, max_seconds=args.seconds,
-                                  seed=args.seed, kernel=kern, workers=args.workers)
+                                  seed=args.seed, kernel=kern.split("-")[0],
+                                  moves="basis" if kern.endswith("-basis") else "auto",
+                                  workers=args.workers)
             total = r.seconds_total + t_poly
             ess = 0.0 if not np.isfinite(r.mcse) else r.ess
             rows.append({**base, "sampler": kern, "value": r.value, "mcse": r.mcse, "ess": ess,
                          "rhat": r.rhat, "seconds_setup": t_poly + r.seconds_starts,
                          "seconds_compile": r.seconds_compile,
                          "seconds_sampling": r.seconds_sampling, "seconds_total": total,
-                         "steps_per_s": r.n_steps / r.seconds_sampling})
+                         "steps_per_s": r.n_steps / r.seconds_sampling,
+                         "n_moves": r.n_moves})
             print(rows[-1], flush=True)
         if not args.no_hopsy and N <= args.hopsy_max_N:
             for rounding, limit in zip(args.hopsy_rounding, limits, strict=True):
                 try:
-                    hrows = run_hopsy_limited(poly, rounding, args.seconds, 4, args.seed, limit)
+                    hrows = run_hopsy_limited(poly, rounding, args.seconds, 4, args.seed, limit,
+                                              args.hopsy_methods)
                 except ImportError:
                     print("hopsy not installed: skipped")
                     break

@@ -30,6 +30,8 @@ BAD_FLAGS = {
     "bench_edges": [(["--rays", "0"], "--rays"), (["--eps", "-1"], "--eps")],
     "bench_threshold": [(["--rtol", "0"], "--rtol"), (["--samples", "0"], "--samples")],
     "bench_theory": [(["--repeats", "0"], "--repeats")],
+    "bench_moves": [(["--N", "3"], "--N"), (["--draws", "5"], "--draws"),
+                    (["--N", "8", "16", "--draws", "50", "60", "70"], "--draws")],
     "max_entropy": [(["--eps", "-1"], "--eps"), (["--N", "2001"], "--N"),
                     (["--target", "1.5"], "--target"), (["--budget", "inf"], "--budget")],
     "bench_sampler": [(["--N", "3"], "--N"), (["--kernels", "magic"], "--kernels"),
