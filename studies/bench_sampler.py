@@ -187,6 +187,67 @@ def run_hopsy_limited(poly, rounding: str, seconds: float, n_chains: int, seed: 
                    for m in methods if _hopsy_name(m, rounding) not in done]
 
 
+def _yarn_target(name: str, net, eps: float, target: float, budget: float, seed: int) -> dict:
+    """Run one yarn to ``target`` rel. MCSE in ``budget`` seconds, setup included (the
+    threshold that defines ``eps`` is timed apart, as ``threshold_seconds``)."""
+    from ensembles import max_entropy_slack
+    from polycone import PolytopeError, tension_polytope, threshold
+
+    t0 = time.perf_counter()
+    lam = (1 + eps) * threshold(net).lam
+    t_th = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    try:
+        poly = tension_polytope(net, lam)
+    except PolytopeError as exc:
+        return {"target": name, "eps": eps, "threshold_seconds": t_th, "value": np.nan,
+                "rel_mcse": np.nan, "ess": 0.0, "rhat": np.nan, "converged": False,
+                "seconds": time.perf_counter() - t0, "seconds_total": np.nan,
+                "seconds_setup": np.nan, "seconds_sampling": 0.0, "error": str(exc)[:200]}
+    r = max_entropy_slack(poly, target_rel_mcse=target,
+                          max_seconds=budget - (time.perf_counter() - t0), seed=seed, workers=1)
+    rec = r.record()
+    rec["seconds_setup"] += poly.seconds
+    rec["seconds"] = time.perf_counter() - t0
+    rec["seconds_total"] = rec["seconds"]
+    return {"target": name, "eps": eps, "threshold_seconds": t_th, "value": r.value, **rec,
+            "converged": bool(r.converged and rec["seconds"] <= budget)}
+
+
+def _yarn_targets(args) -> list[dict]:
+    """The yarn convergence targets asked for by ``--yarn-near`` and ``--yarn256``."""
+    from polycone import yarn
+
+    out = []
+    if args.yarn_near:
+        for N in (64, 128):
+            for eps in (0.1, 0.01):
+                for s in range(8):
+                    out.append(_yarn_target(f"yarn N={N} eps={eps:g} seed={1000 + s}: 1% in 60 s",
+                                            yarn(N, 6, 2, seed=1000 + s), eps, 1e-2, 60.0, s))
+                    print({k: out[-1][k] for k in ("target", "value", "rel_mcse", "rhat",
+                                                   "converged", "seconds")}, flush=True)
+    if args.yarn256:
+        out.append(_yarn_target("yarn N=256 eps=1: 0.1% in 120 s",
+                                yarn(256, 6, 2, seed=args.seed), 1.0, 1e-3, 120.0, args.seed))
+    return out
+
+
+def _agreement(sub: pd.DataFrame) -> None:
+    """Print the best kernel's and the best hopsy walk's estimates and their distance in
+    combined standard errors (both sample the same polytope's uniform law)."""
+    ok = sub[np.isfinite(sub.mcse.astype(float)) & (sub.ess > 0)]
+    ours = ok[~ok.sampler.str.startswith("hopsy")]
+    hop = ok[ok.sampler.str.startswith("hopsy")]
+    if not (len(ours) and len(hop)):
+        return
+    a = ours.loc[ours.ess_per_s_total.idxmax()]
+    b = hop.loc[hop.ess_per_s_total.idxmax()]
+    z = (a.value - b.value) / np.hypot(a.mcse, b.mcse)
+    print(f"  agreement: {a.sampler} {a.value:.5f} +- {a.mcse:.5f}, {b.sampler} {b.value:.5f} "
+          f"+- {b.mcse:.5f}: {z:+.2f} combined standard errors")
+
+
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
     ap = parser("bench_sampler", __doc__)
@@ -214,6 +275,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--n2000", action="store_true")
     ap.add_argument("--n20000", action="store_true")
     ap.add_argument("--yarn", action="store_true")
+    ap.add_argument("--yarn-near", action="store_true",
+                    help="yarn N = 64, 128 at eps = 0.1, 0.01, 8 samples: R-hat < 1.01 and 1%% "
+                         "in 60 s (setup included)")
+    ap.add_argument("--yarn256", action="store_true", help="yarn N = 256 to 0.1%% in 120 s")
     ap.add_argument("--seed", type=integer(0), default=7)
     args = ap.parse_args(argv)
     limits = args.hopsy_limit * len(args.hopsy_rounding) if len(args.hopsy_limit) == 1 \
@@ -283,6 +348,7 @@ def main(argv: list[str] | None = None) -> None:
             if len(hop) and hop.ess_per_s_total.max() > 0:
                 ours = sub[~sub.sampler.str.startswith("hopsy")].ess_per_s_total.max()
                 print(f"  best kernel / best hopsy: {ours / hop.ess_per_s_total.max():.1f}x")
+                _agreement(sub)
     targets = []
     if args.n2000:
         net = self_coupled_fiber(2000, seed=args.seed)
@@ -303,6 +369,7 @@ def main(argv: list[str] | None = None) -> None:
         lam = 2 * threshold(net).lam
         r = max_entropy_slack(net, lam, target_rel_mcse=1e-3, max_seconds=300, seed=args.seed)
         targets.append({"target": "yarn N=32 m=6 r=2 0.1%", **r.record()})
+    targets += _yarn_targets(args)
     for t in targets:
         print({k: t[k] for k in ("target", "value", "rel_mcse", "ess", "rhat", "converged",
                                  "seconds_total", "seconds_setup", "seconds_sampling")})

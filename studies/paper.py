@@ -35,6 +35,7 @@ PARTS: dict[str, tuple[str, list[str], str]] = {
                    "error against run time for every estimator"),
     "beta": ("beta", [], "beta as N -> infinity: local exponents, windows, collapse"),
     "me_profile": ("me_profile", [], "max-entropy tension profile T(s): closest scenario"),
+    "yarn_slack": ("yarn_slack", [], "Fig. 5's yarn claim: edge averages against max entropy"),
 }
 
 
@@ -181,10 +182,27 @@ def _me_profile_lines(out: Path) -> list[str]:
     return lines
 
 
+def _yarn_slack_lines(out: Path) -> list[str]:
+    from studies.yarn_slack import verdict
+
+    s = pd.read_parquet(out / "summary.parquet")
+    laws = [c[len("ratio_"):] for c in s.columns if c.startswith("ratio_")
+            and not c.endswith("_se")]
+    lines = ["| N | epsilon | samples (converged) | max entropy | max slack | "
+             + " | ".join(f"edges {law} / max entropy" for law in laws) + " |",
+             "|---|---|---|---|---|" + "---|" * len(laws)]
+    lines += [f"| {r.N} | {r.eps:g} | {r.n_samples} ({r.n_converged}) | "
+              f"{r.max_entropy:.3f} +- {r.max_entropy_se:.3f} | {r.max_slack:.3f} | "
+              + " | ".join(f"{getattr(r, f'ratio_{law}'):.3f} +- "
+                           f"{getattr(r, f'ratio_{law}_se'):.3f}" for law in laws) + " |"
+              for r in s.itertuples()]
+    return lines + ["", *verdict(pd.read_parquet(out / "ratio.parquet"))]
+
+
 REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines, "fss": _fss_lines,
              "threshold": _threshold_lines, "theory": _theory_lines,
              "profile": _profile_lines, "slack": _slack_lines, "beta": _beta_lines,
-             "me_profile": _me_profile_lines}
+             "me_profile": _me_profile_lines, "yarn_slack": _yarn_slack_lines}
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -42,7 +42,7 @@ import pandas as pd
 
 from studies._common import figure, integer, parser, point_key, real, save
 
-__all__ = ["answer", "main", "summarize", "yarn_point"]
+__all__ = ["answer", "main", "summarize", "verdict", "yarn_point"]
 
 LAWS = ("gaussian", "exponential")
 
@@ -127,6 +127,11 @@ def answer(summary: pd.DataFrame, laws: list[str], omega: float) -> pd.DataFrame
             ok = np.isfinite(q) & np.isfinite(se) & (se > 0)
             row = {"eps": eps, "law": law, "N": list(g.N[ok]), "ratio": list(np.round(q[ok], 4)),
                    "ratio_se": list(np.round(se[ok], 4))}
+            if ok.sum() >= 2:  # weighted slope d q / d ln N, with its standard error
+                X = np.c_[np.ones(ok.sum()), np.log(g.N.to_numpy()[ok])]
+                cov = np.linalg.inv(X.T @ (X / se[ok, None] ** 2))
+                coef = cov @ (X.T @ (q[ok] / se[ok] ** 2))
+                row.update({"slope_lnN": coef[1], "slope_lnN_se": float(np.sqrt(cov[1, 1]))})
             if ok.sum() >= 3:
                 ex = extrapolate(g.N.to_numpy()[ok], q[ok], se[ok], "power", omega=omega)
                 row.update({"ratio_inf": ex.a, "ratio_inf_se": ex.a_se,
@@ -134,6 +139,31 @@ def answer(summary: pd.DataFrame, laws: list[str], omega: float) -> pd.DataFrame
                             "chi2_dof": ex.chi2_dof})
             rows.append(row)
     return pd.DataFrame(rows)
+
+
+def verdict(ans: pd.DataFrame) -> list[str]:
+    """One plain sentence per law and ``eps``: does the edge average approach max entropy
+    as N grows (ratio -> 1), drift apart, or is it undecided at 2 standard errors?"""
+    out = []
+    for r in ans.itertuples():
+        if len(r.N) < 2 or not np.isfinite(getattr(r, "slope_lnN", np.nan)):
+            out.append(f"- {r.law}, eps = {r.eps:g}: fewer than two sizes, no trend")
+            continue
+        toward = r.slope_lnN * (1 - r.ratio[-1]) > 0
+        sig = abs(r.slope_lnN) > 2 * r.slope_lnN_se
+        q_inf = getattr(r, "ratio_inf", np.nan)
+        ext = (f"; extrapolated ratio_inf = {q_inf:.3f} +- {r.ratio_inf_se:.3f} "
+               f"({r.z_from_1:+.1f} SE from 1)" if np.isfinite(q_inf) else "")
+        if np.isfinite(q_inf):
+            word = ("approaches max entropy" if abs(r.z_from_1) < 2 else
+                    "does not approach max entropy")
+        else:
+            word = ("moves towards max entropy" if toward and sig else
+                    "drifts away from max entropy" if sig else "no significant trend")
+        out.append(f"- {r.law}, eps = {r.eps:g}: ratio {r.ratio[0]:.3f} (N = {r.N[0]}) -> "
+                   f"{r.ratio[-1]:.3f} (N = {r.N[-1]}), slope d ratio / d ln N = "
+                   f"{r.slope_lnN:+.3f} +- {r.slope_lnN_se:.3f}{ext}: **{word}**")
+    return out
 
 
 def _self_coupled(args, eps: np.ndarray) -> pd.DataFrame:
@@ -266,7 +296,7 @@ def main(argv: list[str] | None = None) -> None:
                 "max_entropy_se", "max_slack"] + [c for law in args.laws for c in (
                     f"edges_{law}", f"ratio_{law}", f"ratio_{law}_se")]
         print(summary[cols].to_string(index=False))
-        print(ans.to_string(index=False))
+        print("\n".join(verdict(ans)))
     print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
 
 

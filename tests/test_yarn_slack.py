@@ -3,7 +3,7 @@
 import numpy as np
 import pandas as pd
 
-from studies.yarn_slack import answer, summarize, yarn_point
+from studies.yarn_slack import answer, summarize, verdict, yarn_point
 
 
 def test_yarn_point_record():
@@ -37,3 +37,6 @@ def test_summary_and_trend_recover_a_known_limit():
     assert abs(ans.ratio_inf - 0.9) < 4 * ans.ratio_inf_se
     assert ans.ratio_inf_se < 0.02
     assert ans.z_from_1 < -5  # the limit 0.9 is told apart from 1
+    assert ans.slope_lnN > 0  # rising towards 0.9 ...
+    (line,) = verdict(answer(summ, ["gaussian"], omega=0.5))
+    assert "does not approach max entropy" in line  # ... but not to 1
