@@ -521,9 +521,14 @@ def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
     return cand
 
 
-def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                             eq_tol: float) -> list[str]:
-    """Names of the constraints that hold with equality on the whole slice."""
+def _implicit_equality_rows(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
+                           eq_tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Constraints that hold with equality on the whole slice, by kind.
+
+    Returns ``(elements, cap_plus, cap_minus)``: elements (not in ``zero``) whose
+    ``T >= 0`` is tight everywhere, and active contacts whose ``+`` / ``-`` cap is; None
+    when an LP fails (reported as a thin polytope instead).
+    """
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
     act = np.flatnonzero(active[:nc])
@@ -533,8 +538,6 @@ def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: n
     rows = [neg_T, (cone.D[act] - lam * cone.M[act]), (-cone.D[act] - lam * cone.M[act])]
     scale = np.r_[np.ones(free.size), np.tile(lam * net.xi[act], 2)]
     A = sp.csr_array(sp.diags_array(1.0 / scale) @ sp.vstack(rows, format="csr"))
-    names = ([f"T >= 0 at element {e}" for e in free]
-             + [f"cap + at contact {c}" for c in act] + [f"cap - at contact {c}" for c in act])
     A_eq = sp.vstack([cone.E, sp.csr_array(np.ones((1, ne)))], format="csr")
     bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)]
     try:
@@ -542,8 +545,20 @@ def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: n
                                  b_eq=np.r_[np.zeros(nc), float(ne)], bounds=bounds,
                                  eq_tol=eq_tol)
     except ValueError:
+        return None
+    k = eq[eq >= free.size] - free.size
+    return free[eq[eq < free.size]], act[k[k < act.size]], act[k[k >= act.size] - act.size]
+
+
+def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
+                             eq_tol: float) -> list[str]:
+    """Names of the constraints that hold with equality on the whole slice."""
+    rows = _implicit_equality_rows(cone, lam, zero, active, eq_tol)
+    if rows is None:
         return []  # reported as a thin polytope instead
-    return [names[i] for i in eq]
+    els, plus, minus = rows
+    return ([f"T >= 0 at element {e}" for e in els] + [f"cap + at contact {c}" for c in plus]
+            + [f"cap - at contact {c}" for c in minus])
 
 
 def tension_polytope(
@@ -569,12 +584,22 @@ def tension_polytope(
     Returns
     -------
     TensionPolytope
+        Its ``info`` holds ``n_dead_elements`` and ``n_dead_contacts``: the elements
+        beyond the forced zeros that are zero on the whole cone anyway (a *dead
+        branch*: part of the network that carries no tension at this ``lam``), and the
+        contacts that pass nothing because of them (``delta_c = 0`` on the whole cone).
+        They are removed like the forced zeros (``zero``, ``active``) and the polytope
+        is sampled in its affine hull; both counts are 0 for most networks, and
+        ``n_implicit_equalities`` counts the constraints that were tight on the whole
+        polytope before their removal.
 
     Raises
     ------
     PolytopeError
-        The cone is {0} at ``lam``; or it has implicit equalities beyond the forced
-        zeros (named); or its interior point is shallower than ``thin_tol``.
+        The cone is {0} at ``lam``; or it has implicit equalities not explained by
+        forced zeros or dead branches (a *locked* contact, whose cap holds with equality
+        on the whole cone: at the threshold, named); or its interior point is shallower
+        than ``thin_tol``.
     """
     t0 = time.perf_counter()
     cone = net if isinstance(net, Cone) else tension_cone(net)
@@ -586,23 +611,101 @@ def tension_polytope(
     if np.all(zero):
         raise PolytopeError(f"every element is forced to zero at lam = {lam!r}: the cone is "
                             f"{{0}} (network: {net.identity()})")
+    poly = _assemble(cone, lam, zero)
+    x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
+    names = None
+    if x[-1] <= eq_tol:  # tight on the whole polytope? drop dead branches (rare; LPs)
+        poly, x, names = _without_dead_branches(poly, x, eq_tol)
+    center, depth, s_star = _interior_point(poly, x, thin_tol, eq_tol, names)
+    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
+                   info={"lp_depth": s_star, **poly.info})
+
+
+def _assemble(cone: Cone, lam: float, zero: np.ndarray) -> TensionPolytope:
+    """Variables, cycles and move tables with elements ``zero`` removed (no centre yet)."""
+    net = cone.net
     var_pos, var_sgn, var_fiber, active = _variables(net, zero)
-    cycles, keys = _cycles(net, active, var_fiber)
+    last = net.offsets[1:] - 1
+    shut = zero[last] & ~net.free_end  # a loaded end that is zero closes like a free end
+    cycles, keys = _cycles(replace(net, free_end=net.free_end | shut) if shut.any() else net,
+                           active, var_fiber)
     if not cycles:
         raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
                             f"(network: {net.identity()})")
     moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
-    # the maps need no interior point: build the polytope, fill in centre and depth below
-    poly = TensionPolytope(
+    return TensionPolytope(
         cone=cone, lam=lam, n_var=var_pos.shape[0], var_pos=var_pos, var_sgn=var_sgn,
         var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
         self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
         seconds=math.nan,
         info={"n_cycles": len(cycles), "n_active_contacts": int(active[:net.n_contacts].sum()),
-              "n_zero": int(zero.sum())})
-    center, depth, s_star = _interior_point(poly, thin_tol, eq_tol)
-    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
-                   info={"lp_depth": s_star, **poly.info})
+              "n_zero": int(zero.sum()), "n_dead_elements": 0, "n_dead_contacts": 0,
+              "n_implicit_equalities": 0})
+
+
+def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
+                           max_rounds: int = 3):
+    """Remove the elements that are zero on the whole cone beyond the forced zeros.
+
+    Finds the implicit equalities of the slice (LPs); their elements (and the zeros they
+    force by :meth:`Cone.forced_zeros`'s rules) join ``zero``, contacts whose jump lies
+    between two zeros become inactive, and variables, cycles, moves and the depth LP
+    ``x`` are redone, until the depth is positive or nothing new is dead. Returns
+    ``(poly, x, names)``: ``names`` lists the equalities left (locked caps) when the
+    depth is still ~0, else None. Raises :class:`PolytopeError` when a dead stretch is
+    not zero in the transfer coordinates by itself (a move would change it).
+    """
+    cone, lam, net = poly.cone, poly.lam, poly.net
+    nc = net.n_contacts
+    forced, active0 = poly.zero, poly.active[:nc]
+    n_eq, names = None, None
+    for _ in range(max_rounds):
+        rows = _implicit_equality_rows(cone, lam, poly.zero, poly.active, eq_tol)
+        if rows is None:
+            break  # an LP failed: reported as thin by _interior_point
+        els, plus, minus = rows
+        n_eq = els.size + plus.size + minus.size if n_eq is None else n_eq
+        if els.size == 0:
+            names = [f"cap {s} at contact {c} (locked: |delta_c| = lam xi_c T_m,c on the whole"
+                     f" cone)" for s, cs in (("+", plus), ("-", minus)) for c in cs]
+            break
+        fixed = poly.zero.copy()
+        fixed[els] = True
+        zero = cone.forced_zeros(lam, fixed=fixed)
+        if np.all(zero):
+            raise PolytopeError(f"every element is zero on the whole cone at lam = {lam!r} "
+                                f"(dead branches): at or below the threshold? "
+                                f"(network: {net.identity()})")
+        poly = _assemble(cone, lam, zero)
+        _check_dead_fixed(poly)
+        x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
+        if x[-1] > eq_tol:
+            break
+    info = {**poly.info, "n_dead_elements": int((poly.zero & ~forced).sum()),
+            "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
+            "n_implicit_equalities": int(n_eq or 0)}
+    return replace(poly, info=info), x, names
+
+
+def _check_dead_fixed(poly: TensionPolytope) -> None:
+    """Raise unless every move leaves every zero element at zero.
+
+    A dead element is zero in transfer coordinates when it lies in a zero prefix or
+    suffix (closure) or when balance alone cancels its jumps; a dead stretch inside a
+    fiber that tension could enter and leave would need an extra equality the cycle
+    moves do not keep.
+    """
+    n_zero_before = np.r_[0, np.cumsum(poly.zero)]
+    bad = n_zero_before[poly.seg_hi + 1] > n_zero_before[poly.seg_lo]
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        lo, hi = int(poly.seg_lo[i]), int(poly.seg_hi[i])
+        e = lo + int(np.flatnonzero(poly.zero[lo:hi + 1])[0])
+        f = int(np.searchsorted(poly.net.offsets, e, side="right") - 1)
+        raise PolytopeError(
+            f"element {e - int(poly.net.offsets[f])} of fiber {f} is zero on the whole cone at "
+            f"lam = {poly.lam!r}, but a closure move would change it (a dead stretch inside a "
+            f"fiber): not supported (network: {poly.net.identity()})")
 
 
 def _variables(net: ContactNetwork, zero: np.ndarray):
@@ -630,19 +733,23 @@ def _variables(net: ContactNetwork, zero: np.ndarray):
     return var_pos, var_sgn, var_fiber, active
 
 
-def _interior_point(poly: TensionPolytope, thin_tol: float, eq_tol: float):
-    """``(center, depth, lp_depth)`` by the depth LP; PolytopeError naming why not."""
+def _interior_point(poly: TensionPolytope, x: np.ndarray, thin_tol: float, eq_tol: float,
+                    names: list[str] | None = None):
+    """``(center, depth, lp_depth)`` from the depth LP's ``x``; PolytopeError naming why not
+    (``names``: the implicit equalities, when already known)."""
     cone, lam, net = poly.cone, poly.lam, poly.net
-    x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
     s_star = float(x[-1])
     if s_star <= thin_tol:
-        eq = (_implicit_equality_names(cone, lam, poly.zero, poly.active, eq_tol)
-              if s_star <= eq_tol else [])
+        if names is None and s_star <= eq_tol:
+            names = _implicit_equality_names(cone, lam, poly.zero, poly.active, eq_tol)
+        eq = names or []
         if eq:
             shown = "; ".join(eq[:10]) + (" ..." if len(eq) > 10 else "")
+            dead = poly.info.get("n_dead_elements", 0)
             raise PolytopeError(
                 f"the tension polytope at lam = {lam!r} is not full-dimensional: {len(eq)} "
-                f"constraint(s) hold with equality on all of it beyond the forced zeros "
+                f"constraint(s) hold with equality on all of it beyond the forced zeros"
+                f"{f' and {dead} dead element(s)' if dead else ''} "
                 f"({shown}); at or below the threshold? (network: {net.identity()})")
         raise PolytopeError(
             f"the tension polytope at lam = {lam!r} is too thin to sample: its deepest point "

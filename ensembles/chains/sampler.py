@@ -73,6 +73,11 @@ class MaxEntropyResult:
         ``n_draws``, ``value``, ``mcse``, ``rel_mcse``, ``ess``, ``rhat``).
     draws : ndarray, (n_chains, n_draws)
         ``N<S>/<T>`` of every stored draw, warm-up included.
+    n_dead_elements, n_dead_contacts : int
+        Dead branches removed from the polytope (``TensionPolytope.info``): elements
+        beyond the forced zeros that are zero on the whole cone, and the contacts that
+        pass nothing because of them. Usually 0; the law sampled is the uniform one on
+        the polytope in its affine hull, with those elements held at 0.
     """
 
     value: float
@@ -101,6 +106,8 @@ class MaxEntropyResult:
     draws: np.ndarray = field(repr=False)
     starts_R: np.ndarray = field(repr=False)
     counters: dict = field(default_factory=dict, repr=False)
+    n_dead_elements: int = 0
+    n_dead_contacts: int = 0
 
     @property
     def rel_mcse(self) -> float:
@@ -117,7 +124,8 @@ class MaxEntropyResult:
         out["seconds"] = self.seconds_total
         out.update({k: getattr(self, k) for k in (
             "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
-            "block", "thin", "lam", "dim", "depth", "network")})
+            "block", "thin", "lam", "dim", "depth", "n_dead_elements", "n_dead_contacts",
+            "network")})
         out.update({k: v for k, v in self.counters.items() if k != "n_steps"})
         out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)
         return out
@@ -481,7 +489,9 @@ class MaxEntropySampler:
             thin=self.thin, lam=self.poly.lam, dim=self.poly.dim, depth=self.poly.depth,
             seed=r.entropy if not r.spawn_key else (r.entropy, r.spawn_key),
             network=self.poly.net.identity(), trace=pd.DataFrame(self.trace), draws=x,
-            starts_R=self.starts_R, counters=c)
+            starts_R=self.starts_R, counters=c,
+            n_dead_elements=int(self.poly.info.get("n_dead_elements", 0)),
+            n_dead_contacts=int(self.poly.info.get("n_dead_contacts", 0)))
 
     def to_inference_data(self, discard: int = 0, tensions: bool = True):
         """The draws as an ``arviz.InferenceData`` (needs arviz: ``pip install arviz``).
