@@ -662,7 +662,8 @@ def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
     for _ in range(max_rounds):
         rows = _implicit_equality_rows(cone, lam, poly.zero, poly.active, eq_tol)
         if rows is None:
-            break  # an LP failed: reported as thin by _interior_point
+            names = []  # an LP failed: reported as thin by _interior_point
+            break
         els, plus, minus = rows
         n_eq = els.size + plus.size + minus.size if n_eq is None else n_eq
         if els.size == 0:
