@@ -18,6 +18,7 @@ from polycone import (
     ContactNetwork,
     PolytopeError,
     self_coupled_fiber,
+    splice,
     tension_cone,
     tension_polytope,
     threshold,
@@ -74,6 +75,12 @@ def cdd_dim(cone, lam):
     assert not gen.lin_set
     G = np.array(gen.array, dtype=float)
     return int(np.linalg.matrix_rank(G[:, 1:], tol=1e-9))
+
+
+def span_dim(cone, zero):
+    """Dimension of {T : balance, T = 0 on ``zero``}: where the moves must live."""
+    A = np.vstack([cone.E.toarray(), np.eye(cone.n_elements)[zero]])
+    return cone.n_elements - int(np.linalg.matrix_rank(A))
 
 
 def lp_max_element(cone, lam, e):
@@ -186,6 +193,20 @@ def test_a_dead_stretch_that_moves_is_refused():
     _check_dead_fixed(_assemble(cone, 4.0, zero))  # the true dead set passes
 
 
+def test_a_zero_loaded_end_closes_like_a_free_end():
+    """Splice: fiber 1's last element is a loaded end. Held at zero, it must be kept at
+    zero by the moves (a closure row for that fiber), not merely masked."""
+    net = splice(0.7, 1.3)
+    cone = tension_cone(net)
+    zero = cone.forced_zeros(1.0)
+    assert not zero[5] and not net.free_end[1]
+    zero[5] = True
+    poly = _assemble(cone, 1.0, zero)
+    _check_dead_fixed(poly)
+    assert poly.tension_map()[poly.zero].count_nonzero() == 0
+    assert poly.dim == span_dim(cone, zero) == 1
+
+
 # ------------------------------------------------------------------ yarns
 
 
@@ -230,6 +251,10 @@ def test_dropped_elements_are_zero_by_lp(N, seed):
     alive = np.flatnonzero(~poly.zero)
     for e in alive[:: max(1, alive.size // 10)]:
         assert lp_max_element(cone, lam, e) > 1e-3, e
+    # the moves span exactly the balance solutions that vanish on the zeros, in which the
+    # cone is full-dimensional (depth > 0): the moves span the polytope's affine hull
+    assert poly.dim == span_dim(cone, poly.zero)
+    assert poly.tension_map()[poly.zero].count_nonzero() == 0
 
 
 def test_silent_contacts_are_the_inactive_ones():
