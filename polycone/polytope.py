@@ -19,7 +19,15 @@ by construction. What is left:
 * forced zeros (``Cone.forced_zeros``): on each fiber they form a prefix and a suffix
   grown from the free ends (every propagation rule adds an element next to a zero one),
   so the contacts inside them pass nothing (``delta_c = 0``) and are removed, with the
-  loaded starts that are forced to zero. No other equality is left.
+  loaded starts that are forced to zero;
+* dead branches: some networks have elements that are zero on the whole cone though no
+  forced-zero rule sees it (balance alone cancels their jumps, or a tangle of fiber ends
+  can only be loaded through caps that do not let tension in). When the depth LP finds
+  depth ~0, :func:`implicit_equalities` names them; they join the zeros, the contacts
+  between two zeros are removed, and the polytope is built again (``info`` counts them).
+  Every move must leave every zero at zero (checked): a zero loaded end gets a closure
+  row like a free end. A cap tight on the whole cone with ``T_m > 0`` (a *locked*
+  contact: at the threshold) is not removed but raises, named.
 
 A move along cycle ``m`` by ``t`` adds ``+-t`` to a few contiguous ranges of elements (one
 per fiber on the cycle), the property the Gibbs kernels of :mod:`ensembles.chains.kernels` exploit:
@@ -78,9 +86,10 @@ class TensionPolytope:
         Flat element index at which each variable's jump starts, and its sign (+1 on
         fiber a, -1 on fiber b; the second column of a loaded start has sign 0).
     active : bool array, (n_var,)
-        Variables not forced to zero.
+        Variables not forced to zero (nor removed with a dead branch).
     zero : bool array, (n_elements,)
-        Elements forced to zero (free ends included).
+        Elements forced to zero (free ends included), and dead ones: zero on the whole
+        cone (``info['n_dead_elements']`` of them beyond the forced zeros).
     seg_ptr, seg_lo, seg_hi, seg_coef : arrays
         Per move (CSR by ``seg_ptr``): element ranges ``[lo, hi]`` (flat, inclusive)
         whose tension changes by ``coef * t``.
@@ -101,6 +110,12 @@ class TensionPolytope:
         in units of the mean tension.
     seconds : float
         Wall time of the construction, interior-point LP included.
+    info : dict
+        ``n_cycles``, ``n_active_contacts``, ``n_zero`` (``zero.sum()``), ``lp_depth``,
+        and the dead branches removed: ``n_dead_elements`` (elements zero on the whole
+        cone beyond the forced zeros), ``n_dead_contacts`` (contacts that pass nothing,
+        ``delta_c = 0``, because of them), ``n_implicit_equalities`` (constraints that
+        held with equality on the whole polytope before; 0 when none).
     """
 
     cone: Cone

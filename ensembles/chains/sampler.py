@@ -420,11 +420,12 @@ class MaxEntropySampler:
         ``what``: ``'order_parameter'`` (``N<S>/<T>``, every draw), ``'profile'`` (mean
         tension ``T_e / <T>`` of every element, flat order: the profile ``T(s)`` along
         each fiber), ``'element_tension'`` (distribution of ``T_e / <T>`` over elements
-        not forced to zero: the fraction in each of ``bins``), ``'contact_slack'``
-        (distribution of the per-contact slack ``S_c / <T>``), or a function of the
-        tensions ``T`` (shape ``(n, n_elements)``, ``<T> = 1``) returning ``(n,)`` or
-        ``(n, k)``. ``bins``: a count (``element_tension`` on ``[0, 4]``, ``contact_slack``
-        on ``[0, 4 lam max xi]``) or the bin edges; values outside are not counted.
+        not forced to zero nor dead, ``~poly.zero``: the fraction in each of ``bins``),
+        ``'contact_slack'`` (distribution of the per-contact slack ``S_c / <T>``), or a
+        function of the tensions ``T`` (shape ``(n, n_elements)``, ``<T> = 1``) returning
+        ``(n,)`` or ``(n, k)``. ``bins``: a count (``element_tension`` on ``[0, 4]``,
+        ``contact_slack`` on ``[0, 4 lam max xi]``) or the bin edges; values outside are
+        not counted.
         ``discard``/``thin`` as for :meth:`chains` (for the order parameter, ``discard``
         counts draws).
         """
