@@ -63,6 +63,10 @@ __all__ = ["PolytopeError", "TensionPolytope", "implicit_equalities", "tension_p
 #: of the mean tension; caps measured as ``S_c / (lam xi_c)``) accepted for sampling.
 THIN_TOL = 1e-9
 
+#: Depth-LP value at or below which dead branches are looked for (interior-point solves
+#: of a degenerate polytope end a few 1e-9 either side of 0).
+DEAD_TOL = 1e-7
+
 
 class PolytopeError(ValueError):
     """The tension polytope is empty, not full-dimensional, or too thin to sample."""
@@ -501,24 +505,26 @@ def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: 
 
 
 def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
-                        eq_tol: float = 1e-9) -> np.ndarray:
+                        eq_tol: float = 1e-9, candidates=None) -> np.ndarray:
     """Rows of ``A_ub x <= b_ub`` that hold with equality on the whole polyhedron.
 
     The polyhedron is ``{A_ub x <= b_ub, A_eq x = b_eq, bounds}`` (``bounds`` as for
     :func:`scipy.optimize.linprog`, default free). Repeatedly maximizes the sum of the
     candidate rows' slacks, each capped at 1 (so rows should be scaled alike), and drops
     the rows whose slack is above ``eq_tol``, until an LP frees no new row.
+    ``candidates`` (row indices, default all) limits the rows tested; the others are
+    constraints only.
 
     Returns
     -------
     ndarray of int
-        The implicit equalities (empty when the polyhedron is full-dimensional in the
-        inequalities). Raises ValueError when an LP fails (an empty polyhedron, say).
+        The implicit equalities among the candidates (empty when none). Raises
+        ValueError when an LP fails (an empty polyhedron, say).
     """
     A = sp.csr_array(A_ub)
     m, d = A.shape
     bounds = [(None, None)] * d if bounds is None else list(bounds)
-    cand = np.arange(m)
+    cand = np.arange(m) if candidates is None else np.asarray(candidates, dtype=np.int64)
     while cand.size:
         k = cand.size
         S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(m, k))
@@ -537,12 +543,14 @@ def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
 
 
 def _implicit_equality_rows(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                           eq_tol: float) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+                           eq_tol: float, elements: np.ndarray | None = None,
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Constraints that hold with equality on the whole slice, by kind.
 
     Returns ``(elements, cap_plus, cap_minus)``: elements (not in ``zero``) whose
     ``T >= 0`` is tight everywhere, and active contacts whose ``+`` / ``-`` cap is; None
-    when an LP fails (reported as a thin polytope instead).
+    when an LP fails (reported as a thin polytope instead). With ``elements`` given, only
+    their ``T >= 0`` rows are tested (no caps): far fewer LPs.
     """
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
@@ -555,10 +563,11 @@ def _implicit_equality_rows(cone: Cone, lam: float, zero: np.ndarray, active: np
     A = sp.csr_array(sp.diags_array(1.0 / scale) @ sp.vstack(rows, format="csr"))
     A_eq = sp.vstack([cone.E, sp.csr_array(np.ones((1, ne)))], format="csr")
     bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)]
+    cand = None if elements is None else np.searchsorted(free, elements)
     try:
         eq = implicit_equalities(A, np.zeros(A.shape[0]), A_eq=A_eq,
                                  b_eq=np.r_[np.zeros(nc), float(ne)], bounds=bounds,
-                                 eq_tol=eq_tol)
+                                 eq_tol=eq_tol, candidates=cand)
     except ValueError:
         return None
     k = eq[eq >= free.size] - free.size
@@ -572,8 +581,16 @@ def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: n
     if rows is None:
         return []  # reported as a thin polytope instead
     els, plus, minus = rows
-    return ([f"T >= 0 at element {e}" for e in els] + [f"cap + at contact {c}" for c in plus]
-            + [f"cap - at contact {c}" for c in minus])
+    live = ~zero
+    live[els] = False
+    loaded = (cone.M @ live.astype(float)) > 0  # T_m,c > 0 somewhere: a locked contact
+
+    def cap(sign: str, c: int) -> str:
+        why = "locked: |delta_c| = lam xi_c T_m,c on the whole cone" if loaded[c] else "T_m = 0"
+        return f"cap {sign} at contact {c} ({why})"
+
+    return ([f"T >= 0 at element {e}" for e in els] + [cap("+", c) for c in plus]
+            + [cap("-", c) for c in minus])
 
 
 def tension_polytope(
@@ -629,7 +646,7 @@ def tension_polytope(
     poly = _assemble(cone, lam, zero)
     x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
     names = None
-    if x[-1] <= eq_tol:  # tight on the whole polytope? drop dead branches (rare; LPs)
+    if x[-1] <= max(eq_tol, DEAD_TOL):  # flat? drop dead branches (rare; a few LPs)
         poly, x, names = _without_dead_branches(poly, x, eq_tol)
     center, depth, s_star = _interior_point(poly, x, thin_tol, eq_tol, names)
     return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
@@ -659,34 +676,33 @@ def _assemble(cone: Cone, lam: float, zero: np.ndarray) -> TensionPolytope:
 
 
 def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
-                           max_rounds: int = 3):
+                           max_rounds: int = 3, hint_tol: float = 1e-6):
     """Remove the elements that are zero on the whole cone beyond the forced zeros.
 
-    Finds the implicit equalities of the slice (LPs); their elements (and the zeros they
-    force by :meth:`Cone.forced_zeros`'s rules) join ``zero``, contacts whose jump lies
-    between two zeros become inactive, and variables, cycles, moves and the depth LP
-    ``x`` are redone, until the depth is positive or nothing new is dead. Returns
-    ``(poly, x, names)``: ``names`` lists the equalities left (locked caps) when the
-    depth is still ~0, else None. Raises :class:`PolytopeError` when a dead stretch is
-    not zero in the transfer coordinates by itself (a move would change it).
+    Candidates are the elements at most ``hint_tol <T>`` at a central point of the
+    polytope (the depth LP by interior point without crossover: at depth 0 its optimal
+    face is the whole polytope); LPs (:func:`implicit_equalities` on their ``T >= 0``
+    rows) keep those zero on the whole slice. They join ``zero`` (with the zeros they
+    force by :meth:`Cone.forced_zeros`'s rules), contacts whose jump lies between two
+    zeros become inactive, and variables, cycles, moves and the depth LP ``x`` are
+    redone, until the depth is positive or nothing new is dead. Returns ``(poly, x,
+    names)``: ``names`` lists the equalities left when the depth is still ~0 (locked
+    caps; [] when an LP failed), else None. Raises :class:`PolytopeError` when a dead
+    stretch is not zero in the transfer coordinates by itself (a move would change it).
     """
     cone, lam, net = poly.cone, poly.lam, poly.net
     nc = net.n_contacts
     forced, active0 = poly.zero, poly.active[:nc]
-    n_eq, names = None, None
+    names = None
     for _ in range(max_rounds):
-        rows = _implicit_equality_rows(cone, lam, poly.zero, poly.active, eq_tol)
-        if rows is None:
-            names = []  # an LP failed: reported as thin by _interior_point
-            break
-        els, plus, minus = rows
-        n_eq = els.size + plus.size + minus.size if n_eq is None else n_eq
-        if els.size == 0:
-            names = [f"cap {s} at contact {c} (locked: |delta_c| = lam xi_c T_m,c on the whole"
-                     f" cone)" for s, cs in (("+", plus), ("-", minus)) for c in cs]
+        T = _cone_lp(cone, lam, poly.zero, poly.active, depth=True, ipm_above=0)[:-1]
+        cand = np.flatnonzero(~poly.zero & (T <= hint_tol))
+        rows = _implicit_equality_rows(cone, lam, poly.zero, poly.active, eq_tol, cand)
+        if rows is None or rows[0].size == 0:
+            names = [] if rows is None else None  # None: _interior_point names what is left
             break
         fixed = poly.zero.copy()
-        fixed[els] = True
+        fixed[rows[0]] = True
         zero = cone.forced_zeros(lam, fixed=fixed)
         if np.all(zero):
             raise PolytopeError(f"every element is zero on the whole cone at lam = {lam!r} "
@@ -697,9 +713,10 @@ def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
         x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
         if x[-1] > eq_tol:
             break
+    dead_caps = active0 & ((cone.M @ (~poly.zero).astype(float)) == 0)  # T_m = 0: 2 caps
     info = {**poly.info, "n_dead_elements": int((poly.zero & ~forced).sum()),
             "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
-            "n_implicit_equalities": int(n_eq or 0)}
+            "n_implicit_equalities": int((poly.zero & ~forced).sum() + 2 * dead_caps.sum())}
     return replace(poly, info=info), x, names
 
 
