@@ -24,7 +24,7 @@ from polycone import (
     threshold,
     yarn,
 )
-from polycone.polytope import _assemble, _check_dead_fixed
+from polycone.polytope import _assemble, _check_dead_fixed, _implicit_equality_names
 from polycone.transforms import disjoint_union, relabel_fibers, reverse_fibers
 
 cdd = pytest.importorskip("cdd")
@@ -255,8 +255,14 @@ def test_dropped_elements_are_zero_by_lp(N, seed):
     # cone is full-dimensional (depth > 0): the moves span the polytope's affine hull
     assert poly.dim == span_dim(cone, poly.zero)
     assert poly.tension_map()[poly.zero].count_nonzero() == 0
+    if N <= 32:  # the count is that of all implicit equalities (caps included) before
+        forced = _assemble(cone, lam, cone.forced_zeros(lam))
+        names = _implicit_equality_names(cone, lam, forced.zero, forced.active, 1e-9)
+        assert len(names) == poly.info["n_implicit_equalities"]
+        assert sum(n.startswith("T >= 0") for n in names) == dropped.size
 
 
+@pytest.mark.slow
 def test_silent_contacts_are_the_inactive_ones():
     net = yarn(32, 6, 2, seed=1021)
     lam = 1.1 * threshold(net).lam
