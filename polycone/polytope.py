@@ -686,9 +686,10 @@ def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
     force by :meth:`Cone.forced_zeros`'s rules), contacts whose jump lies between two
     zeros become inactive, and variables, cycles, moves and the depth LP ``x`` are
     redone, until the depth is positive or nothing new is dead. Returns ``(poly, x,
-    names)``: ``names`` lists the equalities left when the depth is still ~0 (locked
-    caps; [] when an LP failed), else None. Raises :class:`PolytopeError` when a dead
-    stretch is not zero in the transfer coordinates by itself (a move would change it).
+    names)``: ``names`` is [] when an LP failed (the polytope is then reported as thin),
+    else None (:func:`_interior_point` names what is left, locked caps, if the depth is
+    still ~0). Raises :class:`PolytopeError` when a dead stretch is not zero in the
+    transfer coordinates by itself (a move would change it).
     """
     cone, lam, net = poly.cone, poly.lam, poly.net
     nc = net.n_contacts
@@ -699,7 +700,7 @@ def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
         cand = np.flatnonzero(~poly.zero & (T <= hint_tol))
         rows = _implicit_equality_rows(cone, lam, poly.zero, poly.active, eq_tol, cand)
         if rows is None or rows[0].size == 0:
-            names = [] if rows is None else None  # None: _interior_point names what is left
+            names = [] if rows is None else None
             break
         fixed = poly.zero.copy()
         fixed[rows[0]] = True
