@@ -37,7 +37,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from polycone.polytope import TensionPolytope, _cycles, _fiber_of_element, _move_tables
+from polycone.polytope import (
+    TensionPolytope,
+    _closure_net,
+    _cycles,
+    _fiber_of_element,
+    _move_tables,
+)
 
 __all__ = ["MoveSet", "move_set", "short_cycle_basis", "short_cycles", "tree_cycles"]
 
@@ -90,12 +96,12 @@ def _closure_ok(poly: TensionPolytope, cycle: Cycle) -> bool:
         for j in range(2):
             if poly.var_sgn[v, j]:
                 tot[fib[poly.var_pos[v, j]]] += cf * poly.var_sgn[v, j]
-    return bool(np.all(np.abs(tot[poly.net.free_end]) < 1e-12))
+    return bool(np.all(np.abs(tot[_closure_net(poly.net, poly.zero).free_end]) < 1e-12))
 
 
 def tree_cycles(poly: TensionPolytope, rng: np.random.Generator) -> list[Cycle]:
     """The fundamental cycles of a breadth-first spanning forest in a random order."""
-    cycles, _ = _cycles(poly.net, poly.active, poly.var_fiber, rng=rng)
+    cycles, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber, rng=rng)
     return cycles
 
 
@@ -173,7 +179,7 @@ def _segment_work(poly: TensionPolytope, cycle: Cycle) -> int:
 def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
     """A cycle basis of short cycles: :func:`short_cycles` and the polytope's own basis,
     taken greedily by segment work while linearly independent (so it is complete)."""
-    basis, _ = _cycles(poly.net, poly.active, poly.var_fiber)
+    basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
     cands = [(w, 0, cyc) for w, cyc in short_cycles(poly)]
     cands += [(_segment_work(poly, cyc), 1, cyc) for cyc in basis]
     cands.sort(key=lambda x: (x[0], x[1]))
@@ -219,7 +225,7 @@ def move_set(poly: TensionPolytope, trees: int = 16, local: bool = True,
     """
     if not (isinstance(trees, int | np.integer) and trees >= 0):
         raise ValueError(f"trees must be an integer >= 0, got {trees!r}")
-    basis, _ = _cycles(poly.net, poly.active, poly.var_fiber)
+    basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
     cycles: list[Cycle] = list(basis)
     kinds = ["basis"] * len(basis)
     if not poly.self_loops:

@@ -19,7 +19,15 @@ by construction. What is left:
 * forced zeros (``Cone.forced_zeros``): on each fiber they form a prefix and a suffix
   grown from the free ends (every propagation rule adds an element next to a zero one),
   so the contacts inside them pass nothing (``delta_c = 0``) and are removed, with the
-  loaded starts that are forced to zero. No other equality is left.
+  loaded starts that are forced to zero;
+* dead branches: some networks have elements that are zero on the whole cone though no
+  forced-zero rule sees it (balance alone cancels their jumps, or a tangle of fiber ends
+  can only be loaded through caps that do not let tension in). When the depth LP finds
+  depth ~0, :func:`implicit_equalities` names them; they join the zeros, the contacts
+  between two zeros are removed, and the polytope is built again (``info`` counts them).
+  Every move must leave every zero at zero (checked): a zero loaded end gets a closure
+  row like a free end. A cap tight on the whole cone with ``T_m > 0`` (a *locked*
+  contact: at the threshold) is not removed but raises, named.
 
 A move along cycle ``m`` by ``t`` adds ``+-t`` to a few contiguous ranges of elements (one
 per fiber on the cycle), the property the Gibbs kernels of :mod:`ensembles.chains.kernels` exploit:
@@ -55,6 +63,10 @@ __all__ = ["PolytopeError", "TensionPolytope", "implicit_equalities", "tension_p
 #: of the mean tension; caps measured as ``S_c / (lam xi_c)``) accepted for sampling.
 THIN_TOL = 1e-9
 
+#: Depth-LP value at or below which dead branches are looked for (interior-point solves
+#: of a degenerate polytope end a few 1e-9 either side of 0).
+DEAD_TOL = 1e-7
+
 
 class PolytopeError(ValueError):
     """The tension polytope is empty, not full-dimensional, or too thin to sample."""
@@ -78,9 +90,10 @@ class TensionPolytope:
         Flat element index at which each variable's jump starts, and its sign (+1 on
         fiber a, -1 on fiber b; the second column of a loaded start has sign 0).
     active : bool array, (n_var,)
-        Variables not forced to zero.
+        Variables not forced to zero (nor removed with a dead branch).
     zero : bool array, (n_elements,)
-        Elements forced to zero (free ends included).
+        Elements forced to zero (free ends included), and dead ones: zero on the whole
+        cone (``info['n_dead_elements']`` of them beyond the forced zeros).
     seg_ptr, seg_lo, seg_hi, seg_coef : arrays
         Per move (CSR by ``seg_ptr``): element ranges ``[lo, hi]`` (flat, inclusive)
         whose tension changes by ``coef * t``.
@@ -101,6 +114,12 @@ class TensionPolytope:
         in units of the mean tension.
     seconds : float
         Wall time of the construction, interior-point LP included.
+    info : dict
+        ``n_cycles``, ``n_active_contacts``, ``n_zero`` (``zero.sum()``), ``lp_depth``,
+        and the dead branches removed: ``n_dead_elements`` (elements zero on the whole
+        cone beyond the forced zeros), ``n_dead_contacts`` (contacts that pass nothing,
+        ``delta_c = 0``, because of them), ``n_implicit_equalities`` (constraints that
+        held with equality on the whole polytope before; 0 when none).
     """
 
     cone: Cone
@@ -493,24 +512,26 @@ def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: 
 
 
 def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
-                        eq_tol: float = 1e-9) -> np.ndarray:
+                        eq_tol: float = 1e-9, candidates=None) -> np.ndarray:
     """Rows of ``A_ub x <= b_ub`` that hold with equality on the whole polyhedron.
 
     The polyhedron is ``{A_ub x <= b_ub, A_eq x = b_eq, bounds}`` (``bounds`` as for
     :func:`scipy.optimize.linprog`, default free). Repeatedly maximizes the sum of the
     candidate rows' slacks, each capped at 1 (so rows should be scaled alike), and drops
     the rows whose slack is above ``eq_tol``, until an LP frees no new row.
+    ``candidates`` (row indices, default all) limits the rows tested; the others are
+    constraints only.
 
     Returns
     -------
     ndarray of int
-        The implicit equalities (empty when the polyhedron is full-dimensional in the
-        inequalities). Raises ValueError when an LP fails (an empty polyhedron, say).
+        The implicit equalities among the candidates (empty when none). Raises
+        ValueError when an LP fails (an empty polyhedron, say).
     """
     A = sp.csr_array(A_ub)
     m, d = A.shape
     bounds = [(None, None)] * d if bounds is None else list(bounds)
-    cand = np.arange(m)
+    cand = np.arange(m) if candidates is None else np.asarray(candidates, dtype=np.int64)
     while cand.size:
         k = cand.size
         S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(m, k))
@@ -528,9 +549,16 @@ def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
     return cand
 
 
-def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                             eq_tol: float) -> list[str]:
-    """Names of the constraints that hold with equality on the whole slice."""
+def _implicit_equality_rows(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
+                           eq_tol: float, elements: np.ndarray | None = None,
+                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Constraints that hold with equality on the whole slice, by kind.
+
+    Returns ``(elements, cap_plus, cap_minus)``: elements (not in ``zero``) whose
+    ``T >= 0`` is tight everywhere, and active contacts whose ``+`` / ``-`` cap is; None
+    when an LP fails (reported as a thin polytope instead). With ``elements`` given, only
+    their ``T >= 0`` rows are tested (no caps): far fewer LPs.
+    """
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
     act = np.flatnonzero(active[:nc])
@@ -540,17 +568,36 @@ def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: n
     rows = [neg_T, (cone.D[act] - lam * cone.M[act]), (-cone.D[act] - lam * cone.M[act])]
     scale = np.r_[np.ones(free.size), np.tile(lam * net.xi[act], 2)]
     A = sp.csr_array(sp.diags_array(1.0 / scale) @ sp.vstack(rows, format="csr"))
-    names = ([f"T >= 0 at element {e}" for e in free]
-             + [f"cap + at contact {c}" for c in act] + [f"cap - at contact {c}" for c in act])
     A_eq = sp.vstack([cone.E, sp.csr_array(np.ones((1, ne)))], format="csr")
     bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)]
+    cand = None if elements is None else np.searchsorted(free, elements)
     try:
         eq = implicit_equalities(A, np.zeros(A.shape[0]), A_eq=A_eq,
                                  b_eq=np.r_[np.zeros(nc), float(ne)], bounds=bounds,
-                                 eq_tol=eq_tol)
+                                 eq_tol=eq_tol, candidates=cand)
     except ValueError:
+        return None
+    k = eq[eq >= free.size] - free.size
+    return free[eq[eq < free.size]], act[k[k < act.size]], act[k[k >= act.size] - act.size]
+
+
+def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
+                             eq_tol: float) -> list[str]:
+    """Names of the constraints that hold with equality on the whole slice."""
+    rows = _implicit_equality_rows(cone, lam, zero, active, eq_tol)
+    if rows is None:
         return []  # reported as a thin polytope instead
-    return [names[i] for i in eq]
+    els, plus, minus = rows
+    live = ~zero
+    live[els] = False
+    loaded = (cone.M @ live.astype(float)) > 0  # T_m,c > 0 somewhere: a locked contact
+
+    def cap(sign: str, c: int) -> str:
+        why = "locked: |delta_c| = lam xi_c T_m,c on the whole cone" if loaded[c] else "T_m = 0"
+        return f"cap {sign} at contact {c} ({why})"
+
+    return ([f"T >= 0 at element {e}" for e in els] + [cap("+", c) for c in plus]
+            + [cap("-", c) for c in minus])
 
 
 def tension_polytope(
@@ -576,12 +623,22 @@ def tension_polytope(
     Returns
     -------
     TensionPolytope
+        Its ``info`` holds ``n_dead_elements`` and ``n_dead_contacts``: the elements
+        beyond the forced zeros that are zero on the whole cone anyway (a *dead
+        branch*: part of the network that carries no tension at this ``lam``), and the
+        contacts that pass nothing because of them (``delta_c = 0`` on the whole cone).
+        They are removed like the forced zeros (``zero``, ``active``) and the polytope
+        is sampled in its affine hull; both counts are 0 for most networks, and
+        ``n_implicit_equalities`` counts the constraints that were tight on the whole
+        polytope before their removal.
 
     Raises
     ------
     PolytopeError
-        The cone is {0} at ``lam``; or it has implicit equalities beyond the forced
-        zeros (named); or its interior point is shallower than ``thin_tol``.
+        The cone is {0} at ``lam``; or it has implicit equalities not explained by
+        forced zeros or dead branches (a *locked* contact, whose cap holds with equality
+        on the whole cone: at the threshold, named); or its interior point is shallower
+        than ``thin_tol``.
     """
     t0 = time.perf_counter()
     cone = net if isinstance(net, Cone) else tension_cone(net)
@@ -593,23 +650,107 @@ def tension_polytope(
     if np.all(zero):
         raise PolytopeError(f"every element is forced to zero at lam = {lam!r}: the cone is "
                             f"{{0}} (network: {net.identity()})")
+    poly = _assemble(cone, lam, zero)
+    x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
+    names = None
+    if x[-1] <= max(eq_tol, DEAD_TOL):  # flat? drop dead branches (rare; a few LPs)
+        poly, x, names = _without_dead_branches(poly, x, eq_tol)
+    center, depth, s_star = _interior_point(poly, x, thin_tol, eq_tol, names)
+    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
+                   info={"lp_depth": s_star, **poly.info})
+
+
+def _closure_net(net: ContactNetwork, zero: np.ndarray) -> ContactNetwork:
+    """``net`` with every loaded end that is zero counted as free: it closes like one
+    (the network whose closure multigraph the cycles are taken on)."""
+    shut = zero[net.offsets[1:] - 1] & ~net.free_end
+    return replace(net, free_end=net.free_end | shut) if shut.any() else net
+
+
+def _assemble(cone: Cone, lam: float, zero: np.ndarray) -> TensionPolytope:
+    """Variables, cycles and move tables with elements ``zero`` removed (no centre yet)."""
+    net = cone.net
     var_pos, var_sgn, var_fiber, active = _variables(net, zero)
-    cycles, keys = _cycles(net, active, var_fiber)
+    cycles, keys = _cycles(_closure_net(net, zero), active, var_fiber)
     if not cycles:
         raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
                             f"(network: {net.identity()})")
     moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
-    # the maps need no interior point: build the polytope, fill in centre and depth below
-    poly = TensionPolytope(
+    return TensionPolytope(
         cone=cone, lam=lam, n_var=var_pos.shape[0], var_pos=var_pos, var_sgn=var_sgn,
         var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
         self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
         seconds=math.nan,
         info={"n_cycles": len(cycles), "n_active_contacts": int(active[:net.n_contacts].sum()),
-              "n_zero": int(zero.sum())})
-    center, depth, s_star = _interior_point(poly, thin_tol, eq_tol)
-    return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
-                   info={"lp_depth": s_star, **poly.info})
+              "n_zero": int(zero.sum()), "n_dead_elements": 0, "n_dead_contacts": 0,
+              "n_implicit_equalities": 0})
+
+
+def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
+                           max_rounds: int = 3, hint_tol: float = 1e-6):
+    """Remove the elements that are zero on the whole cone beyond the forced zeros.
+
+    Candidates are the elements at most ``hint_tol <T>`` at a central point of the
+    polytope (the depth LP by interior point without crossover: at depth 0 its optimal
+    face is the whole polytope); LPs (:func:`implicit_equalities` on their ``T >= 0``
+    rows) keep those zero on the whole slice. They join ``zero`` (with the zeros they
+    force by :meth:`Cone.forced_zeros`'s rules), contacts whose jump lies between two
+    zeros become inactive, and variables, cycles, moves and the depth LP ``x`` are
+    redone, until the depth is positive or nothing new is dead. Returns ``(poly, x,
+    names)``: ``names`` is [] when an LP failed (the polytope is then reported as thin),
+    else None (:func:`_interior_point` names what is left, locked caps, if the depth is
+    still ~0). Raises :class:`PolytopeError` when a dead stretch is not zero in the
+    transfer coordinates by itself (a move would change it).
+    """
+    cone, lam, net = poly.cone, poly.lam, poly.net
+    nc = net.n_contacts
+    forced, active0 = poly.zero, poly.active[:nc]
+    names = None
+    for _ in range(max_rounds):
+        T = _cone_lp(cone, lam, poly.zero, poly.active, depth=True, ipm_above=0)[:-1]
+        cand = np.flatnonzero(~poly.zero & (T <= hint_tol))
+        rows = _implicit_equality_rows(cone, lam, poly.zero, poly.active, eq_tol, cand)
+        if rows is None or rows[0].size == 0:
+            names = [] if rows is None else None
+            break
+        fixed = poly.zero.copy()
+        fixed[rows[0]] = True
+        zero = cone.forced_zeros(lam, fixed=fixed)
+        if np.all(zero):
+            raise PolytopeError(f"every element is zero on the whole cone at lam = {lam!r} "
+                                f"(dead branches): at or below the threshold? "
+                                f"(network: {net.identity()})")
+        poly = _assemble(cone, lam, zero)
+        _check_dead_fixed(poly)
+        x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
+        if x[-1] > eq_tol:
+            break
+    dead_caps = active0 & ((cone.M @ (~poly.zero).astype(float)) == 0)  # T_m = 0: 2 caps
+    info = {**poly.info, "n_dead_elements": int((poly.zero & ~forced).sum()),
+            "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
+            "n_implicit_equalities": int((poly.zero & ~forced).sum() + 2 * dead_caps.sum())}
+    return replace(poly, info=info), x, names
+
+
+def _check_dead_fixed(poly: TensionPolytope) -> None:
+    """Raise unless every move leaves every zero element at zero.
+
+    A dead element is zero in transfer coordinates when it lies in a zero prefix or
+    suffix (closure) or when balance alone cancels its jumps; a dead stretch inside a
+    fiber that tension could enter and leave would need an extra equality the cycle
+    moves do not keep.
+    """
+    n_zero_before = np.r_[0, np.cumsum(poly.zero)]
+    bad = n_zero_before[poly.seg_hi + 1] > n_zero_before[poly.seg_lo]
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        lo, hi = int(poly.seg_lo[i]), int(poly.seg_hi[i])
+        e = lo + int(np.flatnonzero(poly.zero[lo:hi + 1])[0])
+        f = int(np.searchsorted(poly.net.offsets, e, side="right") - 1)
+        raise PolytopeError(
+            f"element {e - int(poly.net.offsets[f])} of fiber {f} is zero on the whole cone at "
+            f"lam = {poly.lam!r}, but a closure move would change it (a dead stretch inside a "
+            f"fiber): not supported (network: {poly.net.identity()})")
 
 
 def _variables(net: ContactNetwork, zero: np.ndarray):
@@ -637,19 +778,23 @@ def _variables(net: ContactNetwork, zero: np.ndarray):
     return var_pos, var_sgn, var_fiber, active
 
 
-def _interior_point(poly: TensionPolytope, thin_tol: float, eq_tol: float):
-    """``(center, depth, lp_depth)`` by the depth LP; PolytopeError naming why not."""
+def _interior_point(poly: TensionPolytope, x: np.ndarray, thin_tol: float, eq_tol: float,
+                    names: list[str] | None = None):
+    """``(center, depth, lp_depth)`` from the depth LP's ``x``; PolytopeError naming why not
+    (``names``: the implicit equalities, when already known)."""
     cone, lam, net = poly.cone, poly.lam, poly.net
-    x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
     s_star = float(x[-1])
     if s_star <= thin_tol:
-        eq = (_implicit_equality_names(cone, lam, poly.zero, poly.active, eq_tol)
-              if s_star <= eq_tol else [])
+        if names is None and s_star <= eq_tol:
+            names = _implicit_equality_names(cone, lam, poly.zero, poly.active, eq_tol)
+        eq = names or []
         if eq:
             shown = "; ".join(eq[:10]) + (" ..." if len(eq) > 10 else "")
+            dead = poly.info.get("n_dead_elements", 0)
             raise PolytopeError(
                 f"the tension polytope at lam = {lam!r} is not full-dimensional: {len(eq)} "
-                f"constraint(s) hold with equality on all of it beyond the forced zeros "
+                f"constraint(s) hold with equality on all of it beyond the forced zeros"
+                f"{f' and {dead} dead element(s)' if dead else ''} "
                 f"({shown}); at or below the threshold? (network: {net.identity()})")
         raise PolytopeError(
             f"the tension polytope at lam = {lam!r} is too thin to sample: its deepest point "

@@ -77,6 +77,11 @@ class MaxEntropyResult:
         ``n_draws``, ``value``, ``mcse``, ``rel_mcse``, ``ess``, ``rhat``).
     draws : ndarray, (n_chains, n_draws)
         ``N<S>/<T>`` of every stored draw, warm-up included.
+    n_dead_elements, n_dead_contacts : int
+        Dead branches removed from the polytope (``TensionPolytope.info``): elements
+        beyond the forced zeros that are zero on the whole cone, and the contacts that
+        pass nothing because of them. Usually 0; the law sampled is the uniform one on
+        the polytope in its affine hull, with those elements held at 0.
     """
 
     value: float
@@ -106,6 +111,8 @@ class MaxEntropyResult:
     starts_R: np.ndarray = field(repr=False)
     counters: dict = field(default_factory=dict, repr=False)
     n_moves: int = 0
+    n_dead_elements: int = 0
+    n_dead_contacts: int = 0
 
     @property
     def rel_mcse(self) -> float:
@@ -122,7 +129,8 @@ class MaxEntropyResult:
         out["seconds"] = self.seconds_total
         out.update({k: getattr(self, k) for k in (
             "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
-            "block", "n_moves", "thin", "lam", "dim", "depth", "network")})
+            "block", "n_moves", "thin", "lam", "dim", "depth", "n_dead_elements",
+            "n_dead_contacts", "network")})
         out.update({k: v for k, v in self.counters.items() if k != "n_steps"})
         out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)
         return out
@@ -442,11 +450,12 @@ class MaxEntropySampler:
         ``what``: ``'order_parameter'`` (``N<S>/<T>``, every draw), ``'profile'`` (mean
         tension ``T_e / <T>`` of every element, flat order: the profile ``T(s)`` along
         each fiber), ``'element_tension'`` (distribution of ``T_e / <T>`` over elements
-        not forced to zero: the fraction in each of ``bins``), ``'contact_slack'``
-        (distribution of the per-contact slack ``S_c / <T>``), or a function of the
-        tensions ``T`` (shape ``(n, n_elements)``, ``<T> = 1``) returning ``(n,)`` or
-        ``(n, k)``. ``bins``: a count (``element_tension`` on ``[0, 4]``, ``contact_slack``
-        on ``[0, 4 lam max xi]``) or the bin edges; values outside are not counted.
+        not forced to zero nor dead, ``~poly.zero``: the fraction in each of ``bins``),
+        ``'contact_slack'`` (distribution of the per-contact slack ``S_c / <T>``), or a
+        function of the tensions ``T`` (shape ``(n, n_elements)``, ``<T> = 1``) returning
+        ``(n,)`` or ``(n, k)``. ``bins``: a count (``element_tension`` on ``[0, 4]``,
+        ``contact_slack`` on ``[0, 4 lam max xi]``) or the bin edges; values outside are
+        not counted.
         ``discard``/``thin`` as for :meth:`chains` (for the order parameter, ``discard``
         counts draws).
         """
@@ -512,7 +521,9 @@ class MaxEntropySampler:
             seed=r.entropy if not r.spawn_key else (r.entropy, r.spawn_key),
             network=self.poly.net.identity(), trace=pd.DataFrame(self.trace), draws=x,
             starts_R=self.starts_R, counters=c,
-            n_moves=int(getattr(self.kernel, "n_moves", self.poly.dim)))
+            n_moves=int(getattr(self.kernel, "n_moves", self.poly.dim)),
+            n_dead_elements=int(self.poly.info.get("n_dead_elements", 0)),
+            n_dead_contacts=int(self.poly.info.get("n_dead_contacts", 0)))
 
     def to_inference_data(self, discard: int = 0, tensions: bool = True):
         """The draws as an ``arviz.InferenceData`` (needs arviz: ``pip install arviz``).
