@@ -88,17 +88,6 @@ class MoveSet:
         return float(per[sel].mean()) if sel.any() else 0.0
 
 
-def _closure_ok(poly: TensionPolytope, cycle: Cycle) -> bool:
-    """Does ``cycle`` keep every free-ended fiber's jumps summing to zero?"""
-    fib = _fiber_of_element(poly.net)
-    tot = np.zeros(poly.net.n_fibers)
-    for v, cf in cycle.items():
-        for j in range(2):
-            if poly.var_sgn[v, j]:
-                tot[fib[poly.var_pos[v, j]]] += cf * poly.var_sgn[v, j]
-    return bool(np.all(np.abs(tot[_closure_net(poly.net, poly.zero).free_end]) < 1e-12))
-
-
 def tree_cycles(poly: TensionPolytope, rng: np.random.Generator) -> list[Cycle]:
     """The fundamental cycles of a breadth-first spanning forest in a random order."""
     cycles, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber, rng=rng)

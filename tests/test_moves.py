@@ -96,3 +96,11 @@ def test_sampler_records_its_moves(poly):
     assert r0.n_moves == poly.dim
     with pytest.raises(ValueError, match="moves"):
         max_entropy_slack(poly, target_rel_mcse=None, max_draws=5, seed=1, moves="all")
+
+
+def test_moves_leave_dead_branches_alone():
+    p = _poly(yarn(64, 6, 2, seed=1000))  # 18 dead elements (tests/test_dead_branches.py)
+    assert p.info["n_dead_elements"] > 0
+    ms = move_set(p, trees=2, seed=0)
+    for k in range(ms.n_moves):
+        assert not np.any(_jumps(p, ms.tables, k)[p.zero])
