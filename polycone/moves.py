@@ -8,23 +8,26 @@ of the state; which set is used decides how fast the chain mixes.
 Why a basis alone mixes slowly on yarns (measured, ``python -m studies bench_moves``):
 in the fundamental cycles of one spanning tree every cycle runs through the tree's few
 edges (11 contacts for the 12 fibres of ``yarn(N, 6, 2)``), so the caps of those
-contacts bound *sums* of many coordinates: thin slabs across the coordinate axes. Of
-the chords of a coordinate step, the tree contacts' caps cut most (at N = 32, 15 of 682
-rows cut 44% of the chord ends, almost all tree caps through 25 to 92 moves each), and
-the chords are half a standard deviation of their coordinate. A basis of short cycles
-alone (each contact in two or three cycles) removes the slabs but makes transport
-diffusive (0.002 ESS a sweep against 0.02). The remedy measured best is the union of
+contacts bound *sums* of many coordinates: thin slabs across the coordinate axes. The
+caps of tree contacts end 36-45% of the chord ends of coordinate steps (about 7% of
+the rows), and a chord is about half a standard deviation of its coordinate. A basis of
+short cycles alone removes the slabs but makes transport diffusive. What mixes is the
+union of cycles at every length scale:
 
-* ``trees``: the fundamental cycles of several breadth-first spanning forests visited
-  in random orders (:func:`tree_cycles`), so that no contact carries every cycle; and
-* ``local``: a short cycle basis (:func:`short_cycle_basis`): the shortest cycle
-  through each contact, by segment work (the number of elements whose tension it
-  changes), chosen greedily by length while independent, completed by the basis.
+* ``local``: copies of a short cycle basis (:func:`short_cycle_basis`: short cycles
+  by segment work, the number of elements whose tension a move changes, taken greedily
+  while independent);
+* ``windows``: the fundamental cycles of spanning forests of *windows*, balls of a given
+  radius along the fibres (:func:`window_cycles`), at radii 1/8, 1/4 and 1/2 of the
+  mean fibre length, so no contact carries every cycle and every scale has moves;
+* ``trees`` (optional): the cycles of more whole spanning forests in random orders
+  (:func:`tree_cycles`), the first remedy tried; they add little once windows are in.
 
-On ``yarn(N, 6, 2, seed=3)`` at eps = 1 this took the ESS of ``N<S>/<T>`` per sweep from
-0.005 to 0.09 at N = 64 and from 0.003 to 0.1 at N = 128 (sweeps cost about the same).
-The self-coupled fiber's cycles are self-loops (one contact each): its basis is
-already the only sensible set, and :func:`move_set` returns it alone.
+On ``yarn(N, 6, 2, seed=3)`` at eps = 1 the ESS of ``N<S>/<T>`` per sweep went from
+0.019 / 0.014 / 0.002 (basis) to 0.22 / 0.16 / 0.15 (basis, 4 short bases and windows)
+at N = 32 / 64 / 128, at a similar or lower cost per sweep. The self-coupled fiber's
+cycles are self-loops (one contact each): its basis is the only sensible set, and
+:func:`move_set` returns it alone.
 
 The first ``dim`` moves of a :class:`MoveSet` are always the polytope's own basis, so
 the kernels' key variables and closure projection still refer to them.
@@ -45,7 +48,8 @@ from polycone.polytope import (
     _move_tables,
 )
 
-__all__ = ["MoveSet", "move_set", "short_cycle_basis", "short_cycles", "tree_cycles"]
+__all__ = ["MoveSet", "move_set", "short_cycle_basis", "short_cycles", "tree_cycles",
+           "window_cycles"]
 
 Cycle = dict[int, float]
 
@@ -60,10 +64,10 @@ class MoveSet:
         ``seg_ptr, seg_lo, seg_hi, seg_coef, mv_ptr, mv_var, mv_coef, cap_ptr, cap_c,
         cap_u, cap_h, g`` over all moves; moves ``0 .. n_basis - 1`` are the basis.
     kinds : ndarray of str, (n_moves,)
-        ``'basis'``, ``'tree'`` or ``'local'``.
+        ``'basis'``, ``'tree'``, ``'local'`` or ``'window'``.
     spec : dict
-        The arguments that built it (``trees``, ``local``, ``seed``): a chain file
-        records them.
+        The arguments that built it (``trees``, ``local``, ``windows``, ``seed``): a
+        chain file records them.
     """
 
     tables: dict[str, np.ndarray]
@@ -166,11 +170,16 @@ def _segment_work(poly: TensionPolytope, cycle: Cycle) -> int:
 
 
 def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
-    """A cycle basis of short cycles: :func:`short_cycles` and the polytope's own basis,
-    taken greedily by segment work while linearly independent (so it is complete)."""
+    """A cycle basis of short cycles, taken greedily by segment work while linearly
+    independent from :func:`short_cycles`, the cycles of small windows
+    (:func:`window_cycles`, radii 1/16 and 1/8 of the mean fibre length) and, last, the
+    polytope's own basis (so that it is complete)."""
     basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
+    rng = np.random.default_rng(0)
     cands = [(w, 0, cyc) for w, cyc in short_cycles(poly)]
-    cands += [(_segment_work(poly, cyc), 1, cyc) for cyc in basis]
+    cands += [(_segment_work(poly, cyc), 1, cyc) for r in (1 / 16, 1 / 8)
+              for cyc in window_cycles(poly, r * poly.net.N_mean, rng)]
+    cands += [(_segment_work(poly, cyc), 2, cyc) for cyc in basis]
     cands.sort(key=lambda x: (x[0], x[1]))
     pivots: dict[int, dict[int, float]] = {}  # pivot variable -> reduced vector
     chosen: list[Cycle] = []
@@ -195,38 +204,86 @@ def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
     return chosen
 
 
-def move_set(poly: TensionPolytope, trees: int = 16, local: bool = True,
-             seed: int = 0) -> MoveSet:
-    """The basis, ``trees`` more random spanning-forest cycle sets and a short basis.
+def _ball(c0: int, radius: float, nbr) -> set[int]:
+    """Contacts with a jump point within ``radius`` elements of contact ``c0``'s jump
+    points (Dijkstra along fibers; crossing a contact is free)."""
+    dist = {(c0, 0): 0, (c0, 1): 0}
+    heap = [(0, (c0, 0)), (0, (c0, 1))]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        for v, w in [*nbr.get(u, []), ((u[0], 1 - u[1]), 0)]:
+            if d + w <= radius and d + w < dist.get(v, np.inf):
+                dist[v] = d + w
+                heapq.heappush(heap, (d + w, v))
+    return {c for c, _ in dist}
+
+
+def window_cycles(poly: TensionPolytope, radius: float, rng: np.random.Generator
+                  ) -> list[Cycle]:
+    """Fundamental cycles of spanning forests of windows: balls of ``radius`` elements
+    (:func:`_ball`) around centres that cover every contact within ``radius / 2``
+    (centres taken in a random order), each ball's own contacts only. Every window
+    gives cycles of its size, so a set of radii gives moves at every length scale."""
+    nc = poly.net.n_contacts
+    nbr = _jump_graph(poly)
+    net = _closure_net(poly.net, poly.zero)
+    live = np.flatnonzero(poly.active[:nc])
+    covered = np.zeros(nc, dtype=bool)
+    out: list[Cycle] = []
+    for c0 in rng.permutation(live):
+        if covered[c0]:
+            continue
+        covered[list(_ball(int(c0), radius / 2, nbr))] = True
+        act = np.zeros_like(poly.active)
+        act[list(_ball(int(c0), radius, nbr))] = True
+        out += _cycles(net, act & poly.active, poly.var_fiber, rng=rng)[0]
+    return out
+
+
+def move_set(poly: TensionPolytope, trees: int = 0, local: int = 4,
+             windows: tuple[float, ...] = (0.125, 0.25, 0.5), seed: int = 0) -> MoveSet:
+    """The basis plus overcomplete cycles: spanning forests, short cycles and windows.
 
     Parameters
     ----------
     poly : TensionPolytope
-    trees : int, default 16
-        Extra spanning forests (0: none).
-    local : bool, default True
-        Add :func:`short_cycle_basis`.
+    trees : int, default 0
+        Extra spanning forests in random orders (:func:`tree_cycles`); measured to add
+        little once the windows are there, so none by default.
+    local : int, default 4
+        Copies of :func:`short_cycle_basis` (the weight of short moves; 0: none).
+    windows : tuple of float, default (1/8, 1/4, 1/2)
+        Radii of :func:`window_cycles`, in units of the mean fibre length (empty: none).
     seed : int
-        Seed of the random visiting orders (a move set is part of a chain's definition).
+        Seed of the random orders (a move set is part of a chain's definition).
 
-    A polytope whose moves are all self-loops (the self-coupled fiber) gets its basis
-    only: every spanning forest gives the same cycles.
+    The defaults are the best of those measured by ``python -m studies bench_moves`` on
+    ``yarn(N, 6, 2)``, N = 32 to 128. A polytope whose moves are all self-loops (the
+    self-coupled fiber) gets its basis only: every spanning forest gives the same cycles.
     """
-    if not (isinstance(trees, int | np.integer) and trees >= 0):
-        raise ValueError(f"trees must be an integer >= 0, got {trees!r}")
+    for name, v in (("trees", trees), ("local", local)):
+        if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= 0):
+            raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+    windows = tuple(float(w) for w in windows)
+    if not all(np.isfinite(w) and w > 0 for w in windows):
+        raise ValueError(f"windows must be radii > 0 (units of the mean fibre length), "
+                         f"got {windows!r}")
     basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
     cycles: list[Cycle] = list(basis)
     kinds = ["basis"] * len(basis)
     if not poly.self_loops:
         rng = np.random.default_rng(seed)
-        for _ in range(int(trees)):
-            extra = tree_cycles(poly, rng)
-            cycles += extra
-            kinds += ["tree"] * len(extra)
+        extra: list[tuple[str, list[Cycle]]] = [("tree", tree_cycles(poly, rng))
+                                                for _ in range(int(trees))]
         if local:
-            extra = short_cycle_basis(poly)
-            cycles += extra
-            kinds += ["local"] * len(extra)
+            extra += [("local", short_cycle_basis(poly))] * int(local)
+        extra += [("window", window_cycles(poly, w * poly.net.N_mean, rng)) for w in windows]
+        for kind, cyc in extra:
+            cycles += cyc
+            kinds += [kind] * len(cyc)
     tables = _move_tables(poly.net, poly.cone, poly.var_pos, poly.var_sgn, cycles)
-    return MoveSet(tables, np.array(kinds), {"trees": int(trees), "local": bool(local),
-                                              "seed": int(seed)})
+    spec = {"trees": int(trees), "local": int(local), "windows": list(windows),
+            "seed": int(seed)}
+    return MoveSet(tables, np.array(kinds), spec)

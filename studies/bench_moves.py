@@ -4,10 +4,15 @@ On ``yarn(N, m, r, seed)`` at ``eps`` (own threshold), the max-entropy Gibbs sam
 (``'blocks'`` kernel, 4 chains, one core) runs a fixed number of draws (one draw a
 sweep of ``dim`` steps) with each move set of :func:`polycone.moves.move_set`:
 
-* ``basis``: the fundamental cycles of one breadth-first spanning forest;
-* ``basis+local``: plus a short cycle basis (shortest cycle through each contact);
-* ``basis+Kt``: plus the cycles of ``K`` more spanning forests in random orders;
-* ``basis+Kt+local``: both (``K = 16`` is the sampler's default, ``moves='auto'``).
+* ``basis``: the fundamental cycles of one breadth-first spanning forest (the sampler
+  before move sets);
+* ``basis+4local``: plus 4 copies of a short cycle basis;
+* ``basis+windows``: plus the cycles of spanning forests of windows (radii 1/8, 1/4,
+  1/2 of the fibre length);
+* ``basis+16t``: plus the cycles of 16 more spanning forests in random orders, and
+  ``basis+16t+1local`` with one short basis (the first move set tried);
+* ``basis+4local+windows`` and the default (``moves='auto'``: 4 forests, 4 short bases,
+  windows).
 
 Per set: moves, mean segment work per move (elements changed per step, by kind), bulk
 ESS of ``N<S>/<T>`` per sweep (after 20% warm-up), microseconds per sweep, ESS per
@@ -66,7 +71,6 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--N", type=integer(4), nargs="+", default=[32, 64, 128])
     ap.add_argument("--draws", type=integer(20), nargs="+",
                     help="draws per chain, one value or one per N (default 3000 1500 800)")
-    ap.add_argument("--trees", type=integer(1), nargs="+", default=[4, 16])
     ap.add_argument("--eps", type=real(0, open_min=True), default=1.0)
     ap.add_argument("--m", type=integer(2, even=True), default=6)
     ap.add_argument("--r", type=integer(1), default=2)
@@ -90,16 +94,19 @@ def main(argv: list[str] | None = None) -> None:
         print(f"\nyarn N={N} m={args.m} r={args.r} seed={args.seed} eps={args.eps:g}: dim "
               f"{poly.dim}, {nd} draws x 4 chains per set; basis chord ends cut by "
               + ", ".join(f"{k} {v:.0%}" for k, v in chord_limits(poly).items()), flush=True)
-        sets = {"basis": "basis", "basis+local": move_set(poly, trees=0)}
-        for K in args.trees:
-            sets[f"basis+{K}t"] = move_set(poly, trees=K, local=False)
-            sets[f"basis+{K}t+local"] = move_set(poly, trees=K)
+        sets = {"basis": "basis",
+                "basis+4local": move_set(poly, trees=0, windows=()),
+                "basis+windows": move_set(poly, trees=0, local=0),
+                "basis+16t": move_set(poly, trees=16, local=0, windows=()),
+                "basis+16t+1local": move_set(poly, trees=16, local=1, windows=()),
+                "basis+4local+windows": move_set(poly, trees=0),
+                "default (4t+4local+windows)": move_set(poly)}
         for name, moves in sets.items():
             r = max_entropy_slack(poly, target_rel_mcse=None, max_draws=nd, seed=1, workers=1,
                                   moves=moves)
             n_kept = r.n_chains * (r.n_draws - r.n_warmup)
             work = ({"basis": poly.segment_work / poly.dim} if isinstance(moves, str) else
-                    {k: moves.segment_work(k) for k in ("basis", "tree", "local")
+                    {k: moves.segment_work(k) for k in ("basis", "tree", "local", "window")
                      if (moves.kinds == k).any()})
             rows.append({"N": N, "dim": poly.dim, "moves": name, "n_moves": r.n_moves,
                          "work_per_move": (poly.segment_work / poly.dim if isinstance(

@@ -28,11 +28,12 @@ def _jumps(poly, tables, k):
 
 
 def test_every_move_is_a_cycle_and_the_set_spans(poly):
-    ms = move_set(poly, trees=4, seed=1)
+    ms = move_set(poly, trees=2, local=3, seed=1)
     t = ms.tables
     d = poly.dim
     assert ms.n_basis == d and list(ms.kinds[:d]) == ["basis"] * d
-    assert (ms.kinds == "tree").sum() == 4 * d and (ms.kinds == "local").sum() == d
+    assert (ms.kinds == "tree").sum() == 2 * d and (ms.kinds == "local").sum() == 3 * d
+    assert (ms.kinds == "window").sum() > 0
     # the first moves are the polytope's own basis, table for table
     for key in ("seg_lo", "seg_hi", "seg_coef", "mv_var", "mv_coef", "cap_c", "cap_h"):
         n = getattr(poly, key).size
@@ -63,8 +64,8 @@ def test_short_basis_is_a_shorter_basis(poly):
         for v, cf in cyc.items():
             Z[k, v] = cf
     assert np.linalg.matrix_rank(Z) == poly.dim
-    ms = move_set(poly, trees=0, seed=0)
-    assert ms.segment_work("local") < ms.segment_work("basis")
+    ms = move_set(poly, seed=0)
+    assert ms.segment_work("local") < ms.segment_work("window") < ms.segment_work("basis")
     # a shortest cycle through a contact is never longer than its basis cycle
     assert all(w >= 0 for w, _ in short_cycles(poly))
 
@@ -75,7 +76,7 @@ def test_reproducible_and_seeded(poly):
         np.testing.assert_array_equal(a.tables[key], b.tables[key])
     assert any(a.tables[k].shape != c.tables[k].shape or not np.array_equal(a.tables[k],
                c.tables[k]) for k in a.tables)
-    assert a.spec == {"trees": 16, "local": True, "seed": 3}
+    assert a.spec == {"trees": 0, "local": 4, "windows": [0.125, 0.25, 0.5], "seed": 3}
 
 
 def test_self_coupled_keeps_its_basis_and_bad_trees_are_named():
@@ -84,6 +85,10 @@ def test_self_coupled_keeps_its_basis_and_bad_trees_are_named():
     assert ms.n_moves == p.dim and (ms.kinds == "basis").all()
     with pytest.raises(ValueError, match="trees"):
         move_set(p, trees=-1)
+    with pytest.raises(ValueError, match="local"):
+        move_set(p, local=True)
+    with pytest.raises(ValueError, match="windows"):
+        move_set(p, windows=(0.0,))
 
 
 def test_sampler_records_its_moves(poly):

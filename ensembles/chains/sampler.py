@@ -196,9 +196,9 @@ class MaxEntropySampler:
         Block size of ``'blocks'``.
     moves : 'auto', 'basis' or MoveSet
         Step directions of the Gibbs kernels: ``'auto'`` is
-        :func:`polycone.moves.move_set` (the basis, 16 random spanning-forest cycle sets
-        and a short cycle basis; the basis alone for the self-coupled fiber), seeded
-        from ``seed``; ``'basis'`` the cycle basis alone.
+        :func:`polycone.moves.move_set` (the basis, short cycles and the cycles of
+        windows at three length scales; the basis alone for the self-coupled fiber),
+        seeded from ``seed``; ``'basis'`` the cycle basis alone.
     thin : int, optional
         Kernel steps per draw (default one sweep, ``dim`` steps).
     keep_every : int, default 1
