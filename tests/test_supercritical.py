@@ -361,3 +361,121 @@ def test_records_use_the_shared_vocabulary():
     assert e["n_edges"] == ok.size and e["order_parameter"] == pytest.approx(ok.mean())
     assert e["order_parameter_se"] == pytest.approx(ok.std(ddof=1) / np.sqrt(ok.size))
     assert e["order_parameter"] <= ms.slack + 1e-9  # no edge beats the max-slack optimum
+
+
+# --- cost laws and the basis certificate ------------------------------------------------
+
+
+def _exact_law(R: np.ndarray, law: str, m: int, seed: int) -> np.ndarray:
+    """Probability of each exact ray (rows of ``R``, at ``<T> = 1``) under the cost law,
+    by Monte Carlo over ``m`` cost vectors with direct enumeration: the ray minimizing
+    ``c . r / sum(r)``, no LP involved."""
+    rng = np.random.default_rng(seed)
+    counts = np.zeros(len(R))
+    for _ in range(m // 50_000):
+        C = (rng.standard_normal((50_000, R.shape[1])) if law == "gaussian"
+             else rng.standard_exponential((50_000, R.shape[1])))
+        counts += np.bincount(np.argmin(C @ R.T, axis=1), minlength=len(R))
+    return counts / counts.sum()
+
+
+def _lp_law(net, lam, law: str, n: int, exact: np.ndarray) -> np.ndarray:
+    """Frequency of each exact ray among ``n`` LP draws (LP rays matched to cdd's)."""
+    r = random_edges(net, lam, n, seed=11, objective=law, keep_tensions=True)
+    assert r.n_failed == 0 and r.objective == law and r.record()["objective"] == law
+    found = r.tensions.astype(float)
+    dist = np.abs(found[:, None, :] - exact[None, :, :]).max(axis=2) / exact.max(axis=1)
+    match = dist.argmin(axis=1)
+    assert np.all(dist[np.arange(len(found)), match] <= RAY_RTOL)
+    return np.bincount(match[r.ray], minlength=len(exact)) / n
+
+
+@pytest.mark.parametrize("make,n", [(lambda: self_coupled_fiber(8, seed=4), 4000),
+                                    (lambda: self_coupled_fiber(14, seed=3), 3000)],
+                         ids=["self_coupled N=8", "self_coupled N=14"])
+def test_ray_frequencies_follow_the_cost_law(make, n):
+    """Each ray is drawn with the cost law's measure of its normal cone: LP frequencies
+    match an LP-free Monte Carlo over cdd's rays (per-ray z-scores and chi-square), and
+    the two laws give measurably different distributions, so a sampler that ignored
+    the law (or drew Gaussian costs for 'exponential') would fail."""
+    net, lam_c = _locked(make)
+    lam = 1.5 * lam_c
+    exact = cdd_rays(tension_cone(net), lam)
+    m = 400_000
+    p = {law: _exact_law(exact, law, m, seed=5) for law in ("gaussian", "exponential")}
+    for law in p:
+        f = _lp_law(net, lam, law, n, exact)
+        se = np.sqrt(p[law] * (1 - p[law]) * (1 / n + 1 / m))
+        assert np.all(np.abs(f - p[law]) <= 4.5 * se + 1e-12), (law, f, p[law])
+        chi2 = n * np.sum((f - p[law]) ** 2 / np.maximum(p[law], 1e-12))
+        dof = int(np.sum(p[law] > 0)) - 1
+        assert chi2 < dof + 6 * np.sqrt(2 * dof), (law, chi2, dof)
+    se_diff = np.sqrt(p["gaussian"] * (1 - p["gaussian"]) / n)
+    assert np.max(np.abs(p["gaussian"] - p["exponential"]) / se_diff) > 6
+
+
+@pytest.mark.parametrize("name,make", SMALL, ids=[s[0] for s in SMALL])
+def test_basis_certificate_agrees_with_the_dense_rank_test(name, make):
+    """Same seed, both rank tests: the same rays, all extreme, every one proven by the
+    sparse certificate (no dense fallback), and the dense test agrees ray by ray."""
+    net, lam_c = _locked(make)
+    lam = 1.5 * lam_c
+    a = random_edges(net, lam, 60, seed=2, objective="exponential")
+    b = random_edges(net, lam, 60, seed=2, objective="exponential", rank_test="svd")
+    assert a.rank_test == "basis" and b.rank_test == "svd"
+    assert a.n_dense_rank == 0 and b.n_dense_rank == b.n_distinct
+    np.testing.assert_array_equal(a.ray, b.ray)
+    np.testing.assert_array_equal(a.extreme, b.extreme)
+    assert a.n_failed == 0
+    assert a.record()["n_dense_rank"] == 0 and a.record()["rank_test"] == "basis"
+
+
+def test_certificate_rejects_what_it_cannot_prove():
+    """The certificate is sufficient only: a 2-face point, or a true ray with another
+    vertex's basis, is not proven (and then the dense test decides)."""
+    from polycone.supercritical import SliceLP, _active, _certify, _scaled_rows
+
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    cone = tension_cone(net)
+    lp = SliceLP(cone)
+    lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
+    rows = _scaled_rows(cone, lam)
+    rng = np.random.default_rng(0)
+    got = []
+    for _ in range(2):
+        lp.cold()
+        lp.set_cost(rng.standard_normal(cone.n_elements))
+        _, T, chk, _, _ = lp.solve_checked()
+        assert chk.ok
+        got.append((T, lp.nominated(lp.basis())))
+    (T0, nom0), (T1, nom1) = got
+    assert not np.allclose(T0, T1)
+
+    def cert(T, nom):
+        supp, act_p, act_m, _ = _active(cone, T, lam, 1e-9, 1e-8)
+        return _certify(rows, T, supp, act_p, act_m, *nom, 1e-7)
+
+    assert cert(T0, nom0) and cert(T1, nom1)
+    assert not cert(T0, nom1) and not cert(T1, nom0)
+    mid = _two_face_midpoint(cone, lam)
+    assert not cert(mid, nom0) and not cert(mid, nom1)
+    # a nominated block made singular (two copies of one row) is not proven either
+    basic, tight = nom0
+    tight2 = tight.copy()
+    i, j = np.flatnonzero(tight)[:2]
+    tight2[j] = False
+    bad_rows = rows.tolil()
+    bad_rows[j] = bad_rows[i]
+    tight2[j] = True
+    supp, act_p, act_m, _ = _active(cone, T0, lam, 1e-9, 1e-8)
+    assert not _certify(bad_rows.tocsr(), T0, supp, act_p, act_m, basic, tight2, 1e-7)
+
+
+def test_bad_law_and_rank_test_names():
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    with pytest.raises(ValueError, match=r"objective must be one of 'gaussian', 'exponential'"):
+        random_edges(net, lam, 2, objective="dirichlet")
+    with pytest.raises(ValueError, match=r"rank_test must be one of \('basis', 'svd'\)"):
+        random_edges(net, lam, 2, rank_test="qr")
