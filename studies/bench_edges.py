@@ -1,18 +1,29 @@
-"""Benchmark: random extreme rays per second, warm-started against cold solves.
+"""Benchmark: verified random extreme rays per second.
 
-On each network and ``epsilon`` (own threshold), :func:`random_edges` draws the same
-rays twice in one run, with the same Gaussian objectives (same seed): **warm** (costs
-changed in place, primal simplex from the previous optimal basis) and **cold** (the
-solver's state cleared before each draw, dual simplex from scratch). Rays per second
-count HiGHS time only (``solve_time``, the extremality test excluded, since it is the
-same for both); the medians are of per-draw times. The table also checks that both
-modes found the same rays.
+Two sections (``--section``, default both):
 
-Run as ``python -m studies bench_edges [--quick]``; writes ``--out/bench_edges.parquet``.
+* **methods** (issue 12): on the yarn family ``yarn(N, 6, 2, seed=3)`` at
+  ``epsilon = 1`` (``lam = 2 lam_c``, own threshold), N = 32, 64, 128 (``--quick``:
+  32, 64), for each cost law (``'gaussian'``, ``'exponential'``), the **old** method
+  (dense SVD extremality test on every ray, warm restarts from HiGHS's own state after a
+  cost change, as before issue 12) and the **new** one (sparse basis certificate with
+  dense fallback, warm restarts from a refactored basis), same seed, in the same run.
+  Rays/s count *verified* rays (cone check and extremality passed) over the whole
+  wall time of :func:`random_edges` (cone setup excluded: it is shared); ``median``
+  columns are ``1 / median`` of the per-draw LP + verification seconds. The old
+  method draws fewer rays (``--old-rays``); both see the same first costs, and the
+  table checks that they found the same rays there.
+* **warm**: on a yarn and the self-coupled fiber, each ``epsilon``: the same rays
+  warm-started (primal simplex from the previous optimal basis) against cold (dual
+  simplex from scratch); rays/s count HiGHS time only (``solve_time``).
+
+Run as ``python -m studies bench_edges [--quick] [--section methods]``; writes
+``--out/bench_edges_methods.parquet`` and ``--out/bench_edges.parquet``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -21,6 +32,8 @@ import pandas as pd
 from studies._common import integer, parser, real
 
 __all__ = ["main"]
+
+LAWS = ("gaussian", "exponential")
 
 
 def _networks(quick: bool) -> list[tuple[str, object]]:
@@ -33,30 +46,69 @@ def _networks(quick: bool) -> list[tuple[str, object]]:
     return nets
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the benchmark (see the module docstring)."""
-    from polycone import threshold
-    from polycone.supercritical import random_edges
+@contextlib.contextmanager
+def _old_restarts():
+    """Warm draws continue from HiGHS's own state (the behaviour before issue 12)."""
+    from polycone import supercritical
 
-    ap = parser("bench_edges", __doc__)
-    ap.add_argument("--quick", action="store_true", help="fewer rays and networks")
-    ap.add_argument("--rays", type=integer(1), default=None,
-                    help="rays per mode (default 60; quick 15)")
-    ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=[1e-2, 1.0, 1e2])
-    ap.add_argument("--seed", type=integer(0), default=7)
-    args = ap.parse_args(argv)
-    n = args.rays or (15 if args.quick else 60)
+    saved = supercritical._WARM_REFACTOR
+    supercritical._WARM_REFACTOR = False
+    try:
+        yield
+    finally:
+        supercritical._WARM_REFACTOR = saved
+
+
+def _rates(r) -> dict:
+    per_draw = r.solve_time + r.verify_time
+    return {"rays_per_s": int(np.sum(r.extreme)) / r.seconds,
+            "median_rays_per_s": 1.0 / float(np.median(per_draw)),
+            "lp_ms": 1e3 * float(np.median(r.solve_time)),
+            "verify_ms": 1e3 * float(np.median(r.verify_time)),
+            "iters": float(np.median(r.iterations[1:])) if r.n > 1 else float(r.iterations[0]),
+            "failed": r.n_failed, "dense": r.n_dense_rank}
+
+
+def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
+    """The old-vs-new table (module docstring)."""
+    from polycone import random_edges, tension_cone, threshold, yarn
+
     rows = []
-    t0 = time.perf_counter()
-    for name, net in _networks(args.quick):
+    for N in Ns:
+        net = yarn(N, 6, 2, seed=3)
+        lam = 2.0 * threshold(net).lam
+        cone = tension_cone(net)
+        for law in LAWS:
+            with _old_restarts():
+                old = random_edges(cone, lam, n_old, seed=seed, objective=law,
+                                   rank_test="svd", keep_tensions=False)
+            new = random_edges(cone, lam, n_new, seed=seed, objective=law, keep_tensions=False)
+            k = min(n_old, n_new)
+            o, w = _rates(old), _rates(new)
+            rows.append({
+                "N": N, "n_elements": net.n_elements, "law": law, "rays_old": n_old,
+                "rays_new": n_new, **{f"old_{a}": b for a, b in o.items()},
+                **{f"new_{a}": b for a, b in w.items()},
+                "speedup": w["rays_per_s"] / o["rays_per_s"],
+                "same_rays": bool(np.allclose(old.slack[:k], new.slack[:k], rtol=1e-7)),
+                "order_parameter": new.mean, "order_parameter_se": new.se,
+            })
+    return pd.DataFrame(rows)
+
+
+def warm_vs_cold(quick: bool, n: int, eps_list: list[float], seed: int) -> pd.DataFrame:
+    """The warm-vs-cold table (module docstring)."""
+    from polycone import random_edges, threshold
+
+    rows = []
+    for name, net in _networks(quick):
         lam_c = threshold(net).lam
-        for eps in args.eps:
+        for eps in eps_list:
             lam = (1 + eps) * lam_c
-            res = {mode: random_edges(net, lam, n, seed=args.seed, warm=(mode == "warm"),
+            res = {mode: random_edges(net, lam, n, seed=seed, warm=(mode == "warm"),
                                       keep_tensions=False)
                    for mode in ("warm", "cold")}
             w, c = res["warm"], res["cold"]
-            same = bool(np.array_equal(w.ray, c.ray))
             rows.append({
                 "network": name, "n_elements": net.n_elements, "eps": eps, "rays": n,
                 "warm_rays_per_s": n / w.solve_seconds, "cold_rays_per_s": n / c.solve_seconds,
@@ -66,18 +118,53 @@ def main(argv: list[str] | None = None) -> None:
                 "speedup_total": c.solve_seconds / w.solve_seconds,
                 "warm_iters_median": float(np.median(w.iterations[1:])),
                 "cold_iters_median": float(np.median(c.iterations[1:])),
-                "same_rays": same, "distinct": w.n_distinct,
+                "same_rays": bool(np.array_equal(w.ray, c.ray)), "distinct": w.n_distinct,
                 "failed": w.n_failed + c.n_failed,
             })
-    df = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def _show(df: pd.DataFrame, index: bool = False) -> None:
+    with pd.option_context("display.width", 250, "display.precision", 3,
+                           "display.max_columns", 40):
+        print(df.to_string(index=index))
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark (see the module docstring)."""
+    ap = parser("bench_edges", __doc__)
+    ap.add_argument("--quick", action="store_true", help="fewer rays, networks and sizes")
+    ap.add_argument("--section", choices=("all", "methods", "warm"), default="all")
+    ap.add_argument("--rays", type=integer(1), default=None,
+                    help="rays per mode, new method (default 60; quick 15)")
+    ap.add_argument("--old-rays", type=integer(1), default=None,
+                    help="rays of the old method in the methods section (default 20; quick 8)")
+    ap.add_argument("--N", type=integer(4), nargs="+", default=None,
+                    help="yarn sizes of the methods section (default 32 64 128; quick 32 64)")
+    ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=[1e-2, 1.0, 1e2],
+                    help="epsilons of the warm section")
+    ap.add_argument("--seed", type=integer(0), default=7)
+    args = ap.parse_args(argv)
+    n = args.rays or (15 if args.quick else 60)
+    n_old = args.old_rays or (8 if args.quick else 20)
+    Ns = args.N or ([32, 64] if args.quick else [32, 64, 128])
+    t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
-    df.to_parquet(args.out / "bench_edges.parquet", index=False)
-    with pd.option_context("display.width", 200, "display.precision", 3,
-                           "display.max_columns", 30):
-        print(df.to_string(index=False))
-    print(f"median over rows of the warm/cold speedup (per-draw medians): "
-          f"{df.speedup_median.median():.2f}x; wrote {args.out} in "
-          f"{time.perf_counter() - t0:.1f} s")
+    if args.section in ("all", "methods"):
+        df = methods(Ns, n, n_old, args.seed)
+        df.to_parquet(args.out / "bench_edges_methods.parquet", index=False)
+        _show(df)
+        print("verified rays/s, new vs old (yarn m=6 r=2 seed=3, eps=1, one process):")
+        _show(df.pivot(index="N", columns="law",
+                       values=["old_rays_per_s", "new_rays_per_s", "new_median_rays_per_s"]),
+              index=True)
+    if args.section in ("all", "warm"):
+        df = warm_vs_cold(args.quick, n, args.eps, args.seed)
+        df.to_parquet(args.out / "bench_edges.parquet", index=False)
+        _show(df)
+        print(f"median over rows of the warm/cold speedup (per-draw medians): "
+              f"{df.speedup_median.median():.2f}x")
+    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
 
 
 if __name__ == "__main__":
