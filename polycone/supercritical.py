@@ -269,9 +269,9 @@ class SliceLP:
         """Warm start from ``basis`` with a fresh factorization and fresh edge weights.
 
         Passing a basis back makes HiGHS refactor it and reset its pricing weights; on
-        the yarn N = 128 slice this halves the time per primal iteration against
-        continuing from the solver's own state after a cost change (measured 75-85
-        against 115-155 microseconds, same iteration counts).
+        the yarn N = 128 slice this cuts the time per primal iteration by about a third
+        against continuing from the solver's own state after a cost change (measured
+        75-85 against 115-155 microseconds, same iteration counts).
         """
         self.h.setBasis(basis)
 
