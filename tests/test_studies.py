@@ -27,7 +27,9 @@ BAD_FLAGS = {
                 (["--sigma", "nan"], "--sigma"), (["--sigma", "0.6"], "--sigma")],
     "slack": [(["--N", "7"], "--N"), (["--edges", "1"], "--edges"), (["--sigma", "-1"],
                                                                       "--sigma")],
-    "bench_edges": [(["--rays", "0"], "--rays"), (["--eps", "-1"], "--eps")],
+    "bench_edges": [(["--rays", "0"], "--rays"), (["--eps", "-1"], "--eps"),
+                    (["--old-rays", "0"], "--old-rays"), (["--N", "2"], "--N"),
+                    (["--section", "fast"], "--section")],
     "bench_threshold": [(["--rtol", "0"], "--rtol"), (["--samples", "0"], "--samples")],
     "bench_theory": [(["--repeats", "0"], "--repeats")],
     "max_entropy": [(["--eps", "-1"], "--eps"), (["--N", "2001"], "--N"),
@@ -160,3 +162,15 @@ def test_valid_flags_pass_the_checks(model, tmp_path):
 
     main(["--model", model, "--N", "16", "--samples", "3", "--out", str(tmp_path)])
     assert (tmp_path / "profile.parquet").is_file()
+
+
+def test_bench_edges_methods_table_compares_on_the_same_rays():
+    """The old-vs-new table (issue 12): both methods verify every ray, only the old one
+    by the dense SVD, and they agree on the rays of the shared first draws."""
+    from studies.bench_edges import methods
+
+    df = methods([8], 4, 3, seed=1)
+    assert list(df.law) == ["gaussian", "exponential"]
+    assert df.same_rays.all() and (df.old_failed == 0).all() and (df.new_failed == 0).all()
+    assert (df.old_dense >= 1).all() and (df.new_dense == 0).all()
+    assert (df.new_rays_per_s > 0).all() and (df.old_rays_per_s > 0).all()
