@@ -232,7 +232,8 @@ def _args(argv):
     ap = parser("yarn_slack", __doc__)
     ap.add_argument("--quick", action="store_true", help="small sizes, few samples (< 1 min)")
     ap.add_argument("--N", type=integer(4), nargs="+", help="yarn fibre lengths")
-    ap.add_argument("--samples", type=integer(2), help="disorder samples per N (16; quick 3)")
+    ap.add_argument("--samples", type=integer(2), nargs="+",
+                    help="disorder samples per N: one value or one per --N (16; quick 3)")
     ap.add_argument("--eps", type=real(0, open_min=True), nargs="+",
                     help="epsilon grid, own threshold (default 1e-2..1e2, 2 a decade)")
     ap.add_argument("--edges", type=integer(2), help="verified edges per law (100; quick 20)")
@@ -254,7 +255,11 @@ def _args(argv):
     a = ap.parse_args(argv)
     q = a.quick
     a.N = a.N or ([16, 32] if q else [32, 64, 128, 256])
-    a.samples = a.samples or (3 if q else 16)
+    a.samples = a.samples or [3 if q else 16]
+    if len(a.samples) == 1:
+        a.samples = a.samples * len(a.N)
+    if len(a.samples) != len(a.N):
+        ap.error(f"argument --samples: give one value or {len(a.N)} (one per --N)")
     a.eps = a.eps or ([0.1, 1.0, 10.0] if q else list(np.logspace(-2, 2, 9)))
     a.edges = a.edges or (20 if q else 100)
     a.me_seconds = a.me_seconds or (1.0 if q else 30.0)
@@ -271,12 +276,12 @@ def main(argv: list[str] | None = None) -> None:
 
     (args.out / "samples").mkdir(parents=True, exist_ok=True)
     tables = []
-    for N in args.N:
+    for N, n_samples in zip(args.N, args.samples, strict=True):
         for eps in args.eps:
             p = {"N": N, "m": args.m, "r": args.r, "sigma": 0.0, "eps": float(eps),
                  "n_edges": args.edges, "laws": ",".join(args.laws),
                  "me_seconds": args.me_seconds, "me_target": args.me_target}
-            tables.append(run_ensemble(yarn_point, p, args.samples, args.seed,
+            tables.append(run_ensemble(yarn_point, p, n_samples, args.seed,
                                        path=args.out / "samples" / f"{point_key(p)}.jsonl",
                                        workers=args.workers, scheduler=args.scheduler,
                                        desc=f"yarn N={N} eps={eps:g}"))

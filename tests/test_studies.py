@@ -52,6 +52,7 @@ BAD_FLAGS = {
     "beta": [(["--N", "999"], "--N"), (["--eps-lo", "20"], "--eps-lo"),
              (["--scenarios", "edges"], "--scenarios")],
     "yarn_slack": [(["--N", "3"], "--N"), (["--samples", "1"], "--samples"),
+                   (["--N", "16", "32", "--samples", "4", "4", "4"], "--samples"),
                    (["--laws", "uniform"], "--laws"), (["--eps", "0"], "--eps"),
                    (["--sc-N", "301"], "--sc-N")],
 }
