@@ -57,6 +57,7 @@ __all__ = [
     "GibbsKernel",
     "Kernel",
     "default_block",
+    "range_block",
     "make_kernel",
     "truncated_exponential",
 ]
@@ -229,6 +230,16 @@ _MOVE_KEYS = ("seg_ptr", "seg_lo", "seg_hi", "seg_coef", "mv_ptr", "mv_var", "mv
 def default_block(n_slots: int) -> int:
     """Block size of the square-root layout: ``~ sqrt(n_slots / 2)``, at least 16."""
     return max(16, int(math.sqrt(n_slots / 2)))
+
+
+def range_block(moves) -> int:
+    """Block size for a :class:`polycone.moves.MoveSet`: ``sqrt`` of its mean range in
+    slots (``O(B + range / B)`` a range is least there); 0 (scan) below 8, where a scan
+    measured as fast (yarn N = 32 to 256, ``python -m studies bench_moves``)."""
+    t = moves.tables
+    mean_slots = 2.0 * float(np.mean(t["seg_hi"] - t["seg_lo"] + 1)) if t["seg_lo"].size else 0
+    b = int(math.sqrt(mean_slots))
+    return b if b >= 8 else 0
 
 
 # reassociation lets LLVM vectorize the min reductions; infinities stay valid (no 'ninf')
@@ -484,7 +495,9 @@ class GibbsKernel(Kernel):
         self.moves = moves
         self.n_moves = int(self.arrays.g.size)
         self.n_slots = int(2 * poly.n_elements - poly.net.n_fibers)
-        self.block = default_block(self.n_slots) if block is None else int(block)
+        if block is None:
+            block = default_block(self.n_slots) if moves is None else max(4, range_block(moves))
+        self.block = int(block)
         self.name = "scan" if self.block == 0 else "blocks"
         self.beta = float(beta)
         self.rate_tol = float(rate_tol)
@@ -728,11 +741,14 @@ def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
                 moves=None) -> Kernel:
     """The kernel named ``kernel`` ('auto', 'scan', 'blocks', 'generic') for ``poly``.
 
-    ``'auto'``: ``'blocks'``, or ``'generic'`` for a symmetrized network. ``moves`` (a
+    ``'auto'``: ``'blocks'``, or ``'generic'`` for a symmetrized network, or ``'scan'``
+    for a move set of short ranges (:func:`range_block`). ``moves`` (a
     :class:`polycone.moves.MoveSet`) sets the Gibbs kernels' step directions.
     """
     if kernel == "auto":
         kernel = "generic" if poly.net.symmetrized else "blocks"
+        if kernel == "blocks" and moves is not None and block is None and not range_block(moves):
+            kernel = "scan"  # short moves: a range scan is as fast as blocks
     if kernel == "generic":
         return CoordinateKernel(poly, beta)
     if kernel in ("scan", "blocks"):
