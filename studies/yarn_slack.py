@@ -154,12 +154,15 @@ def verdict(ans: pd.DataFrame) -> list[str]:
         q_inf = getattr(r, "ratio_inf", np.nan)
         ext = (f"; extrapolated ratio_inf = {q_inf:.3f} +- {r.ratio_inf_se:.3f} "
                f"({r.z_from_1:+.1f} SE from 1)" if np.isfinite(q_inf) else "")
-        if np.isfinite(q_inf):
-            word = ("approaches max entropy" if abs(r.z_from_1) < 2 else
-                    "does not approach max entropy")
+        if sig and not toward:
+            word = "drifts away from max entropy as N grows"
+        elif np.isfinite(q_inf) and abs(r.z_from_1) < 2:
+            word = "approaches max entropy"
+        elif sig:
+            word = "moves towards max entropy" + (
+                ", but its extrapolated limit is not 1" if np.isfinite(q_inf) else "")
         else:
-            word = ("moves towards max entropy" if toward and sig else
-                    "drifts away from max entropy" if sig else "no significant trend")
+            word = "no significant trend"
         out.append(f"- {r.law}, eps = {r.eps:g}: ratio {r.ratio[0]:.3f} (N = {r.N[0]}) -> "
                    f"{r.ratio[-1]:.3f} (N = {r.N[-1]}), slope d ratio / d ln N = "
                    f"{r.slope_lnN:+.3f} +- {r.slope_lnN_se:.3f}{ext}: **{word}**")
@@ -170,13 +173,19 @@ def _self_coupled(args, eps: np.ndarray) -> pd.DataFrame:
     """Fig. 5's self-coupled sets: max slack (LP, three samples), max entropy (two)."""
     from ensembles import run_ensemble
     from ensembles.disorder.tasks import self_coupled_max_entropy
-    from studies.slack import self_coupled_sweep
+    from polycone import LPError, MaxSlackLP, self_coupled_fiber, threshold
 
     rows = []
     for s, ss in enumerate(np.random.SeedSequence(args.seed).spawn(3)):
-        for r in self_coupled_sweep(args.sc_N, 0.0, eps, ss, s):
-            rows.append({"scenario": "max_slack", "sample": s, "eps": r["eps"],
-                         "order_parameter": r["slack"], "order_parameter_se": 0.0})
+        net = self_coupled_fiber(args.sc_N, seed=ss)
+        lam_c, lp = threshold(net).lam, MaxSlackLP(net)
+        for e in eps:
+            try:
+                value, note = lp.solve((1 + e) * lam_c, warm=False).slack, ""
+            except LPError as exc:  # an answer that fails the independent check is no point
+                value, note = np.nan, str(exc)[:160]
+            rows.append({"scenario": "max_slack", "sample": s, "eps": float(e),
+                         "order_parameter": value, "order_parameter_se": 0.0, "note": note})
     for e in args.sc_me_eps:
         p = {"N": args.sc_N, "eps": e, "target": 1e-2, "budget": args.me_seconds,
              "threads": 1}
@@ -186,7 +195,7 @@ def _self_coupled(args, eps: np.ndarray) -> pd.DataFrame:
         for r in df.itertuples():
             rows.append({"scenario": "max_entropy", "sample": r.sample, "eps": e,
                          "order_parameter": r.order_parameter,
-                         "order_parameter_se": r.order_parameter_se})
+                         "order_parameter_se": r.order_parameter_se, "note": ""})
     return pd.DataFrame(rows)
 
 

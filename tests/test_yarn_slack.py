@@ -39,4 +39,4 @@ def test_summary_and_trend_recover_a_known_limit():
     assert ans.z_from_1 < -5  # the limit 0.9 is told apart from 1
     assert ans.slope_lnN > 0  # rising towards 0.9 ...
     (line,) = verdict(answer(summ, ["gaussian"], omega=0.5))
-    assert "does not approach max entropy" in line  # ... but not to 1
+    assert "its extrapolated limit is not 1" in line  # ... but not to 1
