@@ -182,11 +182,14 @@ def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
     cands += [(_segment_work(poly, cyc), 2, cyc) for cyc in basis]
     cands.sort(key=lambda x: (x[0], x[1]))
     pivots: dict[int, dict[int, float]] = {}  # pivot variable -> reduced vector
+    order: dict[int, int] = {}  # pivot variable -> when it became one
     chosen: list[Cycle] = []
     for _, _, cyc in cands:
         v = {k: float(x) for k, x in cyc.items()}
         while True:  # reduce by the pivots found so far (sparse elimination)
-            hit = next((k for k in v if k in pivots), None)
+            # the oldest pivot first: a pivot's vector holds no older pivot, so each
+            # pivot is eliminated at most once
+            hit = min((k for k in v if k in pivots), key=order.__getitem__, default=None)
             if hit is None:
                 break
             f = v[hit] / pivots[hit][hit]
@@ -197,7 +200,8 @@ def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
                 else:
                     v[k] = y
         if v:
-            pivots[max(v, key=lambda k: abs(v[k]))] = v
+            key = max(v, key=lambda k: abs(v[k]))
+            pivots[key], order[key] = v, len(order)
             chosen.append(cyc)
             if len(chosen) == poly.dim:
                 break
