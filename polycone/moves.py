@@ -43,6 +43,7 @@ import numpy as np
 from polycone.polytope import (
     TensionPolytope,
     _closure_net,
+    _cycle_runs,
     _cycles,
     _fiber_of_element,
     _move_tables,
@@ -164,9 +165,11 @@ def short_cycles(poly: TensionPolytope) -> list[tuple[float, Cycle]]:
     return out
 
 
-def _segment_work(poly: TensionPolytope, cycle: Cycle) -> int:
-    t = _move_tables(poly.net, poly.cone, poly.var_pos, poly.var_sgn, [cycle])
-    return int(np.sum(t["seg_hi"] - t["seg_lo"] + 1))
+def _segment_work(poly: TensionPolytope, cycle: Cycle, fib: np.ndarray) -> int:
+    """Elements whose tension a move along ``cycle`` changes (``fib``: fiber of each
+    element)."""
+    runs = _cycle_runs(cycle, poly.var_pos, poly.var_sgn, fib, poly.net.offsets)
+    return sum(hi - lo + 1 for lo, hi, _ in runs)
 
 
 def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
@@ -176,10 +179,11 @@ def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
     polytope's own basis (so that it is complete)."""
     basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
     rng = np.random.default_rng(0)
+    fib = _fiber_of_element(poly.net)
     cands = [(w, 0, cyc) for w, cyc in short_cycles(poly)]
-    cands += [(_segment_work(poly, cyc), 1, cyc) for r in (1 / 16, 1 / 8)
+    cands += [(_segment_work(poly, cyc, fib), 1, cyc) for r in (1 / 16, 1 / 8)
               for cyc in window_cycles(poly, r * poly.net.N_mean, rng)]
-    cands += [(_segment_work(poly, cyc), 2, cyc) for cyc in basis]
+    cands += [(_segment_work(poly, cyc, fib), 2, cyc) for cyc in basis]
     cands.sort(key=lambda x: (x[0], x[1]))
     pivots: dict[int, dict[int, float]] = {}  # pivot variable -> reduced vector
     order: dict[int, int] = {}  # pivot variable -> when it became one

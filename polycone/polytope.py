@@ -445,6 +445,32 @@ def _cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarray,
     return cycles, np.array(keys, dtype=np.int64)
 
 
+def _cycle_runs(cyc: dict[int, int], var_pos: np.ndarray, var_sgn: np.ndarray,
+                fib: np.ndarray, off: np.ndarray) -> list[tuple[int, int, float]]:
+    """``(lo, hi, coef)``: the flat element ranges (inclusive) whose tension a move along
+    cycle ``cyc`` changes, by ``coef`` per unit of the move, fiber by fiber."""
+    jumps: dict[int, float] = {}
+    for v, cf in cyc.items():
+        for j in range(2):
+            if var_sgn[v, j]:
+                p = int(var_pos[v, j])
+                jumps[p] = jumps.get(p, 0.0) + cf * var_sgn[v, j]
+    by_fiber: dict[int, list[int]] = {}
+    for p, val in jumps.items():
+        if val != 0.0:
+            by_fiber.setdefault(int(fib[p]), []).append(p)
+    runs = []
+    for f, pts in sorted(by_fiber.items()):
+        pts.sort()
+        level = 0.0
+        for i, p in enumerate(pts):
+            level += jumps[p]
+            hi = pts[i + 1] - 1 if i + 1 < len(pts) else off[f + 1] - 1  # open: loaded end
+            if level != 0.0:
+                runs.append((p, hi, level))
+    return runs
+
+
 def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: np.ndarray,
                  cycles: list[dict[int, int]]) -> dict[str, np.ndarray]:
     """Element ranges, variables and moved caps of each cycle move."""
@@ -456,27 +482,10 @@ def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: 
     cap_ptr, cap_c, cap_u, cap_h = [0], [], [], []
     g = []
     for cyc in cycles:
-        jumps: dict[int, float] = {}
         for v, cf in cyc.items():
             mv_var.append(v)
             mv_coef.append(float(cf))
-            for j in range(2):
-                if var_sgn[v, j]:
-                    p = int(var_pos[v, j])
-                    jumps[p] = jumps.get(p, 0.0) + cf * var_sgn[v, j]
-        by_fiber: dict[int, list[int]] = {}
-        for p, val in jumps.items():
-            if val != 0.0:
-                by_fiber.setdefault(int(fib[p]), []).append(p)
-        runs = []  # (lo, hi, coef): flat element ranges, inclusive
-        for f, pts in sorted(by_fiber.items()):
-            pts.sort()
-            level = 0.0
-            for i, p in enumerate(pts):
-                level += jumps[p]
-                hi = pts[i + 1] - 1 if i + 1 < len(pts) else off[f + 1] - 1  # open: loaded end
-                if level != 0.0:
-                    runs.append((p, hi, level))
+        runs = _cycle_runs(cyc, var_pos, var_sgn, fib, off)
         tot = 0.0
         for lo, hi, cf in runs:
             seg_lo.append(lo)

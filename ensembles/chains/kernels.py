@@ -492,7 +492,6 @@ class GibbsKernel(Kernel):
     def __init__(self, poly, beta: float, block: int | None = None, rate_tol: float = 1e-12,
                  moves=None):
         self.arrays = gibbs_arrays(poly, moves)
-        self.moves = moves
         self.n_moves = int(self.arrays.g.size)
         self.n_slots = int(2 * poly.n_elements - poly.net.n_fibers)
         if block is None:
