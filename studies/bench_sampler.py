@@ -13,8 +13,8 @@ counts as failed (ESS 0). Samplers:
 
 * ``blocks``, ``scan``: the Gibbs kernels of :mod:`ensembles.chains.kernels` (exponential
   trick, transfer coordinates; square-root blocks or range scans) with the sampler's
-  default move set (:func:`polycone.moves.move_set`: on yarns the cycle basis, 16 random
-  spanning forests' cycles and a short cycle basis); ``blocks-basis``: the basis alone
+  default move set (:func:`polycone.moves.move_set`: on yarns the cycle basis, 4 copies of
+  a short cycle basis and the cycles of window forests); ``blocks-basis``: the basis alone
   (the sampler before the move sets);
 * ``generic``: coordinate hit-and-run (:class:`ensembles.chains.kernels.CoordinateKernel`) on
   the sparse ``G`` in cycle coordinates (same target);

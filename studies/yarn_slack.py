@@ -90,12 +90,12 @@ def yarn_point(params: dict, seed: np.random.SeedSequence) -> dict:
     return {**out, "status": "ok"}
 
 
-def _mean_se(x: pd.Series) -> tuple[float, float, int]:
+def _mean_se(x: pd.Series) -> tuple[float, float]:
+    """Mean over samples (NaN left out) and its standard error."""
     v = x.dropna().to_numpy(dtype=float)
     if not v.size:
-        return np.nan, np.nan, 0
-    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else np.nan, \
-        int(v.size)
+        return np.nan, np.nan
+    return float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else np.nan
 
 
 def summarize(df: pd.DataFrame, laws: list[str]) -> pd.DataFrame:
@@ -107,10 +107,10 @@ def summarize(df: pd.DataFrame, laws: list[str]) -> pd.DataFrame:
                "n_converged": int(g.converged.sum()), "rhat_max": float(g.rhat.max())}
         for name, col in [("max_entropy", "order_parameter"), ("max_slack", "max_slack")] + [
                 (f"edges_{law}", f"edges_{law}") for law in laws]:
-            row[name], row[f"{name}_se"], _ = _mean_se(g[col])
+            row[name], row[f"{name}_se"] = _mean_se(g[col])
         for law in laws:
             q = g[f"edges_{law}"] / g.order_parameter
-            row[f"ratio_{law}"], row[f"ratio_{law}_se"], _ = _mean_se(q)
+            row[f"ratio_{law}"], row[f"ratio_{law}_se"] = _mean_se(q)
         rows.append(row)
     return pd.DataFrame(rows)
 
