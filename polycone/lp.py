@@ -80,11 +80,15 @@ class ThresholdResult:
         (``proof='pencil'``, see :func:`threshold`). False: ``lam`` is certified, only
         ``lower`` proven.
     proof : str
-        ``'farkas'``, ``'pencil'`` or ``'none'`` (not resolved).
+        ``'farkas'``, ``'pencil'``, ``'perron'`` (the Collatz-Wielandt bracket of
+        :mod:`polycone.perron`) or ``'none'`` (not resolved).
     exact : bool
         ``lam`` is the pencil's eigenvalue (accurate to rounding), or a breakpoint
         ``2/xi`` placed exactly; False: it is the certificate's own value, accurate to
         the bracket's ``rtol``.
+    method : str
+        ``'lp'`` (the LP search of this module) or ``'perron'`` (the Perron root of
+        :mod:`polycone.perron`, where every contact is on one fibre with free ends).
     """
 
     lam: float
@@ -100,6 +104,7 @@ class ThresholdResult:
     resolved: bool = True
     proof: str = "farkas"
     exact: bool = False
+    method: str = "lp"
     trials: list[tuple[float, str]] = field(default_factory=list, repr=False)
     meta: dict = field(default_factory=dict, repr=False)
 
@@ -108,6 +113,7 @@ class ThresholdResult:
         ``seed`` where the network's seed is an int), plus this result's own fields."""
         rec = {"lam_c": self.lam, "lower": self.lower, "status": self.status,
                "resolved": self.resolved, "proof": self.proof, "exact": self.exact,
+               "method": self.method,
                "n_solves": self.n_solves, "n_unproven": self.n_unproven,
                "seconds": self.seconds, "network": self.network}
         seed = self.meta.get("seed")
@@ -679,6 +685,7 @@ def threshold(
     time_limit: float | None = None,
     options: dict | None = None,
     exact: bool = True,
+    method: str = "auto",
 ) -> ThresholdResult:
     """Percolation threshold ``<lambda>_c`` of a network, certified and proven.
 
@@ -716,6 +723,12 @@ def threshold(
         Extra HiGHS options.
     exact : bool
         Use the pencil (default); False gives the LP bracket alone (``rtol``-accurate).
+    method : {'auto', 'lp', 'perron'}
+        ``'auto'`` (default) takes the Perron route (:mod:`polycone.perron`: O(N) per
+        product, no LP) wherever it applies (every contact on one fibre, free ends: the
+        self-coupled fibre), and the LP search elsewhere. The Perron result is resolved
+        when its Collatz-Wielandt bracket is within ``rtol``; ``s_tol``, ``s_clear``,
+        ``time_limit``, ``options`` and ``exact`` concern the LP only.
 
     Returns
     -------
@@ -735,9 +748,38 @@ def threshold(
             raise ValueError(f"{name} must be in (0, 1), got {val!r}")
     if int(max_solves) < 2:
         raise ValueError(f"max_solves must be >= 2, got {max_solves!r}")
+    if method not in ("auto", "lp", "perron"):
+        raise ValueError(f"method must be 'auto', 'lp' or 'perron', got {method!r}")
+    if method != "lp":
+        from .perron import applies
+
+        if applies(net):
+            return _perron_result(net, float(rtol), float(cert_rtol))
+        if method == "perron":
+            raise ValueError("method='perron' needs every contact on one fibre and every "
+                             f"fibre's ends free (network: {net.identity()})")
     search = _Search(net, float(rtol), float(cert_rtol), s_tol, s_clear, zero_floor,
                      time_limit, options, bool(exact))
     return search.run(int(max_solves))
+
+
+def _perron_result(net: ContactNetwork, rtol: float, cert_rtol: float) -> ThresholdResult:
+    """:func:`threshold` by the Perron route, as a :class:`ThresholdResult`."""
+    from .perron import perron_threshold
+
+    pt = perron_threshold(net, tol=min(1e-12, rtol), cert_rtol=cert_rtol)
+    root = pt.root
+    locked = math.isfinite(pt.lam)
+    resolved = not locked or pt.lam - pt.lower <= rtol * pt.lam
+    return ThresholdResult(
+        lam=pt.lam, T=pt.T, status="locked" if locked else "never_locks", lower=pt.lower,
+        upper=pt.lam, n_solves=0, seconds=pt.seconds, check=pt.check, network=net.identity(),
+        resolved=resolved, proof="perron" if resolved else "none", exact=resolved,
+        method="perron",
+        meta=dict(net.meta) | {"perron": {"n_products": root.n_products,
+                                          "block_size": root.block_size,
+                                          "n_blocks": root.n_blocks,
+                                          "local_lock": root.local_lock}})
 
 
 def _first_open(cone: Cone, bps: np.ndarray, start: float) -> float:

@@ -164,7 +164,9 @@ def test_second_order_root_is_exact():
     to rounding, proven by the pencil's structure."""
     net = self_coupled_fiber(32, sigma=0.0, seed=25)
     exact = 2 * (math.sqrt(5) - 2)
-    r = threshold(net)
+    p = threshold(net)  # the Perron route, for this one-fibre network
+    assert p.method == "perron" and abs(p.lam - exact) <= 1e-13 * exact
+    r = threshold(net, method="lp")
     assert abs(r.lam - exact) <= 1e-13 * exact
     assert r.check.ok and r.check.max_residual <= 1e-12
     assert r.resolved and r.proof == "pencil" and r.exact and r.lower <= exact

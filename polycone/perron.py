@@ -1,0 +1,353 @@
+"""Thresholds of fibres with free ends by their Perron structure, in O(N) per product.
+
+Where it applies
+----------------
+Every contact joins a fibre with itself (``fiber_a == fiber_b``) and every fibre has
+two free ends: the self-coupled fibre, plain or symmetrized, any ``xi``, or a user's
+network of such fibres. Multi-fibre contacts close per fibre with both signs, and the
+argument below fails there (:func:`applies` says which).
+
+The structure
+-------------
+With ``delta_c`` the transfer at contact ``c`` (positions ``i_c < j_c`` on its fibre),
+the tensions are ``T[k] = sum of delta_c over contacts with i_c <= k < j_c``, i.e.
+``T = B delta`` with ``B >= 0`` the 0/1 interval matrix (free ends hold by
+construction), and the caps read ``|delta_c| <= lam (M T)_c`` with ``M = diag(xi) P``
+the cone's cap matrix (:attr:`polycone.Cone.M`, ``P >= 0`` the over-wrap average).
+Let ``A = B M >= 0``, an ``n_elements`` square matrix.
+
+* Any ``T`` in the cone has ``T <= B |delta| <= lam A T``; for ``T >= 0, T != 0`` this
+  forces ``lam rho(A) >= 1`` (subinvariance).
+* For ``v >= 0`` with ``A v >= s v`` (``v_i > 0`` where it matters), ``delta = M v``
+  gives ``T = A v``, and the caps hold at every ``lam >= 1 / s`` since
+  ``M A v >= s M v``. With the Perron vector, ``s = rho``.
+
+So ``lam_c = 1 / rho(A)`` and ``A v`` (``v`` the Perron vector) is the critical state.
+
+How it is computed
+------------------
+* One product ``A x`` is ``M x`` (two or four entries per contact) and a prefix sum
+  along each fibre, O(N); each tension is summed from the nearer end of its fibre
+  (the side with the smaller partial sums), so that near a free end it is accurate
+  relative to itself, not to the fibre's total transfer.
+* ``A`` is reducible in general (free-end elements, local locks between adjacent
+  positions, pieces that no contact bridges). Its strongly connected components are
+  found exactly, on a graph in which each contact points to its interval through the
+  O(log N) nodes of a segment tree, and ``rho(A)`` is the largest root of its diagonal
+  blocks. A 1x1 block (an element that only its own contact's cap feeds) has its root
+  exactly: the local lock ``lam = 2 / xi_c`` of a contact between adjacent positions.
+* Each larger block's root comes from ARPACK on the matrix-free product, polished by
+  power steps on ``A + rho I`` (no periodicity trouble), with the Collatz-Wielandt
+  bracket ``min_i (A x)_i / x_i <= rho <= max_i (A x)_i / x_i`` of its positive vector.
+* The result is certified like an LP threshold: the state ``T = A v`` passes the
+  independent :meth:`polycone.Cone.check` at ``lam = own_lam(T)``, and the lower bound
+  ``1 / max_blocks max_i (A x)_i / x_i`` (inflated by a rounding margin) is proven.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .cone import CERT_RTOL, Cone, tension_cone
+from .networks import ContactNetwork
+
+__all__ = ["PerronError", "PerronOperator", "PerronRoot", "PerronThreshold", "applies",
+           "perron_root", "perron_threshold"]
+
+#: Relative rounding margin applied to every Collatz-Wielandt ratio (sums of a few
+#: hundred positive terms in double precision, far inside it).
+CW_MARGIN = 1e-13
+
+
+class PerronError(RuntimeError):
+    """The Perron root could not be computed to the requested accuracy."""
+
+
+def applies(net: ContactNetwork) -> bool:
+    """True when every contact joins a fibre with itself and every fibre has two free
+    ends, so that ``T = B delta`` with ``B >= 0`` (module docstring)."""
+    return bool(np.all(net.fiber_a == net.fiber_b) and np.all(net.free_start)
+                and np.all(net.free_end))
+
+
+# --------------------------------------------------------------------------- operator
+
+
+class PerronOperator:
+    """The matrix-free ``A = B M`` of a network to which :func:`applies` is True.
+
+    Parameters
+    ----------
+    cone : Cone
+        The network's tension cone (its cap matrix ``M``).
+
+    Attributes
+    ----------
+    lo, hi : int arrays, (n_contacts,)
+        Flat element range ``[lo, hi)`` of each contact's interval.
+    diag : float array, (n_elements,)
+        The diagonal of ``A`` (exact).
+    n_products : int
+        Products with ``A`` so far.
+    """
+
+    def __init__(self, cone: Cone) -> None:
+        from . import _perron_numba as nb
+
+        net = cone.net
+        if not applies(net):
+            raise ValueError("the Perron route needs every contact on one fibre and free ends "
+                             "(polycone.perron.applies)")
+        self._nb = nb
+        self.cone = cone
+        self.n = net.n_elements
+        off = net.offsets[net.fiber_a]
+        self.lo = (off + np.minimum(net.k_a, net.k_b)).astype(np.int64)
+        self.hi = (off + np.maximum(net.k_a, net.k_b)).astype(np.int64)
+        M = cone.M.tocsr()
+        M.sort_indices()
+        self.M = M
+        self._M = (M.indptr.astype(np.int64), M.indices.astype(np.int64), M.data)
+        self.MT = M.T.tocsr()
+        self.f_start = net.offsets[:-1].astype(np.int64)
+        self.f_stop = net.offsets[1:].astype(np.int64)
+        rows = np.repeat(np.arange(M.shape[0]), np.diff(M.indptr))
+        cols = M.indices
+        inside = (self.lo[rows] <= cols) & (cols < self.hi[rows])
+        self.diag = np.bincount(cols[inside], weights=M.data[inside], minlength=self.n)
+        self.n_products = 0
+
+    def caps(self, x: np.ndarray) -> np.ndarray:
+        """``M x`` (the caps' ``xi_c T_m,c`` of tensions ``x``)."""
+        return self._nb.cap_products(*self._M, np.asarray(x, dtype=float),
+                                     np.empty(self.M.shape[0]))
+
+    def tensions(self, delta: np.ndarray) -> np.ndarray:
+        """``B delta``: the tensions that the transfers ``delta`` make."""
+        return self._nb.interval_sums(self.lo, self.hi, np.asarray(delta, dtype=float),
+                                      self.f_start, self.f_stop, np.empty(self.n))
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """``A x = B (M x)``."""
+        self.n_products += 1
+        return self.tensions(self.caps(x))
+
+    def components(self) -> tuple[int, np.ndarray]:
+        """Strongly connected components of ``A``'s graph: ``(n, label per element)``,
+        labels ``0..n-1``."""
+        size = 1
+        while size < self.n:
+            size *= 2
+        cov_ptr, cov_nodes = self._nb.interval_cover(self.lo, self.hi, size)
+        lab, _ = self._nb.strong_components(
+            self.n, self.lo.size, size, self.MT.indptr.astype(np.int64),
+            self.MT.indices.astype(np.int64), cov_ptr, cov_nodes)
+        uniq, lab = np.unique(lab, return_inverse=True)
+        return int(uniq.size), lab
+
+
+# --------------------------------------------------------------------------- the root
+
+
+@dataclass(frozen=True)
+class PerronRoot:
+    """The Perron root of ``A`` and its bracket.
+
+    Attributes
+    ----------
+    rho : float
+        ``rho(A)``, so ``lam_c = 1 / rho`` (0: the cone is {0} at every ``lam``).
+    rho_upper, rho_lower : float
+        Proven bracket ``rho_lower <= rho <= rho_upper`` (Collatz-Wielandt on every
+        block, with a rounding margin; ``rho_lower`` from the certificate's block).
+    v : ndarray
+        Perron vector (on the dominant block, zero elsewhere, max 1).
+    block_size : int
+        Elements of the dominant block.
+    n_blocks : int
+        Strongly connected components with a nonzero root.
+    local_lock : int
+        The contact whose local lock sets ``rho`` (a 1x1 dominant block), else -1.
+    n_products : int
+        Products with ``A`` or ``A^T``.
+    """
+
+    rho: float
+    rho_upper: float
+    rho_lower: float
+    v: np.ndarray
+    block_size: int
+    n_blocks: int
+    local_lock: int
+    n_products: int
+
+
+def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) -> PerronRoot:
+    """``rho(A)`` of a :class:`PerronOperator`, with a Collatz-Wielandt bracket.
+
+    Parameters
+    ----------
+    op : PerronOperator
+    tol : float
+        Target relative width of each block's bracket (default 1e-12).
+    max_power : int
+        Power steps allowed per block after ARPACK.
+
+    Raises
+    ------
+    PerronError
+        ARPACK did not converge, or a block's bracket stayed wider than ``sqrt(tol)``.
+    """
+    n_comp, lab = op.components()
+    counts = np.bincount(lab, minlength=n_comp)
+    # 1x1 blocks: the root is the diagonal entry (an element feeding only itself)
+    single = counts[lab] == 1
+    best_rho, best = 0.0, None
+    rho_up = 0.0
+    d = np.where(single, op.diag, 0.0)
+    if np.any(d > 0):
+        k = int(np.argmax(d))
+        best_rho, best = float(d[k]), ("single", k)
+        rho_up = best_rho
+    n_blocks = int(np.count_nonzero(d > 0))
+    for comp in np.flatnonzero(counts > 1):
+        idx = np.flatnonzero(lab == comp)
+        rho, x, lo_b, hi_b = _block_root(op, idx, tol, max_power)
+        n_blocks += 1
+        rho_up = max(rho_up, hi_b)
+        if rho > best_rho:
+            best_rho, best = rho, ("block", idx, x, lo_b)
+    v = np.zeros(op.n)
+    local, size, rho_low = -1, 0, best_rho
+    if best is not None and best[0] == "single":
+        k = best[1]
+        v[k] = 1.0
+        size = 1
+        rows = np.repeat(np.arange(op.M.shape[0]), np.diff(op.M.indptr))
+        hit = (op.M.indices == k) & (op.lo[rows] <= k) & (k < op.hi[rows])
+        local = int(rows[hit][0]) if np.count_nonzero(hit) == 1 else -1
+    elif best is not None:
+        _, idx, x, rho_low = best
+        v[idx] = x / np.max(x)
+        size = idx.size
+    return PerronRoot(rho=best_rho, rho_upper=rho_up * (1 + CW_MARGIN),
+                      rho_lower=rho_low * (1 - CW_MARGIN), v=v, block_size=size,
+                      n_blocks=n_blocks, local_lock=local, n_products=op.n_products)
+
+
+def _block_root(op: PerronOperator, idx: np.ndarray, tol: float, max_power: int):
+    """Root, positive vector and Collatz-Wielandt bracket of the irreducible block ``idx``."""
+    n = op.n
+    m = idx.size
+
+    def restricted(x):
+        full = np.zeros(n)
+        full[idx] = x
+        return op.matvec(full)[idx]
+
+    if m <= 3:
+        dense = np.column_stack([restricted(col) for col in np.eye(m)])
+        w, V = np.linalg.eig(dense)
+        k = int(np.argmax(w.real))
+        x = np.abs(V[:, k].real)
+    else:
+        Aop = spla.LinearOperator((m, m), matvec=restricted, dtype=float)
+        try:
+            w, V = spla.eigs(Aop, k=1, which="LR", tol=tol * 0.1, maxiter=max(1000, 20 * m),
+                             v0=np.ones(m))
+        except spla.ArpackNoConvergence as exc:
+            raise PerronError(f"ARPACK did not converge on a block of {m} elements "
+                              f"({exc})") from None
+        x = V[:, 0].real
+        x = x * np.sign(x[np.argmax(np.abs(x))])
+    x = np.maximum(x, 0.0)
+    return _polish(restricted, x, tol, max_power)
+
+
+def _cw(Ax: np.ndarray, x: np.ndarray) -> tuple[float, float]:
+    if np.any(x <= 0):
+        return 0.0, math.inf
+    r = Ax / x
+    return float(np.min(r)), float(np.max(r))
+
+
+def _polish(restricted, x: np.ndarray, tol: float, max_power: int):
+    """Power steps on ``A + rho I`` until the Collatz-Wielandt bracket is ``tol`` wide:
+    ``(rho, x, lower, upper)``."""
+    Ax = restricted(x)
+    lo, hi = _cw(Ax, x)
+    shift = float(np.max(Ax) / max(np.max(x), 1e-300))
+    for _ in range(max_power):
+        if hi - lo <= tol * lo:
+            break
+        y = Ax + shift * x
+        x = y / np.max(y)
+        Ax = restricted(x)
+        lo, hi = _cw(Ax, x)
+        if lo > 0:
+            shift = lo
+    if not hi - lo <= math.sqrt(tol) * max(lo, 1e-300):
+        raise PerronError(f"the Collatz-Wielandt bracket [{lo!r}, {hi!r}] of a block of "
+                          f"{x.size} elements did not close to {math.sqrt(tol):.1e}")
+    rho = float(np.dot(x, Ax) / np.dot(x, x))
+    return min(max(rho, lo), hi), x, lo, hi
+
+
+@dataclass(frozen=True)
+class PerronThreshold:
+    """What the Perron route proves about a network's threshold.
+
+    Attributes
+    ----------
+    lam : float
+        ``1 / rho``, or the breakpoint ``2 / xi_c`` exactly for a local lock; ``inf``
+        when ``rho = 0`` (the cone is {0} at every ``lam``).
+    lower : float
+        Proven: ``lam_c >= lower = 1 / rho_upper``.
+    T : ndarray or None
+        The critical state ``A v`` at ``<T> = 1``, checked by :meth:`Cone.check` at ``lam``.
+    check : ConeCheck or None
+    root : PerronRoot
+    seconds : float
+    """
+
+    lam: float
+    lower: float
+    T: np.ndarray | None
+    check: object
+    root: PerronRoot
+    seconds: float
+
+
+def perron_threshold(net: ContactNetwork, cone: Cone | None = None, tol: float = 1e-12,
+                     cert_rtol: float = CERT_RTOL) -> PerronThreshold:
+    """The threshold ``1 / rho(A)`` of a network to which :func:`applies` is True,
+    with its certificate and proven lower bound (module docstring).
+
+    Raises
+    ------
+    PerronError
+        The root did not converge, or its state fails the independent check.
+    """
+    t0 = time.perf_counter()
+    cone = tension_cone(net) if cone is None else cone
+    op = PerronOperator(cone)
+    root = perron_root(op, tol=tol)
+    if root.rho <= 0:
+        return PerronThreshold(math.inf, math.inf, None, None, root, time.perf_counter() - t0)
+    lam = (float(cone.breakpoints[root.local_lock]) if root.local_lock >= 0
+           else 1.0 / root.rho)
+    T = op.matvec(root.v)
+    T[T < 0] = 0.0  # a -0.0 or rounding below zero on an element no contact loads
+    T /= T.mean()
+    chk = cone.check(T, lam, cert_rtol)
+    if not chk.ok:
+        raise PerronError(f"the Perron state fails the cone check at lam = {lam!r}: "
+                          f"{chk.worst} (network: {net.identity()})")
+    lower = min(lam, 1.0 / root.rho_upper)
+    return PerronThreshold(lam, lower, T, chk, root, time.perf_counter() - t0)
