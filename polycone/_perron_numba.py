@@ -59,125 +59,164 @@ def cap_products(indptr, indices, data, x, out):
 
 
 @njit(cache=True, nogil=True)
-def interval_cover(lo, hi, size):
-    """Canonical segment-tree cover of each ``[lo_c, hi_c)``: CSR ``(ptr, nodes)`` of
-    heap indices ``h`` (``h >= size``: leaf element ``h - size``)."""
+def _find(nxt, k):
+    """Next element ``>= k`` not yet visited (union-find with path halving)."""
+    while nxt[k] != k:
+        nxt[k] = nxt[nxt[k]]
+        k = nxt[k]
+    return k
+
+
+@njit(cache=True, nogil=True)
+def _prefix_argmax(tree, size, P):
+    """Index of a largest leaf among leaves ``0..P-1`` of a max-tree (-1 if P = 0)."""
+    best, arg = -1, -1
+    left, right = size, size + P
+    while left < right:
+        if left & 1:
+            if tree[left] > best:
+                best, arg = tree[left], left
+            left += 1
+        if right & 1:
+            right -= 1
+            if tree[right] > best:
+                best, arg = tree[right], right
+        left >>= 1
+        right >>= 1
+    if arg < 0:
+        return -1, -1
+    while arg < size:  # down to the leaf holding that maximum
+        arg = 2 * arg if tree[2 * arg] == best else 2 * arg + 1
+    return arg - size, best
+
+
+@njit(cache=True, nogil=True)
+def strong_components(lo, hi, m_ptr, m_idx, t_ptr, t_idx, n):
+    """Strongly connected components of ``A = B M``'s graph on the elements.
+
+    Kosaraju's two searches on the bipartite graph elements -> contacts -> elements,
+    never listing an interval's edges: the first search (on ``A^T``: an element feeds
+    the contacts whose cap it enters, ``t_ptr/t_idx`` = ``M^T``; a contact reaches its
+    interval ``[lo, hi)``) takes the next unvisited element of an interval from a
+    union-find over the elements; the second (on ``A``: an element is covered by
+    contacts, which its cap elements ``m_ptr/m_idx`` = ``M`` feed) takes an unvisited
+    contact covering an element from a max-tree of ``hi`` indexed by ``lo``.
+    O((n + nc) log n) in all. Returns ``(label per element, n_labels)``;
+    labels count components of the bipartite graph, elements' labels are a subset.
+    """
+    order = _finish_order(lo, hi, t_ptr, t_idx, n)
+    return _assign(lo, hi, m_ptr, m_idx, t_ptr, n, order)
+
+
+@njit(cache=True, nogil=True)
+def _finish_order(lo, hi, t_ptr, t_idx, n):
+    """Kosaraju's first search, on ``A^T``: nodes in order of finishing."""
     nc = lo.size
-    ptr = np.zeros(nc + 1, np.int64)
-    for c in range(nc):
-        left, right, k = lo[c] + size, hi[c] + size, 0
-        while left < right:
-            if left & 1:
-                k += 1
-                left += 1
-            if right & 1:
-                right -= 1
-                k += 1
-            left >>= 1
-            right >>= 1
-        ptr[c + 1] = ptr[c] + k
-    nodes = np.empty(ptr[nc], np.int64)
-    for c in range(nc):
-        left, right, p = lo[c] + size, hi[c] + size, ptr[c]
-        while left < right:
-            if left & 1:
-                nodes[p] = left
-                p += 1
-                left += 1
-            if right & 1:
-                right -= 1
-                nodes[p] = right
-                p += 1
-            left >>= 1
-            right >>= 1
-    return ptr, nodes
-
-
-@njit(cache=True, nogil=True)
-def _neighbour(v, i, n, nc, size, base, ein_ptr, ein_c, cov_ptr, cov_nodes):
-    """The ``i``-th successor of node ``v`` in the graph of ``A^T`` through the tree, or
-    -1. Nodes: elements ``0..n-1``, contacts ``n..n+nc-1``, internal tree nodes
-    ``base + h`` for heap index ``1 <= h < size``."""
-    if v < n:  # element -> the contacts whose cap it enters
-        p = ein_ptr[v] + i
-        return n + ein_c[p] if p < ein_ptr[v + 1] else -1
-    if v < base:  # contact -> its interval's cover
-        c = v - n
-        p = cov_ptr[c] + i
-        if p >= cov_ptr[c + 1]:
-            return -1
-        h = cov_nodes[p]
-    else:  # internal node -> its children
-        if i > 1:
-            return -1
-        h = 2 * (v - base) + i
-    if h >= size:
-        return h - size if h - size < n else -2  # -2: a padding leaf, skip
-    return base + h
-
-
-@njit(cache=True, nogil=True)
-def strong_components(n, nc, size, ein_ptr, ein_c, cov_ptr, cov_nodes):
-    """Strongly connected components of ``A``'s graph restricted to the elements,
-    by an iterative Tarjan search on the implicit graph of :func:`_neighbour`.
-    Returns a component label per element (labels in reverse topological order)."""
-    base = n + nc
-    total = base + size
-    index = np.full(total, -1, np.int64)
-    low = np.zeros(total, np.int64)
-    comp = np.full(total, -1, np.int64)
-    on_stack = np.zeros(total, np.bool_)
-    stack = np.empty(total, np.int64)
-    call_v = np.empty(total, np.int64)
-    call_i = np.empty(total, np.int64)
-    sp = 0
-    counter = 0
-    n_comp = 0
+    total = n + nc
+    nxt = np.arange(n + 1)
+    seen_c = np.zeros(nc, np.bool_)
+    order = np.empty(total, np.int64)
+    n_done = 0
+    st_v = np.empty(total + 1, np.int64)
+    st_i = np.empty(total + 1, np.int64)
     for root in range(n):
-        if index[root] >= 0:
+        if nxt[root] != root:
             continue
-        depth = 0
-        call_v[0] = root
-        call_i[0] = 0
-        index[root] = counter
-        low[root] = counter
-        counter += 1
-        stack[sp] = root
-        sp += 1
-        on_stack[root] = True
-        while depth >= 0:
-            v = call_v[depth]
-            i = call_i[depth]
-            w = _neighbour(v, i, n, nc, size, base, ein_ptr, ein_c, cov_ptr, cov_nodes)
-            if w != -1:
-                call_i[depth] = i + 1
-                if w == -2:
+        nxt[root] = root + 1
+        top = 0
+        st_v[0], st_i[0] = root, 0
+        while top >= 0:
+            v = st_v[top]
+            if v < n:  # element: the contacts it feeds
+                p = t_ptr[v] + st_i[top]
+                if p < t_ptr[v + 1]:
+                    st_i[top] += 1
+                    c = t_idx[p]
+                    if not seen_c[c]:
+                        seen_c[c] = True
+                        top += 1
+                        st_v[top], st_i[top] = n + c, lo[c]
                     continue
-                if index[w] < 0:
-                    index[w] = counter
-                    low[w] = counter
-                    counter += 1
-                    stack[sp] = w
-                    sp += 1
-                    on_stack[w] = True
-                    depth += 1
-                    call_v[depth] = w
-                    call_i[depth] = 0
-                elif on_stack[w] and index[w] < low[v]:
-                    low[v] = index[w]
-                continue
-            if low[v] == index[v]:
-                while True:
-                    sp -= 1
-                    w = stack[sp]
-                    on_stack[w] = False
-                    comp[w] = n_comp
-                    if w == v:
-                        break
-                n_comp += 1
-            depth -= 1
-            if depth >= 0:
-                u = call_v[depth]
-                if low[v] < low[u]:
-                    low[u] = low[v]
+            else:  # contact: the next unvisited element of its interval
+                c = v - n
+                k = _find(nxt, st_i[top])
+                if k < hi[c]:
+                    nxt[k] = k + 1
+                    st_i[top] = k + 1
+                    top += 1
+                    st_v[top], st_i[top] = k, 0
+                    continue
+            order[n_done] = v
+            n_done += 1
+            top -= 1
+    return order[:n_done]
+
+
+@njit(cache=True, nogil=True)
+def _assign(lo, hi, m_ptr, m_idx, t_ptr, n, order):
+    """Kosaraju's second search, on ``A``, in decreasing finish time: one component per
+    search tree. The contacts still unassigned sit in a max-tree of ``hi`` indexed by
+    ``lo``, so a contact covering ``k``
+    is the largest ``hi`` among leaves ``0..k``, if it exceeds ``k``."""
+    nc = lo.size
+    total = n + nc
+    size = 1
+    while size < n:
+        size *= 2
+    tree = np.full(2 * size, -1, np.int64)
+    contact_at = np.full(size, -1, np.int64)
+    for c in range(nc):
+        tree[size + lo[c]] = hi[c]
+        contact_at[lo[c]] = c
+    for h in range(size - 1, 0, -1):
+        tree[h] = max(tree[2 * h], tree[2 * h + 1])
+    comp = np.full(total, -1, np.int64)
+    st_v = np.empty(total + 1, np.int64)
+    st_i = np.empty(total + 1, np.int64)
+    n_comp = 0
+    for q in range(order.size - 1, -1, -1):
+        root = order[q]
+        if comp[root] >= 0:
+            continue
+        comp[root] = n_comp
+        if root >= n:
+            _remove(tree, size + lo[root - n])
+        elif t_ptr[root] == t_ptr[root + 1]:
+            n_comp += 1  # feeds no cap: nothing returns to it
+            continue
+        top = 0
+        st_v[0], st_i[0] = root, 0
+        while top >= 0:
+            v = st_v[top]
+            if v < n:  # element: an unvisited contact covering it
+                r, best = _prefix_argmax(tree, size, v + 1)
+                if r >= 0 and best > v:
+                    _remove(tree, size + r)
+                    c = contact_at[r]
+                    comp[n + c] = n_comp
+                    top += 1
+                    st_v[top], st_i[top] = n + c, 0
+                    continue
+            else:  # contact: the elements of its cap
+                c = v - n
+                p = m_ptr[c] + st_i[top]
+                if p < m_ptr[c + 1]:
+                    st_i[top] += 1
+                    e = m_idx[p]
+                    if comp[e] < 0:
+                        comp[e] = n_comp
+                        top += 1
+                        st_v[top], st_i[top] = e, 0
+                    continue
+            top -= 1
+        n_comp += 1
     return comp[:n], n_comp
+
+
+@njit(cache=True, nogil=True)
+def _remove(tree, h):
+    tree[h] = -1
+    h >>= 1
+    while h >= 1:
+        tree[h] = max(tree[2 * h], tree[2 * h + 1])
+        h >>= 1

@@ -140,13 +140,9 @@ class PerronOperator:
     def components(self) -> tuple[int, np.ndarray]:
         """Strongly connected components of ``A``'s graph: ``(n, label per element)``,
         labels ``0..n-1``."""
-        size = 1
-        while size < self.n:
-            size *= 2
-        cov_ptr, cov_nodes = self._nb.interval_cover(self.lo, self.hi, size)
         lab, _ = self._nb.strong_components(
-            self.n, self.lo.size, size, self.MT.indptr.astype(np.int64),
-            self.MT.indices.astype(np.int64), cov_ptr, cov_nodes)
+            self.lo, self.hi, *self._M[:2], self.MT.indptr.astype(np.int64),
+            self.MT.indices.astype(np.int64), self.n)
         uniq, lab = np.unique(lab, return_inverse=True)
         return int(uniq.size), lab
 
