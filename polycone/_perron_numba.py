@@ -109,6 +109,42 @@ def strong_components(lo, hi, m_ptr, m_idx, t_ptr, t_idx, n):
 
 
 @njit(cache=True, nogil=True)
+def reach(lo, hi, t_ptr, t_idx, mask):
+    """Elements reached from ``mask`` in the graph of ``A^T`` (an element feeds the
+    contacts ``t_ptr/t_idx`` whose cap it enters; a contact reaches its interval),
+    ``mask`` included; intervals are walked by a union-find over unvisited elements."""
+    n = mask.size
+    nxt = np.arange(n + 1)
+    seen_c = np.zeros(lo.size, np.bool_)
+    out = np.zeros(n, np.bool_)
+    queue = np.empty(n, np.int64)
+    tail = 0
+    for e in range(n):
+        if mask[e]:
+            out[e] = True
+            nxt[e] = e + 1
+            queue[tail] = e
+            tail += 1
+    head = 0
+    while head < tail:
+        e = queue[head]
+        head += 1
+        for p in range(t_ptr[e], t_ptr[e + 1]):
+            c = t_idx[p]
+            if seen_c[c]:
+                continue
+            seen_c[c] = True
+            k = _find(nxt, lo[c])
+            while k < hi[c]:
+                out[k] = True
+                nxt[k] = k + 1
+                queue[tail] = k
+                tail += 1
+                k = _find(nxt, k + 1)
+    return out
+
+
+@njit(cache=True, nogil=True)
 def _finish_order(lo, hi, t_ptr, t_idx, n):
     """Kosaraju's first search, on ``A^T``: nodes in order of finishing."""
     nc = lo.size

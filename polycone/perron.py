@@ -56,8 +56,8 @@ import scipy.sparse.linalg as spla
 from .cone import CERT_RTOL, Cone, tension_cone
 from .networks import ContactNetwork
 
-__all__ = ["PerronError", "PerronOperator", "PerronRoot", "PerronThreshold", "applies",
-           "perron_root", "perron_threshold"]
+__all__ = ["PerronError", "PerronInterior", "PerronOperator", "PerronRoot", "PerronThreshold",
+           "applies", "perron_interior", "perron_root", "perron_threshold"]
 
 #: Relative rounding margin applied to every Collatz-Wielandt ratio (sums of a few
 #: hundred positive terms in double precision, far inside it).
@@ -121,6 +121,7 @@ class PerronOperator:
         inside = (self.lo[rows] <= cols) & (cols < self.hi[rows])
         self.diag = np.bincount(cols[inside], weights=M.data[inside], minlength=self.n)
         self.n_products = 0
+        self._components: tuple[int, np.ndarray] | None = None
 
     def caps(self, x: np.ndarray) -> np.ndarray:
         """``M x`` (the caps' ``xi_c T_m,c`` of tensions ``x``)."""
@@ -132,19 +133,31 @@ class PerronOperator:
         return self._nb.interval_sums(self.lo, self.hi, np.asarray(delta, dtype=float),
                                       self.f_start, self.f_stop, np.empty(self.n))
 
-    def matvec(self, x: np.ndarray) -> np.ndarray:
-        """``A x = B (M x)``."""
+    def matvec(self, x: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
+        """``A x = B (M x)``, or ``B diag(w) M x`` with per-contact weights ``w``."""
         self.n_products += 1
-        return self.tensions(self.caps(x))
+        d = self.caps(x)
+        return self.tensions(d if w is None else w * d)
+
+    def reach(self, mask: np.ndarray) -> np.ndarray:
+        """Elements from which an element of ``mask`` is reached in ``A``'s graph (``A[k,
+        e] > 0``: ``T_k`` needs ``T_e``), ``mask`` included: those whose tension can rest
+        on tension in ``mask``."""
+        return self._nb.reach(self.lo, self.hi, self.MT.indptr.astype(np.int64),
+                              self.MT.indices.astype(np.int64),
+                              np.asarray(mask, dtype=np.bool_))
 
     def components(self) -> tuple[int, np.ndarray]:
         """Strongly connected components of ``A``'s graph: ``(n, label per element)``,
-        labels ``0..n-1``."""
+        labels ``0..n-1`` (computed once: the pattern does not depend on weights)."""
+        if self._components is not None:
+            return self._components
         lab, _ = self._nb.strong_components(
             self.lo, self.hi, *self._M[:2], self.MT.indptr.astype(np.int64),
             self.MT.indices.astype(np.int64), self.n)
         uniq, lab = np.unique(lab, return_inverse=True)
-        return int(uniq.size), lab
+        self._components = (int(uniq.size), lab)
+        return self._components
 
 
 # --------------------------------------------------------------------------- the root
@@ -170,7 +183,13 @@ class PerronRoot:
     local_lock : int
         The contact whose local lock sets ``rho`` (a 1x1 dominant block), else -1.
     n_products : int
-        Products with ``A`` or ``A^T``.
+        Products with ``A``.
+    labels : int array, (n_elements,)
+        Strongly connected component of each element.
+    block_rho : float array, (n_components,)
+        Root of each component's diagonal block (0 for an element on no cycle).
+    dominant : int
+        The component whose root is ``rho`` (-1 if ``rho = 0``).
     """
 
     rho: float
@@ -181,6 +200,9 @@ class PerronRoot:
     n_blocks: int
     local_lock: int
     n_products: int
+    labels: np.ndarray
+    block_rho: np.ndarray
+    dominant: int
 
 
 def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) -> PerronRoot:
@@ -201,68 +223,77 @@ def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) ->
     """
     n_comp, lab = op.components()
     counts = np.bincount(lab, minlength=n_comp)
+    block_rho = np.zeros(n_comp)
     # 1x1 blocks: the root is the diagonal entry (an element feeding only itself)
     single = counts[lab] == 1
-    best_rho, best = 0.0, None
-    rho_up = 0.0
-    d = np.where(single, op.diag, 0.0)
-    if np.any(d > 0):
-        k = int(np.argmax(d))
-        best_rho, best = float(d[k]), ("single", k)
-        rho_up = best_rho
-    n_blocks = int(np.count_nonzero(d > 0))
+    block_rho[lab[single]] = op.diag[single]
+    rho_up = float(np.max(block_rho, initial=0.0))
+    vectors = {}
     for comp in np.flatnonzero(counts > 1):
         idx = np.flatnonzero(lab == comp)
-        rho, x, lo_b, hi_b = _block_root(op, idx, tol, max_power)
-        n_blocks += 1
+        rho, x, _, hi_b = _block_root(op, idx, tol, max_power)
+        block_rho[comp] = rho
         rho_up = max(rho_up, hi_b)
-        if rho > best_rho:
-            best_rho, best = rho, ("block", idx, x, lo_b)
+        vectors[comp] = (idx, x)
+    dominant = int(np.argmax(block_rho)) if n_comp else -1
+    best_rho = float(block_rho[dominant]) if dominant >= 0 else 0.0
+    if best_rho <= 0:
+        dominant = -1
     v = np.zeros(op.n)
     local, size, rho_low = -1, 0, best_rho
-    if best is not None and best[0] == "single":
-        k = best[1]
+    if dominant >= 0 and counts[dominant] == 1:
+        k = int(np.flatnonzero(lab == dominant)[0])
         v[k] = 1.0
         size = 1
         rows = np.repeat(np.arange(op.M.shape[0]), np.diff(op.M.indptr))
         hit = (op.M.indices == k) & (op.lo[rows] <= k) & (k < op.hi[rows])
         local = int(rows[hit][0]) if np.count_nonzero(hit) == 1 else -1
-    elif best is not None:
-        _, idx, x, rho_low = best
+    elif dominant >= 0:
+        idx, x = vectors[dominant]
+        Ax = op.matvec(_pad(x, idx, op.n))
+        rho_low, _ = _cw(Ax[idx], x)
         v[idx] = x / np.max(x)
         size = idx.size
     return PerronRoot(rho=best_rho, rho_upper=rho_up * (1 + CW_MARGIN),
                       rho_lower=rho_low * (1 - CW_MARGIN), v=v, block_size=size,
-                      n_blocks=n_blocks, local_lock=local, n_products=op.n_products)
+                      n_blocks=int(np.count_nonzero(block_rho > 0)), local_lock=local,
+                      n_products=op.n_products, labels=lab, block_rho=block_rho,
+                      dominant=dominant)
 
 
-def _block_root(op: PerronOperator, idx: np.ndarray, tol: float, max_power: int):
-    """Root, positive vector and Collatz-Wielandt bracket of the irreducible block ``idx``."""
-    n = op.n
-    m = idx.size
+def _pad(x: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
+    full = np.zeros(n)
+    full[idx] = x
+    return full
+
+
+def _block_root(op: PerronOperator, idx: np.ndarray, tol: float, max_power: int,
+                w: np.ndarray | None = None, v0: np.ndarray | None = None):
+    """Root, positive vector and Collatz-Wielandt bracket of ``A`` (or ``B diag(w) M``)
+    restricted to the elements ``idx``: an irreducible block, or a block with everything
+    upstream of it (whose vector is positive on all of ``idx`` as long as that block's
+    root is the largest)."""
+    n, m = op.n, idx.size
 
     def restricted(x):
-        full = np.zeros(n)
-        full[idx] = x
-        return op.matvec(full)[idx]
+        return op.matvec(_pad(x, idx, n), w)[idx]
 
     if m <= 3:
         dense = np.column_stack([restricted(col) for col in np.eye(m)])
-        w, V = np.linalg.eig(dense)
-        k = int(np.argmax(w.real))
-        x = np.abs(V[:, k].real)
+        ev, V = np.linalg.eig(dense)
+        x = np.abs(V[:, int(np.argmax(ev.real))].real)
     else:
         Aop = spla.LinearOperator((m, m), matvec=restricted, dtype=float)
+        start = np.ones(m) if v0 is None else np.maximum(v0, 1e-3 * np.max(v0))
         try:
-            w, V = spla.eigs(Aop, k=1, which="LR", tol=tol * 0.1, maxiter=max(1000, 20 * m),
-                             v0=np.ones(m))
+            ev, V = spla.eigs(Aop, k=1, which="LR", tol=tol * 0.1, maxiter=max(1000, 20 * m),
+                              v0=start)
         except spla.ArpackNoConvergence as exc:
             raise PerronError(f"ARPACK did not converge on a block of {m} elements "
                               f"({exc})") from None
         x = V[:, 0].real
         x = x * np.sign(x[np.argmax(np.abs(x))])
-    x = np.maximum(x, 0.0)
-    return _polish(restricted, x, tol, max_power)
+    return _polish(restricted, np.maximum(x, 0.0), tol, max_power)
 
 
 def _cw(Ax: np.ndarray, x: np.ndarray) -> tuple[float, float]:
@@ -347,3 +378,82 @@ def perron_threshold(net: ContactNetwork, cone: Cone | None = None, tol: float =
                           f"{chk.worst} (network: {net.identity()})")
     lower = min(lam, 1.0 / root.rho_upper)
     return PerronThreshold(lam, lower, T, chk, root, time.perf_counter() - t0)
+
+
+# --------------------------------------------------------------------------- interior
+
+
+@dataclass(frozen=True, eq=False)
+class PerronInterior:
+    """Interior points of the cone at ``lam > lam_c`` from Perron vectors.
+
+    With weights ``w_c`` in ``[lam_c, lam]`` and ``(rho_w, v_w)`` the Perron pair of
+    ``B diag(w) M`` (``rho_w >= 1``), ``delta = diag(w) M v_w / rho_w`` makes ``T = v_w``,
+    and ``|delta_c| = w_c (M T)_c / rho_w <= lam (M T)_c``: strictly inside every cap
+    whose elements carry tension when ``w_c < lam``. ``w = lam_c`` gives the critical
+    state itself, strictly inside by the factor ``lam_c / lam``.
+
+    Attributes
+    ----------
+    lam, lam_c : float
+    live : bool array, (n_elements,)
+        Elements that can carry tension at ``lam``: those whose tension can rest on the
+        dominant block (the only supercritical one, else the Perron route does not give
+        the interior: :func:`perron_interior` returns None). The rest are zero on the
+        whole cone (forced zeros and dead branches).
+    T : float array
+        The critical state ``v`` on ``live``, ``sum T = n_elements``.
+    op : PerronOperator
+    root : PerronRoot
+    """
+
+    lam: float
+    lam_c: float
+    live: np.ndarray
+    T: np.ndarray
+    op: PerronOperator
+    root: PerronRoot
+
+    def state(self, w: np.ndarray, tol: float = 1e-10) -> np.ndarray:
+        """``T = v_w`` for per-contact weights ``w`` in ``[lam_c, lam]``, ``sum T =
+        n_elements`` (a dispersed chain start for random ``w``)."""
+        w = np.asarray(w, dtype=float)
+        if w.shape != (self.op.lo.size,) or np.any(w < self.lam_c * (1 - 1e-12)) or np.any(
+                w > self.lam * (1 + 1e-12)):
+            raise ValueError(f"w must hold one weight per contact in [lam_c, lam] = "
+                             f"[{self.lam_c!r}, {self.lam!r}]")
+        idx = np.flatnonzero(self.live)
+        _, x, _, _ = _block_root(self.op, idx, tol, 400, w=w, v0=self.T[idx])
+        T = _pad(x, idx, self.op.n)
+        return T * (T.size / T.sum())
+
+
+def perron_interior(cone: Cone, lam: float, op: PerronOperator | None = None,
+                    root: PerronRoot | None = None, tol: float = 1e-10
+                    ) -> PerronInterior | None:
+    """The live elements and the critical state at ``lam`` (see :class:`PerronInterior`),
+    or None when a block other than the dominant one is also supercritical at ``lam``
+    (``lam rho_K >= 1``: far above the threshold of a small network), where the tension
+    polytope needs its LP.
+
+    Raises
+    ------
+    ValueError
+        ``lam`` is not above the threshold ``1 / rho``.
+    """
+    op = PerronOperator(cone) if op is None else op
+    root = perron_root(op) if root is None else root
+    lam_c = 1.0 / root.rho if root.rho > 0 else math.inf
+    if not lam > lam_c:
+        raise ValueError(f"lam = {lam!r} is not above the threshold lam_c = {lam_c!r}: the "
+                         f"polytope is empty or a single point (network: "
+                         f"{cone.net.identity()})")
+    supercritical = np.flatnonzero(lam * root.block_rho >= 1.0)
+    if supercritical.size != 1:
+        return None
+    live = op.reach(root.labels == root.dominant)
+    idx = np.flatnonzero(live)
+    _, x, _, _ = _block_root(op, idx, tol, 400, v0=root.v[idx])
+    T = _pad(x, idx, op.n)
+    return PerronInterior(lam=float(lam), lam_c=lam_c, live=live,
+                          T=T * (T.size / T.sum()), op=op, root=root)

@@ -119,7 +119,11 @@ class TensionPolytope:
         and the dead branches removed: ``n_dead_elements`` (elements zero on the whole
         cone beyond the forced zeros), ``n_dead_contacts`` (contacts that pass nothing,
         ``delta_c = 0``, because of them), ``n_implicit_equalities`` (constraints that
-        held with equality on the whole polytope before; 0 when none).
+        held with equality on the whole polytope before; 0 when none), and ``setup``:
+        ``'lp'`` (the depth LP gave the centre) or ``'perron'`` (Perron vectors gave the
+        centre, the zeros and the starts: :mod:`polycone.perron`).
+    perron : PerronInterior or None
+        The Perron interior the centre and the starts come from (``setup='perron'``).
     """
 
     cone: Cone
@@ -148,6 +152,7 @@ class TensionPolytope:
     depth: float
     seconds: float
     info: dict[str, Any] = field(default_factory=dict)
+    perron: Any = field(default=None, repr=False)
 
     # -- sizes ------------------------------------------------------------------------
     @property
@@ -266,14 +271,22 @@ class TensionPolytope:
         """Chain starts far apart: ``(1 - spread) center + spread vertex_k``, in ``z``.
 
         Chain 0 starts at the centre itself; the others at points pulled from the centre
-        towards vertices of random LPs (strictly interior for ``spread < 1``).
+        towards vertices of random LPs (strictly interior for ``spread < 1``). With a
+        Perron setup, no LP: chain ``k`` starts at the Perron state of random weights
+        ``w_c = lam_c + spread u_c (lam - lam_c)``, ``u_c`` uniform on [0, 1]
+        (:meth:`polycone.perron.PerronInterior.state`).
         """
         if not 0.0 <= spread < 1.0:
             raise ValueError(f"spread must be in [0, 1), got {spread!r}")
         ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
         rng = np.random.default_rng(ss)
         out = [self.center.copy()]
+        pi = self.perron
         for _ in range(1, n_chains):
+            if pi is not None:
+                w = pi.lam_c + spread * rng.random(self.cone.n_contacts) * (pi.lam - pi.lam_c)
+                out.append(_z_of_T(self, pi.state(w)))
+                continue
             v = self.vertex(rng)
             out.append(self.to_z(self.to_w((1 - spread) * self.center + spread * v)))
         return np.array(out)
@@ -615,6 +628,7 @@ def tension_polytope(
     *,
     thin_tol: float = THIN_TOL,
     eq_tol: float = 1e-9,
+    setup: str = "auto",
 ) -> TensionPolytope:
     """The polytope ``cone ∩ {<T> = 1}`` at ``lam`` in transfer coordinates.
 
@@ -628,6 +642,12 @@ def tension_polytope(
         the caps as ``S_c / (lam xi_c)``, in units of ``<T>``).
     eq_tol : float, default 1e-9
         Slack below which a constraint counts as an implicit equality in the error.
+    setup : {'auto', 'lp', 'perron'}
+        How the centre, the zeros and the chain starts are found: ``'lp'`` by the depth
+        LP (dead branches by further LPs), ``'perron'`` by Perron vectors without any LP
+        (:func:`polycone.perron.perron_interior`; fibres that couple only to themselves,
+        with one supercritical block), ``'auto'`` (default) the Perron route wherever it
+        applies.
 
     Returns
     -------
@@ -655,10 +675,16 @@ def tension_polytope(
     lam = float(lam)
     if not (math.isfinite(lam) and lam > 0):
         raise ValueError(f"lam must be finite and > 0, got {lam!r}")
+    if setup not in ("auto", "lp", "perron"):
+        raise ValueError(f"setup must be 'auto', 'lp' or 'perron', got {setup!r}")
     zero = cone.forced_zeros(lam)
     if np.all(zero):
         raise PolytopeError(f"every element is forced to zero at lam = {lam!r}: the cone is "
                             f"{{0}} (network: {net.identity()})")
+    if setup != "lp":
+        poly = _perron_polytope(cone, lam, zero, thin_tol, setup == "perron")
+        if poly is not None:
+            return replace(poly, seconds=time.perf_counter() - t0)
     poly = _assemble(cone, lam, zero)
     x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
     names = None
@@ -666,7 +692,49 @@ def tension_polytope(
         poly, x, names = _without_dead_branches(poly, x, eq_tol)
     center, depth, s_star = _interior_point(poly, x, thin_tol, eq_tol, names)
     return replace(poly, center=center, depth=depth, seconds=time.perf_counter() - t0,
-                   info={"lp_depth": s_star, **poly.info})
+                   info={"lp_depth": s_star, **poly.info, "setup": "lp"})
+
+
+def _perron_polytope(cone: Cone, lam: float, forced: np.ndarray, thin_tol: float,
+                     required: bool) -> TensionPolytope | None:
+    """The polytope with its centre, zeros and starts from Perron vectors, or None where
+    the Perron route does not apply (raises instead when ``required``)."""
+    from polycone import perron
+
+    net = cone.net
+    why = None
+    if not perron.applies(net):
+        why = "needs every contact on one fibre and free ends"
+    else:
+        try:
+            pi = perron.perron_interior(cone, lam)
+        except ValueError as exc:
+            raise PolytopeError(str(exc)) from None
+        if pi is None:
+            why = "another block than the dominant one is supercritical at this lam"
+    if why is not None:
+        if required:
+            raise ValueError(f"setup='perron' {why} (network: {net.identity()})")
+        return None
+    if np.any(forced & pi.live):
+        raise PolytopeError(f"a forced zero is live by the Perron structure at lam = {lam!r} "
+                            f"(network: {net.identity()})")
+    zero = forced | ~pi.live
+    poly = _assemble(cone, lam, zero)
+    center = _z_of_T(poly, pi.T)
+    depth = _depth(poly, center)
+    if not depth > thin_tol:
+        raise PolytopeError(
+            f"the Perron interior point of the tension polytope at lam = {lam!r} has depth "
+            f"{depth:.3g} <T> < thin_tol = {thin_tol:.3g} (network: {net.identity()})")
+    active0 = _variables(net, forced)[3][: net.n_contacts]
+    nc = net.n_contacts
+    dead_caps = active0 & ((cone.M @ (~zero).astype(float)) == 0)  # T_m = 0: 2 caps
+    n_dead = int((zero & ~forced).sum())
+    info = {**poly.info, "lp_depth": math.nan, "setup": "perron", "n_dead_elements": n_dead,
+            "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
+            "n_implicit_equalities": n_dead + 2 * int(dead_caps.sum()) if n_dead else 0}
+    return replace(poly, center=center, depth=depth, info=info, perron=pi)
 
 
 def _closure_net(net: ContactNetwork, zero: np.ndarray) -> ContactNetwork:

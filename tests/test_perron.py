@@ -224,3 +224,87 @@ def test_method_argument():
     assert threshold(yarn(8, 4, 1, seed=0)).method == "lp"
     rec = threshold(self_coupled_fiber(8, seed=0)).record()
     assert rec["method"] == "perron" and rec["n_solves"] == 0
+
+
+# ----------------------------------------------------------------------- the setup
+
+
+def _setups(net, lam):
+    from polycone import tension_polytope
+
+    return (tension_polytope(net, lam, setup="perron"), tension_polytope(net, lam, setup="lp"))
+
+
+def test_perron_setup_matches_the_lp_setup():
+    """Zeros (forced and dead), active contacts and dead counts from the Perron structure
+    equal those the LPs find; the centre and every start lie strictly inside."""
+    from polycone.perron import perron_interior
+
+    n_dead, n_cases = 0, 0
+    for s in range(40):
+        N = (16, 32, 64, 128, 512)[s % 5]
+        net = self_coupled_fiber(N, sigma=0.3 * (s % 2), seed=900 + s)
+        net = replace(net, symmetrized=bool(s % 4 == 3))
+        lam_c = threshold(net).lam
+        for eps in (0.01, 1.0):
+            lam = (1 + eps) * lam_c
+            if perron_interior(tension_cone(net), lam) is None:
+                continue
+            p, q = _setups(net, lam)
+            assert p.info["setup"] == "perron" and q.info["setup"] == "lp"
+            assert np.array_equal(p.zero, q.zero), net.identity()
+            assert np.array_equal(p.active, q.active)
+            assert p.info["n_dead_elements"] == q.info["n_dead_elements"]
+            assert p.info["n_dead_contacts"] == q.info["n_dead_contacts"]
+            assert p.depth > 0 and tension_cone(net).check(p.tensions(p.center), lam).ok
+            for z in p.starts(4, seed=s):
+                assert p.depth_of(z) > 0
+            n_dead += p.info["n_dead_elements"] > 0
+            n_cases += 1
+    assert n_cases >= 60
+
+
+def test_perron_setup_dead_branch_by_hand():
+    """Two fibres that couple only to themselves: the one with the higher threshold is
+    a dead branch just above the lower one's threshold, and the Perron setup removes it
+    exactly as the LPs do."""
+    a = self_coupled_fiber(40, sigma=0.3, seed=1)
+    b = self_coupled_fiber(60, sigma=0.3, seed=2)
+    la, lb = threshold(a).lam, threshold(b).lam
+    u = disjoint_union(a, b) if la < lb else disjoint_union(b, a)
+    lam = 1.001 * min(la, lb)
+    p, q = _setups(u, lam)
+    first = int(u.N[0]) + 1
+    assert np.all(p.zero[first:]) and not np.all(p.zero[:first])
+    assert np.array_equal(p.zero, q.zero)
+    assert p.info["n_dead_elements"] == q.info["n_dead_elements"] > 0
+
+
+def test_perron_setup_arguments():
+    from polycone import PolytopeError, tension_polytope
+
+    net = self_coupled_fiber(64, seed=3)
+    lam_c = threshold(net).lam
+    with pytest.raises(ValueError, match="setup"):
+        tension_polytope(net, 2 * lam_c, setup="simplex")
+    y = yarn(8, 4, 1, seed=0)
+    lam_y = 1.5 * threshold(y).lam
+    with pytest.raises(ValueError, match="perron"):
+        tension_polytope(y, lam_y, setup="perron")
+    with pytest.raises(PolytopeError, match="threshold"):
+        tension_polytope(net, 0.99 * lam_c, setup="perron")
+    assert tension_polytope(y, lam_y).info["setup"] == "lp"
+
+
+def test_perron_setup_samples_the_same_law():
+    """Max entropy from the Perron setup (centre and starts) and from the LP setup agree
+    within errors on a small fibre (the law does not depend on where chains start)."""
+    from ensembles import max_entropy_slack
+
+    net = self_coupled_fiber(40, sigma=0.3, seed=11)
+    lam = 1.5 * threshold(net).lam
+    p, q = _setups(net, lam)
+    rp = max_entropy_slack(p, target_rel_mcse=3e-3, max_seconds=20, seed=5)
+    rq = max_entropy_slack(q, target_rel_mcse=3e-3, max_seconds=20, seed=6)
+    assert rp.converged and rq.converged
+    assert abs(rp.value - rq.value) <= 4 * math.hypot(rp.mcse, rq.mcse)

@@ -207,9 +207,11 @@ class MaxEntropySampler:
         kept draw and chain.
     starts : {'auto', 'lp', 'greedy'}, spread, lp_starts_max, greedy_sweeps
         Chain starts: the centre for chain 0; the others ``(1 - spread) centre + spread v``
-        with ``v`` a vertex of a random LP (``'lp'``), or greedy walks of
+        with ``v`` a vertex of a random LP (``'lp'``; on a polytope set up by Perron
+        vectors, the Perron states of random cap weights instead, no LP:
+        :meth:`~polycone.polytope.TensionPolytope.starts`), or greedy walks of
         ``greedy_sweeps`` sweeps under random objectives (``'greedy'``, no LP).
-        ``'auto'``: LP up to ``lp_starts_max`` elements.
+        ``'auto'``: ``'lp'`` up to ``lp_starts_max`` elements and on every Perron setup.
     workers : int, optional
         Threads running chains side by side (default ``min(n_chains, cpu count)``).
     path : str or Path, optional
@@ -282,7 +284,7 @@ class MaxEntropySampler:
     def _starts(self, starts: str, spread: float, lp_starts_max: int, sweeps: int) -> np.ndarray:
         poly, n = self.poly, self.n_chains
         if starts == "auto":
-            starts = ("lp" if poly.n_elements <= lp_starts_max
+            starts = ("lp" if poly.n_elements <= lp_starts_max or poly.perron is not None
                       or not isinstance(self.kernel, GibbsKernel) else "greedy")
         if starts == "lp":
             return poly.starts(n, seed=child_seed(self.root, _STARTS_KEY), spread=spread)
