@@ -235,10 +235,8 @@ def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) ->
         block_rho[comp] = rho
         rho_up = max(rho_up, hi_b)
         vectors[comp] = (idx, x)
-    dominant = int(np.argmax(block_rho)) if n_comp else -1
+    dominant = _dominant(op, lab, block_rho)
     best_rho = float(block_rho[dominant]) if dominant >= 0 else 0.0
-    if best_rho <= 0:
-        dominant = -1
     v = np.zeros(op.n)
     local, size, rho_low = -1, 0, best_rho
     if dominant >= 0 and counts[dominant] == 1:
@@ -261,10 +259,41 @@ def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) ->
                       dominant=dominant)
 
 
+def _dominant(op: PerronOperator, lab: np.ndarray, block_rho: np.ndarray) -> int:
+    """The block whose root is ``rho``; among tied blocks (equal local locks) one that no
+    other tied block reaches, so that its Perron vector extends upstream (-1: rho = 0)."""
+    if block_rho.size == 0 or not np.max(block_rho) > 0:
+        return -1
+    tied = np.flatnonzero(block_rho == np.max(block_rho))
+    for t in tied[:-1]:
+        up = np.unique(lab[op.reach(lab == t)])
+        if np.intersect1d(up, tied).size == 1:
+            return int(t)
+    return int(tied[-1])
+
+
 def _pad(x: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
     full = np.zeros(n)
     full[idx] = x
     return full
+
+
+def _upstream(op: PerronOperator, v: np.ndarray, block: np.ndarray, live: np.ndarray,
+              rho: float, w: np.ndarray | None = None, max_steps: int = 10_000) -> np.ndarray:
+    """The Perron vector on everything upstream of its block: ``v_U = (A v)_U / rho``
+    with ``v`` fixed on ``block``, by fixed-point steps (exact after as many steps as
+    the longest path when the rest is acyclic, else at the rate ``rho(A_UU) / rho``).
+    Zero outside ``live``."""
+    up = live & ~block
+    x = np.where(block, v, 0.0)
+    for _ in range(max_steps):
+        y = np.where(up, op.matvec(x, w) / rho, x)
+        y[~live] = 0.0
+        if np.array_equal(y, x) or np.all(np.abs(y - x) <= 1e-15 * np.abs(y)):
+            return y
+        x = y
+    raise PerronError(f"the Perron vector did not settle upstream of its block in "
+                      f"{max_steps} steps (rho(A_UU) too close to rho?)")
 
 
 def _block_root(op: PerronOperator, idx: np.ndarray, tol: float, max_power: int,
@@ -337,7 +366,9 @@ class PerronThreshold:
     lower : float
         Proven: ``lam_c >= lower = 1 / rho_upper``.
     T : ndarray or None
-        The critical state ``A v`` at ``<T> = 1``, checked by :meth:`Cone.check` at ``lam``.
+        The critical state at ``<T> = 1``: the Perron vector ``v`` (``A v = rho v``,
+        positive on the dominant block and on every element whose tension can rest on
+        it), checked by :meth:`Cone.check` at ``lam``.
     check : ConeCheck or None
     root : PerronRoot
     seconds : float
@@ -369,8 +400,8 @@ def perron_threshold(net: ContactNetwork, cone: Cone | None = None, tol: float =
         return PerronThreshold(math.inf, math.inf, None, None, root, time.perf_counter() - t0)
     lam = (float(cone.breakpoints[root.local_lock]) if root.local_lock >= 0
            else 1.0 / root.rho)
-    T = op.matvec(root.v)
-    T[T < 0] = 0.0  # a -0.0 or rounding below zero on an element no contact loads
+    block = root.labels == root.dominant
+    T = _upstream(op, root.v, block, op.reach(block), root.rho)
     T /= T.mean()
     chk = cone.check(T, lam, cert_rtol)
     if not chk.ok:
@@ -402,7 +433,8 @@ class PerronInterior:
         the interior: :func:`perron_interior` returns None). The rest are zero on the
         whole cone (forced zeros and dead branches).
     T : float array
-        The critical state ``v`` on ``live``, ``sum T = n_elements``.
+        The critical state ``v`` on ``live`` (the Perron vector, positive on the
+        dominant block and everything upstream of it), ``sum T = n_elements``.
     op : PerronOperator
     root : PerronRoot
     """
@@ -422,9 +454,10 @@ class PerronInterior:
                 w > self.lam * (1 + 1e-12)):
             raise ValueError(f"w must hold one weight per contact in [lam_c, lam] = "
                              f"[{self.lam_c!r}, {self.lam!r}]")
-        idx = np.flatnonzero(self.live)
-        _, x, _, _ = _block_root(self.op, idx, tol, 400, w=w, v0=self.T[idx])
-        T = _pad(x, idx, self.op.n)
+        block = self.root.labels == self.root.dominant
+        idx = np.flatnonzero(block)
+        rho, x, _, _ = _block_root(self.op, idx, tol, 400, w=w, v0=self.T[idx])
+        T = _upstream(self.op, _pad(x, idx, self.op.n), block, self.live, rho, w)
         return T * (T.size / T.sum())
 
 
@@ -451,9 +484,8 @@ def perron_interior(cone: Cone, lam: float, op: PerronOperator | None = None,
     supercritical = np.flatnonzero(lam * root.block_rho >= 1.0)
     if supercritical.size != 1:
         return None
-    live = op.reach(root.labels == root.dominant)
-    idx = np.flatnonzero(live)
-    _, x, _, _ = _block_root(op, idx, tol, 400, v0=root.v[idx])
-    T = _pad(x, idx, op.n)
+    block = root.labels == root.dominant
+    live = op.reach(block)
+    T = _upstream(op, root.v, block, live, root.rho)
     return PerronInterior(lam=float(lam), lam_c=lam_c, live=live,
                           T=T * (T.size / T.sum()), op=op, root=root)
