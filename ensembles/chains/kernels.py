@@ -12,8 +12,9 @@ side. A chain advanced in pieces is bit for bit the chain advanced at once: the 
 holds everything the next step needs.
 
 Kernels: :class:`GibbsKernel` (``'scan'``: range scans, ``'blocks'``: square-root
-blocks) and :class:`CoordinateKernel` (``'generic'``: coordinate hit-and-run on the
-sparse inequalities ``G w <= 0`` in cycle coordinates, for symmetrized networks too).
+blocks, ``'tree'``: a segment tree) and :class:`CoordinateKernel` (``'generic'``:
+coordinate hit-and-run on the sparse inequalities ``G w <= 0`` in cycle coordinates, for
+symmetrized networks too).
 
 Gibbs kernels
 -------------
@@ -29,12 +30,15 @@ xi_c)`` (else ``+inf``; forced zeros are ``+inf`` too, since no move touches the
 element range ``[i, j]`` is then the slot range ``[2i - f, 2j - f]``, which holds
 exactly the caps of the contacts strictly inside it, whose ``T_m`` changes by the same
 ``coef * t``; the caps of the moved contacts (at the range ends) are handled one by one.
-So a chord is a range minimum and a move a range add. ``block = 0`` scans the ranges
+So a chord is a range minimum and a move a range add, and the three layouts of ``V``
+differ only in these primitives (and a point get/set): ``block = 0`` scans the ranges
 (O(range) per step, best for small N); ``block = B > 0`` keeps a lazy add and a minimum
-per block of ``B`` slots (O(B + range / B) per step). Every stored draw recomputes ``T``
-and ``V`` from ``z`` (prefix sums; for cycle moves ``z`` is re-projected onto the
-closure subspace), so that rounding cannot accumulate. Non-symmetrized networks only (a
-symmetrized ``T_m`` mixes two fibers' ranges).
+per block of ``B`` slots (O(B + range / B) per step); ``tree=True`` keeps a segment tree
+with lazy adds over leaves of ``B`` slots (:mod:`ensembles.chains._segtree`,
+O(B + log n_slots) per range), for long ranges (the self-coupled fibre's are ~N/3).
+Every stored draw recomputes ``T`` and ``V`` from ``z`` (prefix sums; for cycle moves
+``z`` is re-projected onto the closure subspace), so that rounding cannot accumulate.
+Non-symmetrized networks only (a symmetrized ``T_m`` mixes two fibers' ranges).
 
 Shared numba pieces: :func:`truncated_exponential` (the one inverse CDF), the status
 codes and counter slots, and the hit-and-run step of :mod:`ensembles.chains.hitrun`.
@@ -51,14 +55,26 @@ from typing import Any, NamedTuple
 import numpy as np
 from numba import njit
 
+from ensembles.chains._segtree import (
+    n_leaves,
+    tree_build,
+    tree_get,
+    tree_range_add,
+    tree_range_min,
+    tree_set,
+)
+
 __all__ = [
     "ChainState",
     "CoordinateKernel",
     "GibbsKernel",
     "Kernel",
+    "TREE_LEAF",
+    "TREE_MIN_SLOTS",
     "default_block",
     "range_block",
     "make_kernel",
+    "mean_range_slots",
     "truncated_exponential",
 ]
 
@@ -227,6 +243,15 @@ _MOVE_KEYS = ("seg_ptr", "seg_lo", "seg_hi", "seg_coef", "mv_ptr", "mv_var", "mv
               "cap_ptr", "cap_c", "cap_u", "cap_h", "g")
 
 
+#: Mean range (slots) from which ``make_kernel(kernel='auto')`` picks the tree over
+#: blocks (measured on self-coupled fibres, eps = 1: ``python -m studies.bench_tree``).
+TREE_MIN_SLOTS = 10**9
+
+#: Slots per leaf of the ``'tree'`` layout: end scans of two cache lines, and a tree 8
+#: times smaller than one leaf per slot (measured by ``python -m studies.bench_tree``).
+TREE_LEAF = 8
+
+
 def default_block(n_slots: int) -> int:
     """Block size of the square-root layout: ``~ sqrt(n_slots / 2)``, at least 16."""
     return max(16, int(math.sqrt(n_slots / 2)))
@@ -246,9 +271,20 @@ def range_block(moves) -> int:
 _FAST = {"nnan", "nsz", "reassoc", "arcp", "contract"}
 
 
+# The slot layouts. ``B`` selects one in every primitive below, and the primitives are
+# all that differs between them (the Gibbs step calls nothing else on ``V``): ``B = 0``
+# scans ``V``; ``B > 0`` keeps a lazy add ``lazy[k]`` and the minimum ``bmin[k]`` of
+# ``V`` per block of ``B`` slots; ``B < 0`` is the segment tree of :mod:`._segtree`
+# with leaves of ``-B`` slots, whose per-node tags and minima live in ``lazy`` and
+# ``bmin`` (length ``2 n_leaves``). One branch per call keeps the step functions
+# shared (numba has no cheap function-valued arguments to plug a layout in instead).
+
+
 @njit(cache=True, nogil=True, fastmath=_FAST)
 def _range_min(V, lazy, bmin, B, a, b):
-    """Minimum of the true values ``V[i] + lazy[i // B]`` over slots ``a..b``."""
+    """Minimum of the true values (``V[i] + lazy[i // B]`` for blocks) over slots ``a..b``."""
+    if B < 0:
+        return tree_range_min(V, lazy, bmin, -B, a, b)
     mn = np.inf
     if B == 0:
         for i in range(a, b + 1):
@@ -287,6 +323,9 @@ def _block_min(V, bmin, B, k):
 @njit(cache=True, nogil=True)
 def _range_add(V, lazy, bmin, B, a, b, x):
     """Add ``x`` to the true values of slots ``a..b``."""
+    if B < 0:
+        tree_range_add(V, lazy, bmin, -B, a, b, x)
+        return
     if B == 0:
         for i in range(a, b + 1):
             V[i] += x
@@ -310,11 +349,16 @@ def _range_add(V, lazy, bmin, B, a, b, x):
 
 @njit(cache=True, nogil=True)
 def _get(V, lazy, B, i):
+    if B < 0:
+        return tree_get(V, lazy, -B, i)
     return V[i] + (lazy[i // B] if B > 0 else 0.0)
 
 
 @njit(cache=True, nogil=True)
 def _set(V, lazy, bmin, B, i, x):
+    if B < 0:
+        tree_set(V, lazy, bmin, -B, i, x)
+        return
     if B == 0:
         V[i] = x
         return
@@ -375,6 +419,8 @@ def _refresh(a, w, B):
         for k in range(w.lazy.shape[0]):
             w.lazy[k] = 0.0
             _block_min(V, w.bmin, B, k)
+    elif B < 0:
+        tree_build(V, w.lazy, w.bmin, -B)
     return a.N_mean * (sum_S / (2.0 * a.n_contacts)) / (sum_T / ne)
 
 
@@ -472,7 +518,7 @@ def _gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
 
 
 class GibbsKernel(Kernel):
-    """Exact Gibbs moves along the cycle basis: ``'scan'`` (``block=0``) or ``'blocks'``.
+    """Exact Gibbs moves along cycles: ``'scan'`` (``block=0``), ``'blocks'`` or ``'tree'``.
 
     Parameters
     ----------
@@ -480,34 +526,52 @@ class GibbsKernel(Kernel):
     beta : float
         Rate of ``exp(-beta sum T)``.
     block : int, optional
-        Slots per block (0: scan; default :func:`default_block`).
+        Slots per block (0: scan; default :func:`default_block`); with ``tree``, slots
+        per leaf of the tree (default :data:`TREE_LEAF`).
     rate_tol : float
         Chords with ``|rate| length <= rate_tol`` are drawn uniformly.
     moves : polycone.moves.MoveSet, optional
         Step directions (default: the basis alone); each step picks one uniformly.
+    tree : bool, default False
+        Keep the slots in a segment tree (:mod:`ensembles.chains._segtree`): a chord and
+        a move cost ``O(leaf + log n_slots)`` per range instead of ``O(range)`` (scan) or
+        ``O(block + range / block)`` (blocks). Same steps as the other layouts, to
+        rounding.
     """
 
     _work_type = GibbsWork
 
     def __init__(self, poly, beta: float, block: int | None = None, rate_tol: float = 1e-12,
-                 moves=None):
+                 moves=None, tree: bool = False):
         self.arrays = gibbs_arrays(poly, moves)
         self.n_moves = int(self.arrays.g.size)
         self.n_slots = int(2 * poly.n_elements - poly.net.n_fibers)
-        if block is None:
+        if tree:
+            block = TREE_LEAF if block is None else int(block)
+            if block < 1:
+                raise ValueError(f"block (slots per tree leaf) must be >= 1, got {block!r}")
+        elif block is None:
             block = default_block(self.n_slots) if moves is None else max(4, range_block(moves))
+        elif int(block) < 0:
+            raise ValueError(f"block must be >= 0 (0: scan), got {block!r}")
         self.block = int(block)
-        self.name = "scan" if self.block == 0 else "blocks"
+        self.tree = bool(tree)
+        self.name = "tree" if tree else "scan" if self.block == 0 else "blocks"
+        # the layout code of the numba primitives: 0 scan, B > 0 blocks, -leaf tree
+        self._layout = -self.block if tree else self.block
         self.beta = float(beta)
         self.rate_tol = float(rate_tol)
         self._no_push = np.empty(0)
 
     def start(self, z0: np.ndarray, rng: np.random.Generator) -> ChainState:
-        nb = 1 if self.block == 0 else -(-self.n_slots // self.block)
+        if self.tree:
+            nb = 2 * n_leaves(self.n_slots, self.block)
+        else:
+            nb = 1 if self.block == 0 else -(-self.n_slots // self.block)
         w = GibbsWork(z=np.array(z0, dtype=float), V=np.empty(self.n_slots), lazy=np.zeros(nb),
                       bmin=np.empty(nb), T=np.empty(self.arrays.el_slot.size),
                       counts=_new_counts())
-        _refresh(self.arrays, w, self.block)
+        _refresh(self.arrays, w, self._layout)
         return ChainState(w, rng)
 
     def advance(self, st, n_draws, thin, store_z=False, push=None):
@@ -515,7 +579,7 @@ class GibbsKernel(Kernel):
         out_R = np.empty(int(n_draws))
         out_z = np.empty((int(n_draws) if store_z else 0, st.work.z.size))
         push = self._no_push if push is None else np.asarray(push, dtype=float)
-        _gibbs_advance(self.arrays, st.work, self.block, self.beta, st.rng, out_R, out_z,
+        _gibbs_advance(self.arrays, st.work, self._layout, self.beta, st.rng, out_R, out_z,
                        int(thin), self.rate_tol, push)
         self._check(st)
         return out_R, (out_z if store_z else None)
@@ -736,20 +800,43 @@ class CoordinateKernel(Kernel):
         return self.poly.order_parameter(z), (z if store_z else None)
 
 
+KERNELS = ("auto", "scan", "blocks", "tree", "generic")
+
+
+def mean_range_slots(poly, moves=None) -> float:
+    """Mean length in slots of the element ranges the Gibbs moves add to (of ``moves``,
+    or of the basis): what one step's range minimum and range add cover."""
+    lo, hi = ((poly.seg_lo, poly.seg_hi) if moves is None
+              else (moves.tables["seg_lo"], moves.tables["seg_hi"]))
+    return 2.0 * float(np.mean(hi - lo + 1)) if lo.size else 0.0
+
+
 def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
                 moves=None) -> Kernel:
-    """The kernel named ``kernel`` ('auto', 'scan', 'blocks', 'generic') for ``poly``.
+    """The kernel named ``kernel`` ('auto', 'scan', 'blocks', 'tree', 'generic') for ``poly``.
 
-    ``'auto'``: ``'blocks'``, or ``'generic'`` for a symmetrized network, or ``'scan'``
-    for a move set of short ranges (:func:`range_block`). ``moves`` (a
-    :class:`polycone.moves.MoveSet`) sets the Gibbs kernels' step directions.
+    ``'auto'``: ``'generic'`` for a symmetrized network; else, when ``block`` is not
+    given, ``'tree'`` where the moves' mean range (:func:`mean_range_slots`) is at least
+    :data:`TREE_MIN_SLOTS` slots, ``'scan'`` for a move set of short ranges
+    (:func:`range_block`), and ``'blocks'`` in between (and whenever ``block`` is given).
+    On the self-coupled fibre (a range of ~N/3 elements per move, ~2N/3 slots) this is
+    the tree from N ~ 1.5 TREE_MIN_SLOTS, where it measured faster than blocks
+    (``python -m studies.bench_tree``). ``moves`` (a :class:`polycone.moves.MoveSet`)
+    sets the Gibbs kernels' step directions; ``block`` is the block size of
+    ``'blocks'`` or the leaf size of ``'tree'``.
     """
+    if kernel not in KERNELS:
+        raise ValueError(f"kernel must be 'auto', 'scan', 'blocks', 'tree' or 'generic', "
+                         f"got {kernel!r}")
     if kernel == "auto":
         kernel = "generic" if poly.net.symmetrized else "blocks"
-        if kernel == "blocks" and moves is not None and block is None and not range_block(moves):
-            kernel = "scan"  # short moves: a range scan is as fast as blocks
+        if kernel == "blocks" and block is None:
+            if mean_range_slots(poly, moves) >= TREE_MIN_SLOTS:
+                kernel = "tree"  # long ranges: O(log n) beats O(sqrt(range))
+            elif moves is not None and not range_block(moves):
+                kernel = "scan"  # short moves: a range scan is as fast as blocks
     if kernel == "generic":
         return CoordinateKernel(poly, beta)
-    if kernel in ("scan", "blocks"):
-        return GibbsKernel(poly, beta, block=0 if kernel == "scan" else block, moves=moves)
-    raise ValueError(f"kernel must be 'auto', 'scan', 'blocks' or 'generic', got {kernel!r}")
+    if kernel == "tree":
+        return GibbsKernel(poly, beta, block=block, moves=moves, tree=True)
+    return GibbsKernel(poly, beta, block=0 if kernel == "scan" else block, moves=moves)

@@ -65,7 +65,7 @@ class MaxEntropyResult:
         Polytope and interior-point LP; chain starts; first kernel call (numba
         compilation or cache load); sampling; all of it.
     kernel : str
-        ``'scan'``, ``'blocks'`` or ``'generic'`` (:mod:`ensembles.chains.kernels`).
+        ``'scan'``, ``'blocks'``, ``'tree'`` or ``'generic'`` (:mod:`ensembles.chains.kernels`).
     n_moves : int
         Step directions of the kernel (``dim`` for the basis alone; more with an
         overcomplete :class:`polycone.moves.MoveSet`).
@@ -189,11 +189,12 @@ class MaxEntropySampler:
     seed : int or SeedSequence, optional
         Root seed: chain k draws from ``Generator(child_seed(seed, k))``, the starts from
         the child ``2**31 - 2``.
-    kernel : {'auto', 'scan', 'blocks', 'generic'}
-        :func:`ensembles.chains.kernels.make_kernel` (``'auto'``: ``'blocks'``, or
+    kernel : {'auto', 'scan', 'blocks', 'tree', 'generic'}
+        :func:`ensembles.chains.kernels.make_kernel` (``'auto'``: ``'tree'`` for long
+        move ranges, as on long self-coupled fibres, else ``'blocks'`` or ``'scan'``;
         ``'generic'`` for a symmetrized network).
     block : int, optional
-        Block size of ``'blocks'``.
+        Block size of ``'blocks'``, leaf size of ``'tree'``.
     moves : 'auto', 'basis' or MoveSet
         Step directions of the Gibbs kernels: ``'auto'`` is
         :func:`polycone.moves.move_set` (the basis, short cycles and the cycles of
@@ -222,7 +223,7 @@ class MaxEntropySampler:
 
     def __init__(self, net: ContactNetwork | TensionPolytope, lam: float | None = None,
                  n_chains: int = 4, seed: Any = None, *,
-                 kernel: Literal["auto", "scan", "blocks", "generic"] = "auto",
+                 kernel: Literal["auto", "scan", "blocks", "tree", "generic"] = "auto",
                  block: int | None = None, moves: Any = "auto", thin: int | None = None,
                  keep_every: int = 1,
                  starts: Literal["auto", "lp", "greedy"] = "auto", spread: float = 0.9,
@@ -273,7 +274,8 @@ class MaxEntropySampler:
             return moves
         if moves not in ("auto", "basis"):
             raise ValueError(f"moves must be 'auto', 'basis' or a MoveSet, got {moves!r}")
-        gibbs = kernel in ("scan", "blocks") or (kernel == "auto" and not self.poly.net.symmetrized)
+        gibbs = kernel in ("scan", "blocks", "tree") or (
+            kernel == "auto" and not self.poly.net.symmetrized)
         if moves == "basis" or not gibbs or self.poly.self_loops:
             return None
         seed = int(child_seed(self.root, _MOVES_KEY).generate_state(1)[0])
@@ -289,7 +291,7 @@ class MaxEntropySampler:
         if starts != "greedy":
             raise ValueError(f"starts must be 'auto', 'lp' or 'greedy', got {starts!r}")
         if not isinstance(self.kernel, GibbsKernel):
-            raise ValueError("starts='greedy' needs a Gibbs kernel ('scan' or 'blocks')")
+            raise ValueError("starts='greedy' needs a Gibbs kernel ('scan', 'blocks' or 'tree')")
         rng = np.random.default_rng(child_seed(self.root, _STARTS_KEY))
         out = [poly.center.copy()]
         for _ in range(1, n):  # pushed from the centre by greedy walks, random objectives
