@@ -63,8 +63,8 @@ def order_parameter(cone, T, lam):
     return cone.net.N_mean * (S.sum(axis=1) / (2 * cone.n_contacts)) / T.mean(axis=1)
 
 
-def gibbs_draws(poly, n_draws, n_chains, seed, block):
-    kern = GibbsKernel(poly, poly.dim / poly.n_elements, block=block)
+def gibbs_draws(poly, n_draws, n_chains, seed, block, tree=False):
+    kern = GibbsKernel(poly, poly.dim / poly.n_elements, block=block, tree=tree)
     ss = np.random.SeedSequence(seed)
     starts = poly.starts(n_chains, seed=ss.spawn(1)[0])
     zs = []
@@ -93,12 +93,13 @@ def tiny():
     return net, lam, tension_polytope(net, lam)
 
 
-@pytest.mark.parametrize("block", [0, 4])
-def test_gibbs_matches_rejection(tiny, block):
+@pytest.mark.parametrize(("block", "tree"), [(0, False), (4, False), (2, True)],
+                         ids=["scan", "blocks", "tree"])
+def test_gibbs_matches_rejection(tiny, block, tree):
     net, lam, poly = tiny
     cone, T_exact = rejection_draws(net, lam, 40_000, seed=1)
     assert poly.dim == np.linalg.matrix_rank(T_exact[:200])  # the slice has dim - 1 dims
-    z = gibbs_draws(poly, 6000, 4, seed=2, block=block)
+    z = gibbs_draws(poly, 6000, 4, seed=2, block=block, tree=tree)
     T = poly.tensions(z)
     T = T * (poly.n_elements / T.sum(axis=2, keepdims=True))
     assert all(cone.check(t, lam).ok for t in T[:, ::500].reshape(-1, poly.n_elements))
@@ -145,7 +146,8 @@ def small_yarn(request):
 
 
 @pytest.mark.parametrize("kernel,moves", [("scan", "auto"), ("blocks", "auto"),
-                                          ("blocks", "basis"), ("generic", "basis")])
+                                          ("blocks", "basis"), ("tree", "auto"),
+                                          ("generic", "basis")])
 def test_yarn_kernels_match_rejection(small_yarn, kernel, moves):
     """Each kernel, with the basis alone and with the overcomplete move set of
     :func:`polycone.moves.move_set` (random spanning forests and short cycles)."""
@@ -218,7 +220,7 @@ def test_determinism_by_seed(tiny):
     assert a.draws.shape == (3, 300)
 
 
-@pytest.mark.parametrize("kernel", ["scan", "blocks", "generic"])
+@pytest.mark.parametrize("kernel", ["scan", "blocks", "tree", "generic"])
 def test_max_draws_is_bit_for_bit_whatever_the_blocks(tiny, kernel):
     # check_every sets the block sizes from measured timing: the draws must not depend on it
     _, _, poly = tiny

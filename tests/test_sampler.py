@@ -14,7 +14,8 @@ from ensembles import MaxEntropySampler, max_entropy_slack, summarize
 from polycone import tension_polytope, threshold, yarn
 
 ROOT = Path(__file__).resolve().parent.parent
-KERNELS = [("plain", "scan"), ("plain", "blocks"), ("plain", "generic"), ("sym", "generic")]
+KERNELS = [("plain", "scan"), ("plain", "blocks"), ("plain", "tree"), ("plain", "generic"),
+           ("sym", "generic")]
 
 
 @pytest.fixture(scope="module")
@@ -171,6 +172,8 @@ def test_bad_arguments_are_named(polys):
         MaxEntropySampler(polys["plain"], n_chains=0)
     with pytest.raises(ValueError, match="Gibbs kernels need non-symmetrized"):
         MaxEntropySampler(polys["sym"], kernel="blocks")
+    with pytest.raises(ValueError, match="Gibbs kernels need non-symmetrized"):
+        MaxEntropySampler(polys["sym"], kernel="tree")
     s = MaxEntropySampler(polys["plain"], n_chains=2, seed=1)
     with pytest.raises(ValueError, match="give seconds, draws or target_rel_mcse"):
         s.run()

@@ -36,6 +36,8 @@ BAD_FLAGS = {
                     (["--N", "8", "16", "--draws", "50", "60", "70"], "--draws")],
     "max_entropy": [(["--eps", "-1"], "--eps"), (["--N", "2001"], "--N"),
                     (["--target", "1.5"], "--target"), (["--budget", "inf"], "--budget")],
+    "bench_tree": [(["--N", "3"], "--N"), (["--steps", "0"], "--steps"),
+                   (["--eps", "0"], "--eps")],
     "bench_sampler": [(["--N", "3"], "--N"), (["--kernels", "magic"], "--kernels"),
                       (["--seconds", "0"], "--seconds")],
     "fss": [(["--samples", "1"], "--samples"), (["--threshold", "/no/such/dir"], "--threshold"),

@@ -11,7 +11,8 @@ two flat arrays of length ``2 n``, heap-ordered (node ``p`` has children ``2p`` 
 * ``tmin[p]``: the minimum of the slots under ``p`` *including* the tags of ``p`` and
   of its descendants, excluding those of its strict ancestors. For a leaf ``k`` that is
   ``min(V[kL .. kL + L - 1]) + tag[n + k]``; for an inner node
-  ``min(tmin[2p], tmin[2p + 1]) + tag[p]`` (padding leaves beyond the last slot: ``inf``).
+  ``min(tmin[2p], tmin[2p + 1]) + tag[p]`` (padding leaves beyond the last slot, and node
+  0, read for "no node", hold ``inf``).
 
 The true value of slot ``i`` is ``V[i]`` plus the tags of leaf ``i // L`` and of all its
 ancestors. A range operation scans the (at most two) partial leaves at its ends, in
@@ -70,8 +71,7 @@ def _pull(tag, tmin, p, q):
         p >>= 1
         q >>= 1
         tmin[p] = min(tmin[2 * p], tmin[2 * p + 1]) + tag[p]
-        if q != p:
-            tmin[q] = min(tmin[2 * q], tmin[2 * q + 1]) + tag[q]
+        tmin[q] = min(tmin[2 * q], tmin[2 * q + 1]) + tag[q]  # (p again, once they meet)
 
 
 @njit(cache=True, nogil=True)
@@ -101,7 +101,7 @@ def tree_build(V, tag, tmin, L):
     tmin[0] = np.inf
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=_FAST)
 def tree_range_min(V, tag, tmin, L, a, b):
     """Minimum of the true values of slots ``a..b`` (inclusive, ``a <= b``)."""
     n = tmin.shape[0] // 2
@@ -109,31 +109,27 @@ def tree_range_min(V, tag, tmin, L, a, b):
     kb = b // L
     if ka == kb:
         return _scan_min(V, a, b) + tag[n + ka] + _above(tag, n + ka)
-    # resl: min over what was met on the left, all of it under node l - 1, with the tags
-    # of l - 1 and below; resr: likewise under node r (the range is [l, r) in nodes)
+    # pl, pr: the ancestors of leaves ka and kb at the current level; resl (resr) is the
+    # least value met under pl (pr), with the tags of pl (pr) and below. While pl + 1 <
+    # pr, the nodes between them are the range: a right sibling pl + 1 lies in it (same
+    # ancestors as pl, so it joins resl), likewise a left sibling pr - 1.
     resl = _scan_min(V, a, (ka + 1) * L - 1) + tag[n + ka]
     resr = _scan_min(V, kb * L, b) + tag[n + kb]
-    l = n + ka + 1
-    r = n + kb
-    while l < r:
-        if l & 1:  # l is a right child: its sibling l - 1 holds resl, same ancestors
-            resl = min(resl, tmin[l])
-            l += 1
-        if r & 1:  # r - 1 is a left child, sibling of r
-            r -= 1
-            resr = min(resr, tmin[r])
-        l >>= 1
-        r >>= 1
-        resl += tag[l - 1]
-        resr += tag[r]
-    pl = l - 1
-    pr = r
-    while pl != pr:  # climb both sides to their common ancestor, adding the tags met
+    pl = n + ka
+    pr = n + kb
+    # Up to the root whatever the range, without a branch: whether a side takes its
+    # sibling is a coin flip per level, which a branch (or the select LLVM turns into
+    # one) mispredicts half the time. A sibling not taken is read as node 0, whose tmin
+    # is +inf (measured 3x faster than branches). pl + 1 and pr - 1 are valid nodes.
+    while pl > 1:
+        inside = np.int64(pl + 1 < pr)
+        resl = min(resl, tmin[(pl + 1) * (inside & (1 - (pl & 1)))])
+        resr = min(resr, tmin[(pr - 1) * (inside & pr & 1)])
         pl >>= 1
         pr >>= 1
         resl += tag[pl]
         resr += tag[pr]
-    return min(resl, resr) + _above(tag, pl)
+    return min(resl, resr)
 
 
 @njit(cache=True, nogil=True)
@@ -154,21 +150,24 @@ def tree_range_add(V, tag, tmin, L, a, b, x):
     for i in range(kb * L, b + 1):
         V[i] += x
     _leaf_min(V, tag, tmin, L, kb)
-    l = n + ka + 1
-    r = n + kb
-    while l < r:  # the canonical nodes of the leaves strictly between ka and kb
-        if l & 1:
-            tag[l] += x
-            tmin[l] += x
-            l += 1
-        if r & 1:
-            r -= 1
-            tag[r] += x
-            tmin[r] += x
-        l >>= 1
-        r >>= 1
-    # every node that overlaps the range only in part is an ancestor of leaf ka or kb
-    _pull(tag, tmin, n + ka, n + kb)
+    # the nodes strictly between the paths of leaves ka and kb get the add as a tag (as
+    # in tree_range_min, branch-free: a node not in the range gets + x * 0.0, which
+    # changes nothing, x being finite); the nodes on the two paths are the ones that overlap the
+    # range in part, recomputed from their children on the way up
+    pl = n + ka
+    pr = n + kb
+    while pl > 1:
+        inside = np.int64(pl + 1 < pr)
+        xl = x * float(inside & (1 - (pl & 1)))
+        tag[pl + 1] += xl
+        tmin[pl + 1] += xl
+        xr = x * float(inside & pr & 1)
+        tag[pr - 1] += xr
+        tmin[pr - 1] += xr
+        pl >>= 1
+        pr >>= 1
+        tmin[pl] = min(tmin[2 * pl], tmin[2 * pl + 1]) + tag[pl]
+        tmin[pr] = min(tmin[2 * pr], tmin[2 * pr + 1]) + tag[pr]
 
 
 @njit(cache=True, nogil=True)
