@@ -166,6 +166,18 @@ def test_tree_in_pieces_and_restored_is_one_run(polys):
         np.testing.assert_array_equal(back.arrays()[k], v, err_msg=k)
 
 
+def test_auto_picks_the_tree_for_long_ranges(polys, monkeypatch):
+    import ensembles.chains.kernels as K
+
+    poly, _ = polys["fiber"]
+    beta = poly.dim / poly.n_elements
+    assert K.mean_range_slots(poly) < K.TREE_MIN_SLOTS
+    assert make_kernel(poly, "auto", beta).name == "blocks"
+    monkeypatch.setattr(K, "TREE_MIN_SLOTS", 0.5 * K.mean_range_slots(poly))
+    assert make_kernel(poly, "auto", beta).name == "tree"
+    assert make_kernel(poly, "auto", beta, block=5).name == "blocks"  # a block size: blocks
+
+
 def test_kernel_names(polys):
     poly, moves = polys["fiber"]
     beta = poly.dim / poly.n_elements
