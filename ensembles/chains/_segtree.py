@@ -25,6 +25,10 @@ Floating point: the true value is summed in another order than a scan's ``V[i]``
 chain on the tree agrees with the same chain on a scan to rounding, not bit for bit; a
 chain on the tree is bit for bit itself, whatever pieces it is advanced in (the arrays
 hold everything). All functions are ``@njit(cache=True, nogil=True)``.
+
+Numba's cache checks only the file of the function it compiled: the kernels' cached
+step functions carry a copy of this code, so after editing this module touch
+``kernels.py`` too (or clear ``__pycache__``), or they run the old tree.
 """
 
 from __future__ import annotations
