@@ -245,10 +245,13 @@ _MOVE_KEYS = ("seg_ptr", "seg_lo", "seg_hi", "seg_coef", "mv_ptr", "mv_var", "mv
 
 #: Mean range (slots) from which ``make_kernel(kernel='auto')`` picks the tree over
 #: blocks. Measured on self-coupled fibres at eps = 1 (``python -m studies.bench_tree``),
-#: tree / blocks steps per second: 0.81 at N = 1000, 0.83 at N = 4000 (mean ranges
-#: ~670 and ~2700 slots); the same step's primitives alone break even at ~7000 slots
-#: (N ~ 10^4) and the tree is 1.3x at N = 5 10^4, 1.9x at N = 2 10^5.
-TREE_MIN_SLOTS = 7000
+#: tree / blocks steps per second: 0.81 at N = 1000, 0.83 at N = 4000, 0.86 at N = 10^4
+#: (mean ranges ~670, ~2700, ~6700 slots). Beyond, the LP setup takes minutes, so the
+#: rule is extrapolated from one step's primitives alone (same ranges, no LP): blocks /
+#: tree time 1.0 at 6700 slots, 1.16 at 13000 (N = 2 10^4), 1.3 at N = 5 10^4, 1.9 at
+#: N = 2 10^5; the kernel ran ~0.1 below that ratio at N = 10^4, so the tree from ~20000
+#: slots (N ~ 3 10^4) on.
+TREE_MIN_SLOTS = 20000
 
 #: Slots per leaf of the ``'tree'`` layout: end scans of two cache lines, and a tree 8
 #: times smaller than one leaf per slot (measured by ``python -m studies.bench_tree``).
@@ -823,8 +826,8 @@ def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
     :data:`TREE_MIN_SLOTS` slots, ``'scan'`` for a move set of short ranges
     (:func:`range_block`), and ``'blocks'`` in between (and whenever ``block`` is given).
     On the self-coupled fibre (a range of ~N/3 elements per move, ~2N/3 slots) this is
-    the tree from N ~ 1.5 TREE_MIN_SLOTS ~ 10^4, where it measured as fast as blocks,
-    and faster beyond (``python -m studies.bench_tree``). ``moves`` (a
+    the tree from N ~ 1.5 TREE_MIN_SLOTS ~ 3 10^4, where it is expected faster than
+    blocks (see :data:`TREE_MIN_SLOTS`; ``python -m studies.bench_tree``). ``moves`` (a
     :class:`polycone.moves.MoveSet`) sets the Gibbs kernels' step directions; ``block``
     is the block size of ``'blocks'`` or the leaf size of ``'tree'``.
     """
