@@ -533,6 +533,33 @@ def _move_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray, var_sgn: 
     }
 
 
+def _self_loop_tables(net: ContactNetwork, cone: Cone, var_pos: np.ndarray,
+                      active: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    """:func:`_move_tables` where every active contact is a self-loop (one fibre, free
+    ends): move ``c`` adds ``+-t`` to the elements between its two positions, the same
+    tables entry for entry, built at once."""
+    c = np.flatnonzero(active[: net.n_contacts])
+    pa, pb = var_pos[c, 0], var_pos[c, 1]
+    lo, hi = np.minimum(pa, pb), np.maximum(pa, pb) - 1
+    coef = np.where(pa < pb, 1.0, -1.0)  # +1 jumps up at fiber a's position
+    d = c.size
+    ones = np.ones(d)
+
+    def dT(e: np.ndarray) -> np.ndarray:
+        return np.where((lo <= e) & (e <= hi), coef, 0.0)
+
+    if net.symmetrized:
+        h = (dT(cone.o0[c]) + dT(cone.o1[c]) + dT(cone.p0[c]) + dT(cone.p1[c])) / 4
+    else:
+        h = (dT(cone.o0[c]) + dT(cone.o1[c])) / 2
+    ptr = np.arange(d + 1, dtype=np.int64)
+    tables = {"seg_ptr": ptr, "seg_lo": lo.astype(np.int64), "seg_hi": hi.astype(np.int64),
+              "seg_coef": coef, "mv_ptr": ptr.copy(), "mv_var": c.astype(np.int64),
+              "mv_coef": ones, "cap_ptr": ptr.copy(), "cap_c": c.astype(np.int64),
+              "cap_u": ones.copy(), "cap_h": h, "g": coef * (hi - lo + 1)}
+    return tables, c.astype(np.int64)
+
+
 def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
                         eq_tol: float = 1e-9, candidates=None) -> np.ndarray:
     """Rows of ``A_ub x <= b_ub`` that hold with equality on the whole polyhedron.
@@ -748,17 +775,23 @@ def _assemble(cone: Cone, lam: float, zero: np.ndarray) -> TensionPolytope:
     """Variables, cycles and move tables with elements ``zero`` removed (no centre yet)."""
     net = cone.net
     var_pos, var_sgn, var_fiber, active = _variables(net, zero)
-    cycles, keys = _cycles(_closure_net(net, zero), active, var_fiber)
-    if not cycles:
+    if np.all(net.fiber_a == net.fiber_b) and np.all(net.free_end):
+        # every move a self-loop: the tables at once (long self-coupled fibres)
+        moves, keys = _self_loop_tables(net, cone, var_pos, active)
+        n_cycles, self_loops = int(keys.size), True
+    else:
+        cycles, keys = _cycles(_closure_net(net, zero), active, var_fiber)
+        moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
+        n_cycles, self_loops = len(cycles), all(len(c) == 1 for c in cycles)
+    if not n_cycles:
         raise PolytopeError(f"no move keeps closure at lam = {lam!r}: the cone is {{0}} "
                             f"(network: {net.identity()})")
-    moves = _move_tables(net, cone, var_pos, var_sgn, cycles)
     return TensionPolytope(
         cone=cone, lam=lam, n_var=var_pos.shape[0], var_pos=var_pos, var_sgn=var_sgn,
         var_fiber=var_fiber, active=active, zero=zero, **moves, key_var=keys,
-        self_loops=all(len(c) == 1 for c in cycles), center=None, depth=math.nan,
+        self_loops=self_loops, center=None, depth=math.nan,
         seconds=math.nan,
-        info={"n_cycles": len(cycles), "n_active_contacts": int(active[:net.n_contacts].sum()),
+        info={"n_cycles": n_cycles, "n_active_contacts": int(active[:net.n_contacts].sum()),
               "n_zero": int(zero.sum()), "n_dead_elements": 0, "n_dead_contacts": 0,
               "n_implicit_equalities": 0})
 

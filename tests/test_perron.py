@@ -308,3 +308,30 @@ def test_perron_setup_samples_the_same_law():
     rq = max_entropy_slack(q, target_rel_mcse=3e-3, max_seconds=20, seed=6)
     assert rp.converged and rq.converged
     assert abs(rp.value - rq.value) <= 4 * math.hypot(rp.mcse, rq.mcse)
+
+
+def test_self_loop_tables_equal_the_general_ones():
+    """The move tables built at once for self-loops equal the cycle-by-cycle tables entry
+    for entry (plain, symmetrized, a union of fibres; lam below and above breakpoints)."""
+    from polycone.polytope import (
+        _closure_net,
+        _cycles,
+        _move_tables,
+        _self_loop_tables,
+        _variables,
+    )
+
+    nets = [self_coupled_fiber(200, seed=1),
+            replace(self_coupled_fiber(64, sigma=0.3, seed=2), symmetrized=True),
+            disjoint_union(self_coupled_fiber(30, seed=3), self_coupled_fiber(40, seed=4))]
+    for net in nets:
+        cone = tension_cone(net)
+        for lam in (0.05, 0.5, 3.0):
+            zero = cone.forced_zeros(lam)
+            pos, sgn, fib, act = _variables(net, zero)
+            cycles, keys = _cycles(_closure_net(net, zero), act, fib)
+            general = _move_tables(net, cone, pos, sgn, cycles)
+            fast, fast_keys = _self_loop_tables(net, cone, pos, act)
+            assert np.array_equal(keys, fast_keys)
+            for k, v in general.items():
+                assert v.dtype == fast[k].dtype and np.array_equal(v, fast[k]), k
