@@ -23,6 +23,7 @@ STUDIES = {
     "blends": "thresholds vs fibre-length CV and two-type blend fraction (length, friction)",
     "yarn_slack": "the Fig. 5 yarn claim: edge averages against max entropy as N grows",
     "failure": "yarn strength, Weibull fit, progressive failure vs N, fibre bundle comparison",
+    "bench_long": "long self-coupled fibres: Perron thresholds, setup and chains to N = 10^6",
     "long_fibre": "self-coupled Lambda_c and critical profile to N = 10^6 (Perron thresholds)",
 }
 

@@ -1,0 +1,123 @@
+"""Benchmark: long self-coupled fibres, the targets of the Perron route and the tree.
+
+Each case runs in a fresh child process (one core: one BLAS thread, one chain worker)
+so that its peak memory (``ru_maxrss``) is its own, and is repeated ``--repeats``
+times on fibres ``self_coupled_fiber(N, seed=s)``, ``s = 1, 2, ...``; the table gives
+medians. Cases (``--cases``):
+
+* ``threshold``: ``threshold(self_coupled_fiber(N))`` at each ``--threshold-N``, with its
+  certificate (``check.ok``), proof and bracket width; the builder's time apart;
+* ``setup``: the max-entropy setup at ``--setup-N`` and ``eps = 1``: threshold, polytope
+  (Perron centre, zeros, move tables) and 4 chain starts, as ``MaxEntropySampler``
+  does it, compilation excluded;
+* ``me``: ``max_entropy_slack`` at each ``--me-N``, ``eps = 1``, to a relative MCSE of
+  1% with R-hat < 1.01 and ESS >= 400, everything included (threshold, setup,
+  compilation from the cache, sampling), within ``--me-budget`` seconds.
+
+Run as ``python -m studies bench_long [--cases threshold setup me]``.
+"""
+
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+import time
+
+import pandas as pd
+
+from studies._common import integer, parser, real
+
+__all__ = ["case", "main"]
+
+
+def case(kind: str, N: int, seed: int, budget: float = 300.0) -> dict:
+    """One measurement in this process (see the module docstring)."""
+    from polycone import self_coupled_fiber, threshold
+
+    t0 = time.perf_counter()
+    net = self_coupled_fiber(N, seed=seed)
+    build = time.perf_counter() - t0
+    row = {"case": kind, "N": N, "seed": seed, "build_s": build}
+    if kind == "threshold":
+        t0 = time.perf_counter()
+        r = threshold(net)
+        row |= {"seconds": time.perf_counter() - t0, "method": r.method, "proof": r.proof,
+                "certified": bool(r.check.ok), "rel_bracket": (r.lam - r.lower) / r.lam,
+                "Lambda_c": N * r.lam / 2}
+    elif kind == "setup":
+        from ensembles import MaxEntropySampler
+
+        t0 = time.perf_counter()
+        lam = 2 * threshold(net).lam
+        s = MaxEntropySampler(net, lam, n_chains=4, seed=seed, keep_every=0, workers=1)
+        total = time.perf_counter() - t0 - s.seconds_compile
+        row |= {"seconds": total, "setup_s": s.seconds_setup, "starts_s": s.seconds_starts,
+                "compile_s": s.seconds_compile, "kernel": s.kernel.name,
+                "setup": s.poly.info.get("setup")}
+    elif kind == "me":
+        from ensembles import max_entropy_slack
+
+        t0 = time.perf_counter()
+        lam = 2 * threshold(net).lam
+        r = max_entropy_slack(net, lam, target_rel_mcse=0.01, max_seconds=budget, seed=seed,
+                              workers=1)
+        row |= {"seconds": time.perf_counter() - t0, "converged": bool(r.converged),
+                "value": r.value, "mcse": r.mcse, "rel_mcse": r.rel_mcse, "rhat": r.rhat,
+                "ess": r.ess, "kernel": r.kernel, "sampling_s": r.seconds_sampling}
+    else:
+        raise ValueError(f"case must be 'threshold', 'setup' or 'me', got {kind!r}")
+    row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return row
+
+
+def _child(kind: str, N: int, seed: int, budget: float) -> dict:
+    code = ("import json, sys; from threadpoolctl import threadpool_limits\n"
+            "from studies.bench_long import case\n"
+            f"with threadpool_limits(1): r = case({kind!r}, {N}, {seed}, {budget})\n"
+            "print('RESULT ' + json.dumps(r))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=budget + 3600)
+    for line in out.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return json.loads(line[7:])
+    raise RuntimeError(f"case {kind} N={N} seed={seed} failed:\n{out.stderr[-2000:]}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark (see the module docstring)."""
+    ap = parser("bench_long", __doc__, out=False)
+    ap.add_argument("--cases", nargs="+", choices=("threshold", "setup", "me"),
+                    default=["threshold", "setup", "me"])
+    ap.add_argument("--threshold-N", type=integer(8, even=True), nargs="+",
+                    default=[10_000, 100_000, 1_000_000])
+    ap.add_argument("--setup-N", type=integer(8, even=True), nargs="+",
+                    default=[100_000, 1_000_000])
+    ap.add_argument("--me-N", type=integer(8, even=True), nargs="+", default=[20_000])
+    ap.add_argument("--me-budget", type=real(1), default=300.0,
+                    help="sampling seconds allowed per max-entropy case (default 300)")
+    ap.add_argument("--repeats", type=integer(1), default=3)
+    args = ap.parse_args(argv)
+    rows = []
+    plan = {"threshold": args.threshold_N, "setup": args.setup_N, "me": args.me_N}
+    for kind in args.cases:
+        for N in plan[kind]:
+            for seed in range(1, args.repeats + 1):
+                rows.append(_child(kind, N, seed, args.me_budget))
+                print(json.dumps(rows[-1]), flush=True)
+    df = pd.DataFrame(rows)
+    agg = {"seconds": "median", "peak_rss_mb": "max", "build_s": "median"}
+    for col, how in (("certified", "all"), ("converged", "sum"), ("rel_bracket", "max"),
+                     ("rhat", "max"), ("rel_mcse", "max"), ("ess", "min")):
+        if col in df:
+            agg[col] = how
+    table = df.groupby(["case", "N"], sort=False).agg(agg)
+    table["runs"] = df.groupby(["case", "N"], sort=False).size()
+    with pd.option_context("display.width", 200, "display.precision", 4):
+        print(table.to_string())
+    print("medians over", args.repeats, "fibres (seeds 1..); peak_rss_mb: the largest child's")
+
+
+if __name__ == "__main__":
+    main()
