@@ -13,8 +13,12 @@ mean coefficient ``lam`` is ``lam * xi``.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
+import numbers
+import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,7 +39,9 @@ __all__ = [
     "write_network",
     "yarn",
     "LENGTH_LAWS",
+    "MAX_ELEMENTS",
     "XI_DISTRIBUTIONS",
+    "XI_RANGE",
     "YARN_VARIANTS",
 ]
 
@@ -43,6 +49,21 @@ CONTACT_COLUMNS = ("fiber_a", "k_a", "fiber_b", "k_b", "over", "xi")
 FIBER_COLUMNS = ("fiber", "N", "free_start", "free_end")
 XI_DISTRIBUTIONS = ("uniform", "gamma", "lognormal")
 YARN_VARIANTS = ("baseline", "uniform")
+
+#: The accepted range of a contact's ``xi`` (docs/model.md, section 2). ``xi`` is relative
+#: to the mean coefficient (the builders draw it with mean 1); outside this range the
+#: threshold LP's cap coefficients span more decades than HiGHS's tolerances (1e-10)
+#: resolve, and a contact with a single ``xi`` beyond it was measured to make
+#: :func:`polycone.threshold` fail (no convergence below, 'Unbounded' or 'Empty'
+#: statuses above), so such networks are refused when they are made.
+XI_RANGE = (1e-5, 1e5)
+#: The most tension elements a network may have: a builder or a table asking for more is
+#: refused before anything is allocated (building takes about 90 bytes per element, so
+#: the limit is about 9 GB; no LP of that size is solvable anyway).
+MAX_ELEMENTS = 10**8
+_XI_TEXT = f"[{XI_RANGE[0]:.0e}, {XI_RANGE[1]:.0e}]"
+_XI_WHY = ("outside it the threshold LP's coefficients span more decades than HiGHS "
+           "resolves (docs/model.md, section 2)")
 
 
 class NetworkError(ValueError):
@@ -84,16 +105,21 @@ class ContactNetwork:
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        conv = {
-            "N": np.int64, "fiber_a": np.int64, "k_a": np.int64, "fiber_b": np.int64,
-            "k_b": np.int64, "free_start": bool, "free_end": bool, "over_a": bool,
-            "xi": np.float64,
+        kinds = {
+            "N": "int", "fiber_a": "int", "k_a": "int", "fiber_b": "int", "k_b": "int",
+            "free_start": "bool", "free_end": "bool", "over_a": "bool", "xi": "float",
         }
-        for name, dtype in conv.items():
-            arr = np.array(getattr(self, name), dtype=dtype).ravel()
+        for name, kind in kinds.items():
+            arr = _as_array(name, getattr(self, name), kind)
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
-        object.__setattr__(self, "symmetrized", bool(self.symmetrized))
+        sym = self.symmetrized
+        if not isinstance(sym, (bool, np.bool_)) and not (
+                isinstance(sym, numbers.Integral) and int(sym) in (0, 1)):
+            raise NetworkError(f"symmetrized must be True or False, got {sym!r}")
+        object.__setattr__(self, "symmetrized", bool(sym))
+        if not isinstance(self.meta, Mapping):
+            raise NetworkError(f"meta must be a dict, got {type(self.meta).__name__}")
         self._validate()
 
     # -- validation -------------------------------------------------------
@@ -104,18 +130,27 @@ class ContactNetwork:
         for name in ("free_start", "free_end"):
             if getattr(self, name).size != nf:
                 raise NetworkError(f"{name} has {getattr(self, name).size} entries, need {nf}")
-        if np.any(self.N < 1):
-            f = int(np.flatnonzero(self.N < 1)[0])
-            raise NetworkError(f"fiber {f} has N = {self.N[f]}; N must be >= 1")
+        bad = (self.N < 1) | (self.N > MAX_ELEMENTS)
+        if np.any(bad):
+            f = int(np.flatnonzero(bad)[0])
+            raise NetworkError(f"fiber {f} has N = {self.N[f]}; N must be in "
+                               f"[1, {MAX_ELEMENTS}]")
+        n_el = int(np.sum(self.N, dtype=np.int64)) + nf
+        if n_el > MAX_ELEMENTS:
+            raise NetworkError(f"the fibers have {n_el} tension elements in all; the limit is "
+                               f"MAX_ELEMENTS = {MAX_ELEMENTS}")
         nc = self.xi.size
         if nc == 0:
             raise NetworkError("the network has no contacts")
         for name in ("fiber_a", "k_a", "fiber_b", "k_b", "over_a"):
             if getattr(self, name).size != nc:
                 raise NetworkError(f"{name} has {getattr(self, name).size} entries, need {nc}")
-        if not np.all(np.isfinite(self.xi)) or np.any(self.xi <= 0):
-            c = int(np.flatnonzero(~(np.isfinite(self.xi) & (self.xi > 0)))[0])
-            raise NetworkError(f"contact {c} has xi = {self.xi[c]}; xi must be finite and > 0")
+        lo, hi = XI_RANGE
+        bad = ~((self.xi >= lo) & (self.xi <= hi))  # NaN is bad too
+        if np.any(bad):
+            c = int(np.flatnonzero(bad)[0])
+            raise NetworkError(f"contact {c} has xi = {self.xi[c]!r}; xi must be finite and in "
+                               f"XI_RANGE = {_XI_TEXT}: {_XI_WHY}")
         for side in ("a", "b"):
             fib, k = getattr(self, f"fiber_{side}"), getattr(self, f"k_{side}")
             bad = (fib < 0) | (fib >= nf)
@@ -133,12 +168,16 @@ class ContactNetwork:
                 )
         pos = np.concatenate([self.offsets[self.fiber_a] + self.k_a,
                               self.offsets[self.fiber_b] + self.k_b])
-        uniq, counts = np.unique(pos, return_counts=True)
+        counts = np.bincount(pos, minlength=n_el)
         if np.any(counts > 1):
-            p = uniq[counts > 1][0]
+            p = int(np.flatnonzero(counts > 1)[0])
             f = int(np.searchsorted(self.offsets, p, side="right") - 1)
+            users = sorted({int(i) % nc for i in np.flatnonzero(pos == p)})
+            who = (f"contacts {users[0]} and {users[1]}" if len(users) > 1
+                   else f"both sides of contact {users[0]}")
             raise NetworkError(
-                f"position k = {p - self.offsets[f]} of fiber {f} is used by more than one contact"
+                f"position k = {p - self.offsets[f]} of fiber {f} is used by more than one "
+                f"contact ({who}); each position belongs to at most one contact"
             )
 
     # -- derived quantities -------------------------------------------------
@@ -209,71 +248,155 @@ class ContactNetwork:
         ----------
         contacts : DataFrame
             Columns ``fiber_a, k_a, fiber_b, k_b`` (int), ``over`` ('a' or 'b'),
-            ``xi`` (float > 0). One row per contact; positions are 1-based.
+            ``xi`` (float in ``XI_RANGE``). One row per contact (row ``c`` is contact
+            ``c``); positions are 1-based. Other columns are ignored.
         fibers : DataFrame
             Columns ``fiber`` (int ids 0..n-1, each once), ``N`` (int >= 1),
             ``free_start, free_end`` (bool: True where that end is free).
         symmetrized : bool
             Use the mean of all four elements as ``T_m``.
+
+        Raises
+        ------
+        NetworkError
+            Naming the table, column and row of the first bad cell and the range
+            allowed, or the contact / fiber that breaks a rule of docs/model.md.
         """
-        _require_columns(contacts, CONTACT_COLUMNS, "contacts")
-        _require_columns(fibers, FIBER_COLUMNS, "fibers")
-        fib_ids = _int_column(fibers, "fiber", "fibers")
-        if sorted(fib_ids.tolist()) != list(range(len(fib_ids))):
+        contacts = _require_columns(contacts, CONTACT_COLUMNS, "contacts")
+        fibers = _require_columns(fibers, FIBER_COLUMNS, "fibers")
+        nf = len(fibers)
+        fib_ids = _int_column(fibers, "fiber", "fibers", 0, nf - 1)
+        if np.unique(fib_ids).size != nf:
+            dup = int(np.flatnonzero(np.bincount(fib_ids) > 1)[0])
+            rows = np.flatnonzero(fib_ids == dup)[:2].tolist()
             raise NetworkError(
-                f"fibers.fiber must hold each id 0..{len(fib_ids) - 1} exactly once"
+                f"fibers.fiber must hold each id 0..{nf - 1} exactly once; rows {rows[0]} "
+                f"and {rows[1]} both have {dup}"
             )
         order = np.argsort(fib_ids)
-        over = contacts["over"].astype(str).str.strip().str.lower().to_numpy()
+        over = _text(contacts["over"]).str.lower().to_numpy()
         bad = ~np.isin(over, ["a", "b"])
         if np.any(bad):
             c = int(np.flatnonzero(bad)[0])
-            raise NetworkError(f"contacts.over must be 'a' or 'b'; row {c} has {over[c]!r}")
-        xi = pd.to_numeric(contacts["xi"], errors="coerce").to_numpy(dtype=float)
+            raise NetworkError(f"contacts.over must be 'a' or 'b'; row {c} has "
+                               f"{contacts['over'].iloc[c]!r}")
+        N = _int_column(fibers, "N", "fibers", 1, MAX_ELEMENTS)[order]
+        nmax = int(N.max())
         return cls(
-            N=_int_column(fibers, "N", "fibers")[order],
+            N=N,
             free_start=_bool_column(fibers, "free_start", "fibers")[order],
             free_end=_bool_column(fibers, "free_end", "fibers")[order],
-            fiber_a=_int_column(contacts, "fiber_a", "contacts"),
-            k_a=_int_column(contacts, "k_a", "contacts"),
-            fiber_b=_int_column(contacts, "fiber_b", "contacts"),
-            k_b=_int_column(contacts, "k_b", "contacts"),
+            fiber_a=_int_column(contacts, "fiber_a", "contacts", 0, nf - 1),
+            k_a=_int_column(contacts, "k_a", "contacts", 1, nmax),
+            fiber_b=_int_column(contacts, "fiber_b", "contacts", 0, nf - 1),
+            k_b=_int_column(contacts, "k_b", "contacts", 1, nmax),
             over_a=over == "a",
-            xi=xi,
+            xi=_xi_column(contacts),
             symmetrized=symmetrized,
             meta=dict(meta or {}),
         )
 
 
-def _require_columns(df: pd.DataFrame, cols: tuple[str, ...], what: str) -> None:
+def _as_array(name: str, value: Any, kind: str) -> np.ndarray:
+    """``value`` as a flat int64, bool or float64 array, or NetworkError naming ``name``."""
+    try:
+        arr = np.asarray(value)
+    except (TypeError, ValueError) as exc:
+        raise NetworkError(f"{name} must be an array of numbers: {exc}") from None
+    arr = arr.ravel()
+    if kind == "float":
+        if arr.dtype.kind not in "iuf":
+            raise NetworkError(f"{name} must hold real numbers, got dtype {arr.dtype}")
+        return arr.astype(np.float64)
+    if kind == "bool":
+        if arr.dtype == bool:
+            return arr.astype(bool)
+        if arr.dtype.kind not in "iuf" or not np.all((arr == 0) | (arr == 1)):
+            raise NetworkError(f"{name} must hold booleans (True/False or 0/1)")
+        return arr.astype(bool)
+    if arr.dtype.kind in "iu":
+        if arr.dtype.kind == "u" and arr.size and int(arr.max()) > np.iinfo(np.int64).max:
+            raise NetworkError(f"{name} holds integers beyond the int64 range")
+        return arr.astype(np.int64)
+    if arr.dtype.kind != "f":
+        raise NetworkError(f"{name} must hold integers, got dtype {arr.dtype}")
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(arr) | (arr != np.round(arr)) | (np.abs(arr) > 2.0**53)
+    if np.any(bad):
+        i = int(np.flatnonzero(bad)[0])
+        raise NetworkError(f"{name} must hold integers (|value| <= 2**53); entry {i} is "
+                           f"{arr[i]!r}")
+    return arr.astype(np.int64)
+
+
+def _require_columns(df: pd.DataFrame, cols: tuple[str, ...], what: str) -> pd.DataFrame:
     if not isinstance(df, pd.DataFrame):
         raise NetworkError(f"{what} must be a pandas DataFrame, got {type(df).__name__}")
+    df = df.rename(columns=lambda c: c.strip() if isinstance(c, str) else c)
     missing = [c for c in cols if c not in df.columns]
     if missing:
         raise NetworkError(f"{what} table lacks column(s) {missing}; it needs {list(cols)}")
+    twice = [c for c in cols if np.sum(df.columns == c) > 1]
+    if twice:
+        raise NetworkError(f"{what} table has column(s) {twice} more than once")
     if len(df) == 0:
         raise NetworkError(f"{what} table is empty")
+    return df.reset_index(drop=True)
 
 
-def _int_column(df: pd.DataFrame, col: str, what: str) -> np.ndarray:
-    vals = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
-    bad = ~np.isfinite(vals) | (vals != np.round(vals))
+def _text(col: pd.Series) -> pd.Series:
+    return col.map(lambda v: str(v).strip())
+
+
+def _numbers(df: pd.DataFrame, col: str, what: str) -> np.ndarray:
+    """A column as floats (NaN where a cell is not a number)."""
+    raw = df[col]
+    if raw.dtype == bool or raw.dtype.kind in "bc":
+        raise NetworkError(f"{what}.{col} must hold real numbers, got a column of dtype "
+                           f"{raw.dtype}; row 0 has {raw.iloc[0]!r}")
+    if raw.dtype == object or pd.api.types.is_string_dtype(raw.dtype):
+        raw = raw.map(lambda v: v.strip() if isinstance(v, str) else
+                      (v if isinstance(v, numbers.Real) and not isinstance(v, bool) else "x"))
+    try:
+        vals = pd.to_numeric(raw, errors="coerce")
+        return np.asarray(pd.Series(vals).to_numpy(dtype=float, na_value=np.nan), dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise NetworkError(f"{what}.{col} must hold numbers: {exc}") from None
+
+
+def _int_column(df: pd.DataFrame, col: str, what: str, lo: int, hi: int) -> np.ndarray:
+    vals = _numbers(df, col, what)
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(vals) | (vals != np.round(vals)) | (vals < lo) | (vals > hi)
     if np.any(bad):
         r = int(np.flatnonzero(bad)[0])
-        raise NetworkError(f"{what}.{col} must hold integers; row {r} has {df[col].iloc[r]!r}")
+        raise NetworkError(f"{what}.{col} must hold integers in [{lo}, {hi}]; row {r} has "
+                           f"{df[col].iloc[r]!r}")
     return vals.astype(np.int64)
+
+
+def _xi_column(df: pd.DataFrame) -> np.ndarray:
+    vals = _numbers(df, "xi", "contacts")
+    lo, hi = XI_RANGE
+    bad = ~((vals >= lo) & (vals <= hi))
+    if np.any(bad):
+        r = int(np.flatnonzero(bad)[0])
+        raise NetworkError(f"contacts.xi must hold numbers in XI_RANGE = {_XI_TEXT}; row {r} "
+                           f"has {df['xi'].iloc[r]!r} ({_XI_WHY})")
+    return vals
 
 
 def _bool_column(df: pd.DataFrame, col: str, what: str) -> np.ndarray:
     raw = df[col]
     if raw.dtype == bool:
         return raw.to_numpy()
-    text = raw.astype(str).str.strip().str.lower()
+    text = _text(raw).str.lower()
     truthy, falsy = {"true", "1", "yes", "1.0"}, {"false", "0", "no", "0.0"}
     bad = ~text.isin(truthy | falsy)
     if bad.any():
         r = int(np.flatnonzero(bad.to_numpy())[0])
-        raise NetworkError(f"{what}.{col} must hold booleans; row {r} has {raw.iloc[r]!r}")
+        raise NetworkError(f"{what}.{col} must hold booleans (true/false, yes/no, 1/0); "
+                           f"row {r} has {raw.iloc[r]!r}")
     return text.isin(truthy).to_numpy()
 
 
@@ -297,8 +420,56 @@ def write_network(net: ContactNetwork, path: str | Path) -> Path:
     return path
 
 
+JSON_KEYS = ("symmetrized", "meta")
+
+
+def _read_json(file: Path) -> dict[str, Any]:
+    """``network.json``: an object with the optional keys ``symmetrized`` (true/false)
+    and ``meta`` (an object)."""
+    try:
+        info = json.loads(file.read_bytes().decode("utf-8"))
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError, UnicodeDecodeError
+        raise NetworkError(f"{file} is not valid UTF-8 JSON ({exc}); it must hold an object "
+                           'like {"symmetrized": false, "meta": {}}') from None
+    if not isinstance(info, dict):
+        raise NetworkError(f"{file} must hold a JSON object like "
+                           f'{{"symmetrized": false}}, got a {type(info).__name__}')
+    unknown = sorted(set(info) - set(JSON_KEYS))
+    if unknown:
+        raise NetworkError(f"{file} has unknown key(s) {unknown}; the keys are "
+                           f"{list(JSON_KEYS)}")
+    if not isinstance(info.get("symmetrized", False), bool):
+        raise NetworkError(f"{file}: symmetrized must be true or false, got "
+                           f"{info['symmetrized']!r}")
+    if not isinstance(info.get("meta", {}), dict):
+        raise NetworkError(f"{file}: meta must be a JSON object, got "
+                           f"{type(info['meta']).__name__}")
+    return info
+
+
+def _read_table(file: Path) -> pd.DataFrame:
+    """One CSV table, every cell as text (parsed and checked by ``from_frames``)."""
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            df = pd.read_csv(file, dtype=str, keep_default_na=False, index_col=False,
+                             skipinitialspace=True, encoding="utf-8")
+    except (ValueError, OverflowError, csv.Error) as exc:  # EmptyData, Parser, Unicode
+        raise NetworkError(f"cannot parse {file}: {exc}") from None
+    if caught:
+        raise NetworkError(f"cannot parse {file}: {caught[0].message}")
+    return df
+
+
 def read_network(path: str | Path) -> ContactNetwork:
-    """Read a network written by :func:`write_network` (or made by hand in that format)."""
+    """Read a network written by :func:`write_network` (or made by hand in that format).
+
+    Raises
+    ------
+    NetworkError
+        A file is missing, not parseable, or a table breaks the format; the message
+        names the directory and the file, column and row (see :meth:`from_frames`).
+    """
     path = Path(path)
     for name in ("contacts.csv", "fibers.csv"):
         if not (path / name).is_file():
@@ -306,40 +477,89 @@ def read_network(path: str | Path) -> ContactNetwork:
                                "contacts.csv and fibers.csv")
     info: dict[str, Any] = {}
     if (path / "network.json").is_file():
-        info = json.loads((path / "network.json").read_text())
-    try:
-        contacts = pd.read_csv(path / "contacts.csv")
-        fibers = pd.read_csv(path / "fibers.csv")
-    except (pd.errors.EmptyDataError, pd.errors.ParserError) as exc:
-        raise NetworkError(f"cannot parse the tables in {path}: {exc}") from exc
+        info = _read_json(path / "network.json")
+    contacts = _read_table(path / "contacts.csv")
+    fibers = _read_table(path / "fibers.csv")
     meta = dict(info.get("meta", {}))
     meta.setdefault("source", str(path))
-    return ContactNetwork.from_frames(
-        contacts, fibers, symmetrized=bool(info.get("symmetrized", False)), meta=meta
-    )
+    try:
+        return ContactNetwork.from_frames(
+            contacts, fibers, symmetrized=info.get("symmetrized", False), meta=meta
+        )
+    except NetworkError as exc:
+        raise NetworkError(f"{path}: {exc}") from None
 
 
 # -- builders -------------------------------------------------------------------
-def _check_int(name: str, value: Any, minimum: int) -> int:
-    if isinstance(value, bool) or not float(value).is_integer():
-        raise NetworkError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    if int(value) < minimum:
-        raise NetworkError(f"{name} must be an integer >= {minimum}, got {value!r}")
+def _check_int(name: str, value: Any, minimum: int, maximum: int | None = None) -> int:
+    rng = f">= {minimum}" if maximum is None else f"in [{minimum}, {maximum}]"
+    ok = isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+    if ok:
+        f = float(value) if not isinstance(value, numbers.Integral) else 0.0
+        ok = math.isfinite(f) and f.is_integer()
+    if not ok or int(value) < minimum or (maximum is not None and int(value) > maximum):
+        raise NetworkError(f"{name} must be an integer {rng}, got {value!r}")
     return int(value)
 
 
+def _check_real(name: str, value: Any, lo: float, hi: float = math.inf, *,
+                open_lo: bool = False) -> float:
+    """A finite real ``value`` in ``[lo, hi]`` (``(lo, hi]`` with ``open_lo``)."""
+    close = "]" if hi < math.inf else ")"
+    need = f"a finite number in {'(' if open_lo else '['}{lo:g}, {hi:g}{close}"
+    if not isinstance(value, numbers.Real) or isinstance(value, (bool, np.bool_)):
+        raise NetworkError(f"{name} must be {need}, got {value!r}")
+    v = float(value)
+    if not (math.isfinite(v) and (v > lo if open_lo else v >= lo) and v <= hi):
+        raise NetworkError(f"{name} must be {need}, got {value!r}")
+    return v
+
+
+def _check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise NetworkError(f"{name} must be one of {choices}, got {value!r}")
+    return value
+
+
+def _check_bool(name: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise NetworkError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
+def _check_size(builder: str, n_elements: int) -> None:
+    """Refuse a network of more than ``MAX_ELEMENTS`` tension elements before building."""
+    if n_elements > MAX_ELEMENTS:
+        raise NetworkError(
+            f"{builder} would have {n_elements:.3g} tension elements; the limit is "
+            f"MAX_ELEMENTS = {MAX_ELEMENTS:.0e} (building takes about 90 bytes per element)"
+        )
+
+
 def _check_sigma(sigma: float, distribution: str) -> float:
-    if distribution not in XI_DISTRIBUTIONS:
-        raise NetworkError(f"distribution must be one of {XI_DISTRIBUTIONS}, got {distribution!r}")
-    sigma = float(sigma)
-    if not math.isfinite(sigma) or sigma < 0:
-        raise NetworkError(f"sigma must be a finite number >= 0, got {sigma!r}")
+    _check_choice("distribution", distribution, XI_DISTRIBUTIONS)
+    sigma = _check_real("sigma", sigma, 0.0)
     if distribution == "uniform" and sigma > 1 / math.sqrt(3):
         raise NetworkError(
             f"sigma = {sigma} is out of range for the uniform distribution: "
             f"need 0 <= sigma <= 1/sqrt(3) = {1 / math.sqrt(3):.6f} (xi must stay >= 0)"
         )
     return sigma
+
+
+def _check_drawn(xi: np.ndarray, sigma: float, distribution: str) -> np.ndarray:
+    """Refuse draws outside ``XI_RANGE``, naming the law that made them."""
+    lo, hi = XI_RANGE
+    bad = ~((xi >= lo) & (xi <= hi))
+    if np.any(bad):
+        c = int(np.flatnonzero(bad)[0])
+        raise NetworkError(
+            f"sigma = {sigma} with distribution {distribution!r} drew xi = {xi[c]:.3g} for "
+            f"contact {c} ({int(bad.sum())} of {xi.size} draws), outside the accepted range "
+            f"XI_RANGE = {_XI_TEXT}: {_XI_WHY}; use a smaller sigma (or 'lognormal', "
+            "whose lower tail is thinner)"
+        )
+    return xi
 
 
 def draw_xi(
@@ -353,6 +573,9 @@ def draw_xi(
     A uniform draw exactly at 0 (sigma = 1/sqrt(3)) is redrawn, since xi must be > 0.
     """
     sigma = _check_sigma(sigma, distribution)
+    n = _check_int("n", n, 0, MAX_ELEMENTS)
+    if not isinstance(rng, np.random.Generator):
+        raise NetworkError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
     if sigma == 0:
         return np.ones(n)
     if distribution == "uniform":
@@ -376,9 +599,8 @@ def splice(xi1: float, xi2: float) -> ContactNetwork:
     is over-wrapped by fiber 0, contact 2 (``lam*xi2``) by fiber 1. It locks at
     ``lam`` solving ``lam (xi1 + xi2) + 1.5 lam^2 xi1 xi2 = 2``.
     """
-    for name, v in (("xi1", xi1), ("xi2", xi2)):
-        if not (math.isfinite(float(v)) and float(v) > 0):
-            raise NetworkError(f"{name} must be finite and > 0, got {v!r}")
+    xi1 = _check_real("xi1", xi1, *XI_RANGE)  # the message names the range and the value
+    xi2 = _check_real("xi2", xi2, *XI_RANGE)
     return ContactNetwork(
         N=[2, 2], free_start=[False, True], free_end=[True, False],
         fiber_a=[0, 0], k_a=[1, 2], fiber_b=[1, 1], k_b=[1, 2], over_a=[True, False],
@@ -389,7 +611,14 @@ def splice(xi1: float, xi2: float) -> ContactNetwork:
 def _rng(seed: Any) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
-    return np.random.default_rng(seed)
+    if isinstance(seed, (bool, np.bool_, float, str, bytes)):
+        raise NetworkError(f"seed must be None, an int >= 0, a sequence of them, a "
+                           f"SeedSequence or a Generator, got {seed!r}")
+    try:
+        return np.random.default_rng(seed)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise NetworkError(f"seed must be None, an int >= 0, a sequence of them, a "
+                           f"SeedSequence or a Generator, got {seed!r} ({exc})") from None
 
 
 def _seed_label(seed: Any) -> Any:
@@ -399,6 +628,9 @@ def _seed_label(seed: Any) -> Any:
 
 
 LENGTH_LAWS = ("fixed", "lognormal", "gamma")
+#: A length law's coefficient of variation: 0, or in this range (below it the gamma
+#: law's shape ``1/cv^2`` overflows; above it the law is all tail)
+CV_RANGE = (1e-6, 100.0)
 
 
 @dataclass(frozen=True)
@@ -428,20 +660,24 @@ class FiberType:
     def checked(self, name: str) -> FiberType:
         """A copy with validated fields; ``NetworkError`` names ``name.field`` and its range."""
         N = _check_int(f"{name}.N" if name else "N", self.N, 2)
-        if self.length not in LENGTH_LAWS:
-            raise NetworkError(f"{_field(name, 'length')} must be one of {LENGTH_LAWS}, "
-                               f"got {self.length!r}")
-        cv = float(self.cv)
-        if not math.isfinite(cv) or cv < 0:
-            raise NetworkError(f"{_field(name, 'cv')} must be a finite number >= 0, "
-                               f"got {self.cv!r}")
+        _check_choice(_field(name, "length"), self.length, LENGTH_LAWS)
+        cv = self.cv
+        if not (isinstance(cv, numbers.Real) and not isinstance(cv, (bool, np.bool_))
+                and math.isfinite(float(cv)) and (float(cv) == 0 or CV_RANGE[0] <= float(cv)
+                                                  <= CV_RANGE[1])):
+            raise NetworkError(f"{_field(name, 'cv')} must be a finite number >= 0: 0 or in "
+                               f"[{CV_RANGE[0]:g}, {CV_RANGE[1]:g}], got {self.cv!r}")
+        cv = float(cv)
         if self.length == "fixed" and cv != 0:
             raise NetworkError(f"{_field(name, 'cv')} must be 0 for fixed lengths, got {cv!r} "
                                "(use length='lognormal' or 'gamma')")
-        xs = float(self.xi_scale)
-        if not (math.isfinite(xs) and xs > 0):
-            raise NetworkError(f"{_field(name, 'xi_scale')} must be finite and > 0, "
-                               f"got {self.xi_scale!r}")
+        xs = self.xi_scale
+        lo, hi = XI_RANGE
+        if not (isinstance(xs, numbers.Real) and not isinstance(xs, (bool, np.bool_))
+                and lo <= float(xs) <= hi):
+            raise NetworkError(f"{_field(name, 'xi_scale')} must be finite and > 0, in "
+                               f"XI_RANGE = {_XI_TEXT}, got {self.xi_scale!r}")
+        xs = float(xs)
         return FiberType(N, self.length, cv, xs)
 
     def mean_length(self) -> float:
@@ -576,12 +812,15 @@ def yarn(
     r = _check_int("r", r, 1)
     if m % 2:
         raise NetworkError(f"m must be even (rows are paired into contacts), got m = {m}")
-    if variant not in YARN_VARIANTS:
-        raise NetworkError(f"variant must be one of {YARN_VARIANTS}, got {variant!r}")
+    _check_choice("variant", variant, YARN_VARIANTS)
+    symmetrized = _check_bool("symmetrized", symmetrized)
     sigma = _check_sigma(sigma, distribution)
+    L = r * N
+    fixed = blend is None and (length == "fixed" or cv == 0)
+    # fixed lengths: (N + 1) m r elements; else fibres of >= 2 contacts: at most 1.5 m L
+    _check_size(f"yarn(N={N}, m={m}, r={r})", m * L + (m * r if fixed else m * L // 2))
     types, q = _yarn_types(N, r, length, cv, xi_scale, blend, phi)
     rng = _rng(seed)
-    L = r * N
     meta = {"builder": "yarn", "N": N, "m": m, "r": r, "sigma": sigma, "variant": variant,
             "symmetrized": symmetrized, "distribution": distribution}
     if blend is None and types[0].cv == 0:
@@ -599,6 +838,7 @@ def yarn(
     scale = np.array([t.xi_scale for t in types])[kinds]
     if np.any(scale != 1.0):
         xi = xi * np.sqrt(scale[fa] * scale[fb])
+    _check_drawn(xi, sigma, distribution)
     nf = lengths.size
     return ContactNetwork(
         N=lengths, free_start=np.ones(nf, bool), free_end=np.ones(nf, bool),
@@ -611,7 +851,8 @@ def _yarn_types(N: int, r: int, length: str, cv: float, xi_scale: float,
                 blend: FiberType | None, phi: float) -> tuple[tuple[FiberType, ...], float]:
     """Validated fibre types and the number fraction ``q`` of the second."""
     first = FiberType(N, length, cv, xi_scale).checked("")
-    phi_f = float(phi)
+    ok = isinstance(phi, numbers.Real) and not isinstance(phi, (bool, np.bool_))
+    phi_f = float(phi) if ok else math.nan
     if not (math.isfinite(phi_f) and 0 <= phi_f <= 1):
         raise NetworkError(f"phi must be in [0, 1] (the blend's length fraction), got {phi!r}")
     if blend is None:
@@ -705,13 +946,14 @@ def self_coupled_fiber(
     N = _check_int("N", N, 2)
     if N % 2:
         raise NetworkError(f"N must be even (positions are paired into contacts), got N = {N}")
+    _check_size(f"self_coupled_fiber(N={N})", N + 1)
     sigma = _check_sigma(sigma, distribution)
     rng = _rng(seed)
     perm = rng.permutation(N) + 1
     ka, kb = perm[0::2], perm[1::2]
     nc = N // 2
     over_a = rng.random(nc) < 0.5
-    xi = draw_xi(rng, nc, sigma, distribution)
+    xi = _check_drawn(draw_xi(rng, nc, sigma, distribution), sigma, distribution)
     return ContactNetwork(
         N=[N], free_start=[True], free_end=[True],
         fiber_a=np.zeros(nc, np.int64), k_a=ka, fiber_b=np.zeros(nc, np.int64), k_b=kb,

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from polycone import (
+    ContactNetwork,
     LPError,
     NetworkError,
     max_slack,
@@ -15,6 +16,7 @@ from polycone import (
     threshold,
     yarn,
 )
+from polycone.networks import XI_RANGE
 
 
 def test_sigma_at_its_upper_limit():
@@ -60,10 +62,26 @@ def test_time_limit_hit_is_an_error_naming_the_sample():
 
 
 def test_splice_extreme_ratios():
-    for xi1, xi2 in ((1e-6, 1.0), (1.0, 1e6)):
+    """At the ends of XI_RANGE the threshold is still the closed form; beyond, refused."""
+    lo, hi = XI_RANGE
+    for xi1, xi2 in ((lo, 1.0), (1.0, hi), (lo, hi)):
         r = threshold(splice(xi1, xi2))
         t = r.lam
         assert t * (xi1 + xi2) + 1.5 * t * t * xi1 * xi2 == pytest.approx(2.0, rel=1e-8)
+    for xi1 in (lo / 10, hi * 10):
+        with pytest.raises(NetworkError, match=r"xi1 must be a finite number in \[1e-05"):
+            splice(xi1, 1.0)
+
+
+@pytest.mark.parametrize("xi", [1e-6, 1e6, 9.2e18])
+def test_xi_outside_its_range_is_refused_up_front(xi):
+    """A single contact beyond XI_RANGE made threshold fail (no convergence at 1e-6 and
+    1e-7, 'Unbounded' from 1e7, 'Empty' from 10**15.5): the network is refused instead."""
+    net = yarn(8, 4, 1, seed=0)
+    contacts, fibers = net.to_frames()
+    contacts.loc[3, "xi"] = xi
+    with pytest.raises(NetworkError, match=r"contacts.xi must hold numbers in XI_RANGE.*row 3"):
+        ContactNetwork.from_frames(contacts, fibers)
 
 
 def test_bad_builder_parameters_name_themselves():
