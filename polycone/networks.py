@@ -61,6 +61,9 @@ XI_RANGE = (1e-5, 1e5)
 #: refused before anything is allocated (building takes about 90 bytes per element, so
 #: the limit is about 9 GB; no LP of that size is solvable anyway).
 MAX_ELEMENTS = 10**8
+#: Nonzero ``sigma`` of the gamma and lognormal laws (beyond it ``1/sigma^2`` under- or
+#: overflows; every draw would leave ``XI_RANGE`` long before the upper end anyway)
+SIGMA_RANGE = (1e-6, 100.0)
 _XI_TEXT = f"[{XI_RANGE[0]:.0e}, {XI_RANGE[1]:.0e}]"
 _XI_WHY = ("outside it the threshold LP's coefficients span more decades than HiGHS "
            "resolves (docs/model.md, section 2)")
@@ -126,7 +129,7 @@ class ContactNetwork:
     def _validate(self) -> None:
         nf = self.N.size
         if nf == 0:
-            raise NetworkError("the network has no fibers")
+            raise NetworkError("the network has no fibers (N is empty)")
         for name in ("free_start", "free_end"):
             if getattr(self, name).size != nf:
                 raise NetworkError(f"{name} has {getattr(self, name).size} entries, need {nf}")
@@ -141,7 +144,7 @@ class ContactNetwork:
                                f"MAX_ELEMENTS = {MAX_ELEMENTS}")
         nc = self.xi.size
         if nc == 0:
-            raise NetworkError("the network has no contacts")
+            raise NetworkError("the network has no contacts (xi is empty)")
         for name in ("fiber_a", "k_a", "fiber_b", "k_b", "over_a"):
             if getattr(self, name).size != nc:
                 raise NetworkError(f"{name} has {getattr(self, name).size} entries, need {nc}")
@@ -539,6 +542,11 @@ def _check_size(builder: str, n_elements: int) -> None:
 def _check_sigma(sigma: float, distribution: str) -> float:
     _check_choice("distribution", distribution, XI_DISTRIBUTIONS)
     sigma = _check_real("sigma", sigma, 0.0)
+    lo, hi = SIGMA_RANGE
+    if distribution != "uniform" and sigma != 0 and not lo <= sigma <= hi:
+        raise NetworkError(f"sigma = {sigma!r} is out of range for the {distribution} "
+                           f"distribution: need sigma = 0 or {lo:g} <= sigma <= {hi:g} (its "
+                           "shape 1/sigma^2 must stay a finite, non-zero float)")
     if distribution == "uniform" and sigma > 1 / math.sqrt(3):
         raise NetworkError(
             f"sigma = {sigma} is out of range for the uniform distribution: "
@@ -631,6 +639,9 @@ LENGTH_LAWS = ("fixed", "lognormal", "gamma")
 #: A length law's coefficient of variation: 0, or in this range (below it the gamma
 #: law's shape ``1/cv^2`` overflows; above it the law is all tail)
 CV_RANGE = (1e-6, 100.0)
+#: The longest length :func:`length_pmf` tabulates (its upper tail cut at 1e-13 must end
+#: below it: a blend's exact mean length needs the whole table)
+MAX_PMF_SUPPORT = 10**7
 
 
 @dataclass(frozen=True)
@@ -710,7 +721,13 @@ def length_pmf(t: FiberType, tail: float = 1e-13) -> tuple[np.ndarray, np.ndarra
     if t.length == "fixed" or t.cv == 0:
         return np.array([float(t.N)]), np.array([1.0])
     law = _continuous_law(t)
-    kmax = max(3, int(math.ceil(law.isf(tail))) + 1)
+    top = law.isf(tail)
+    if not top <= MAX_PMF_SUPPORT:
+        raise NetworkError(
+            f"the {t.length} length law with N = {t.N}, cv = {t.cv} reaches lengths of "
+            f"{top:.3g} contacts at tail {tail:g}; its exact law is tabulated only up to "
+            f"{MAX_PMF_SUPPORT:.0e} (lower cv or N)")
+    kmax = max(3, int(math.ceil(top)) + 1)
     k = np.arange(2, kmax + 1, dtype=float)
     cdf = law.cdf(k + 0.5)
     cdf[-1] = 1.0
