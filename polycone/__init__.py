@@ -12,6 +12,7 @@ its cycle basis and move tables (:mod:`polycone.polytope`, sampled by
 Importing this package loads neither numba, dask nor seaborn.
 """
 
+from ._version import version as __version__
 from .cone import Cone, ConeCheck, tension_cone
 from .failure import (
     FailureResult,
@@ -57,6 +58,7 @@ from .transforms import (
 )
 
 __all__ = [
+    "__version__",
     "Cone",
     "ConeCheck",
     "ContactNetwork",

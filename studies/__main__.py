@@ -25,12 +25,20 @@ STUDIES = {
 }
 
 
-def main(argv: list[str] | None = None) -> None:
+def usage(prog: str = "python -m studies") -> str:
+    """The list of studies, as ``--help`` prints it."""
+    lines = [f"usage: {prog} NAME [options]: run one study (``{prog} NAME --help`` for "
+             "its options)", "", "studies:"]
+    lines += [f"  {name:16s} {what}" for name, what in STUDIES.items()]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None, prog: str = "python -m studies") -> None:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in STUDIES:
-        print(__doc__)
-        for name, what in STUDIES.items():
-            print(f"  {name:16s} {what}")
+        print(usage(prog))
+        if argv and argv[0] not in ("-h", "--help"):
+            print(f"\n{prog}: error: unknown study {argv[0]!r}", file=sys.stderr)
         sys.exit(0 if not argv or argv[0] in ("-h", "--help") else 2)
     # The studies do many small dense solves (theory eigenproblems, SVDs); multithreaded
     # BLAS only adds contention there (measured: theory --quick 6 s vs 40 s on 2 cores).

@@ -12,16 +12,21 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["parser", "integer", "real", "existing_dir", "check_builder", "point_key", "figure",
-           "save"]
+#: How a study is invoked, as its ``--help`` and errors show it; the console command
+#: ``polycone`` (:mod:`studies.cli`) sets it to ``"polycone"``.
+PROG = "python -m studies"
+
+__all__ = ["PROG", "parser", "integer", "real", "existing_dir", "check_builder", "point_key",
+           "figure", "save"]
 
 
 def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentParser:
-    """The parser of ``python -m studies <name>``, with the module docstring as help.
+    """The parser of ``python -m studies <name>`` (``PROG <name>``), with the module
+    docstring as help.
 
     ``out``: add ``--out`` (the output folder, default ``results/<name>``).
     """
-    ap = argparse.ArgumentParser(prog=f"python -m studies {name}", description=doc,
+    ap = argparse.ArgumentParser(prog=f"{PROG} {name}", description=doc,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     if out:
         ap.add_argument("--out", type=Path, default=Path("results") / name,

@@ -1,0 +1,38 @@
+"""The package version: one source of truth, ``[project] version`` in pyproject.toml.
+
+Installed, it is read from the package metadata (written from pyproject.toml at install
+time); run from a checkout with ``PYTHONPATH`` (no metadata), from the checkout's
+pyproject.toml itself.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import tomllib
+from pathlib import Path
+
+__all__ = ["version"]
+
+UNKNOWN = "0+unknown"
+
+
+def _from_pyproject(path: Path) -> str | None:
+    try:
+        with path.open("rb") as fh:
+            project = tomllib.load(fh).get("project", {})
+    except (OSError, tomllib.TOMLDecodeError):
+        return None
+    if project.get("name") != "polycone" or not isinstance(project.get("version"), str):
+        return None
+    return project["version"]
+
+
+def _version() -> str:
+    try:
+        return importlib.metadata.version("polycone")
+    except importlib.metadata.PackageNotFoundError:
+        pass
+    return _from_pyproject(Path(__file__).resolve().parent.parent / "pyproject.toml") or UNKNOWN
+
+
+version = _version()
