@@ -15,7 +15,12 @@ compared with
   two are matched at equal relative distance and no ``Lambda_c`` of the sample enters
   (``eps_abs = N lam / (2 Lambda_c^MF) - 1``, the other possible matching, is recorded);
 * ``max_slack``: the LP max-slack state of the same sample at the same ``lam``
-  (:func:`polycone.max_slack`).
+  (:func:`polycone.max_slack`);
+* ``own_critical``: the sample's own critical state, the certificate of its threshold
+  (for the self-coupled fibre its Perron vector, :mod:`polycone.perron`; for a yarn the
+  LP's certified state at ``lam_c``). Near the threshold every scenario falls onto the
+  sample's own critical state, so a comparison with the mean-field curves alone would
+  favour the scenario that stays closest to it (max slack); this one does not.
 
 Position and normalization as in ``studies/profile.py``: element ``e = 0..N`` of a
 fiber sits at ``s = (e + 1/2) / (N + 1)``; the profile is the mean over fibers, and
@@ -57,7 +62,7 @@ from studies._common import check_builder, figure, integer, parser, real, save
 
 __all__ = ["SCENARIOS", "case_task", "closest", "main", "rms_distance", "unit_mean"]
 
-SCENARIOS = ("critical", "stretch_slip", "max_slack")
+SCENARIOS = ("critical", "own_critical", "stretch_slip", "max_slack")
 #: bin edges of the element-tension distribution (T_e / <T>)
 EDGES = np.linspace(0.0, 8.0, 65)
 
@@ -142,6 +147,7 @@ def case_task(params: dict, seed: np.random.SeedSequence) -> dict:
             "profile_rhat": float(np.nanmax(prof.rhat)),
             "profile_ess": float(np.nanmin(np.where(prof.mcse > 0, prof.ess, np.inf))),
             "max_slack_profile": _js(T_ms.reshape(nf, ne).mean(axis=0)),
+            "own_critical_profile": _js((th.T / th.T.mean()).reshape(nf, ne).mean(axis=0)),
             "hist_me": _js(hist.mean), "hist_mcse": _js(hist_mcse), "hist_max_slack": _js(h_ms),
             "max_slack_zero": float(np.mean(~pos)),
             "beyond": float(1 - np.sum(hist.mean)),
@@ -180,6 +186,7 @@ def _case(rows: pd.DataFrame, params: dict) -> tuple[dict, pd.DataFrame, pd.Data
     me, mcse = me / norm, mcse / norm
     w = float(scenario_table("stretch_slip", eps)["w"])
     curves = {"critical": unit_mean(critical_profile(s)),
+              "own_critical": unit_mean(_arr(ok.own_critical_profile).mean(axis=0)),
               "stretch_slip": unit_mean(stretch_slip_profile(s, w)),
               "max_slack": unit_mean(_arr(ok.max_slack_profile).mean(axis=0))}
     dist = {k: rms_distance(me, c) for k, c in curves.items()}
@@ -217,7 +224,7 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
         ax.fill_between(p.s, p.T_mean - 2 * p.T_mcse, p.T_mean + 2 * p.T_mcse, color="C0",
                         alpha=0.3, lw=0)
         ax.plot(p.s, p.T_mean, "C0-", lw=1, label="max entropy (band: 2 MCSE)")
-        for k, style in zip(SCENARIOS, ("k-", "k--", "C3-"), strict=True):
+        for k, style in zip(SCENARIOS, ("k-", "C2-.", "k--", "C3-"), strict=True):
             ax.plot(p.s, p[f"T_{k}"], style, lw=0.9 if k == "max_slack" else 1.2,
                     alpha=0.7 if k == "max_slack" else 1,
                     label=f"{k.replace('_', ' ')} (rms {getattr(r, f'rms_{k}'):.3f})")
@@ -300,7 +307,8 @@ def main(argv: list[str] | None = None) -> None:
             rows.append(row)
             profs.append(prof)
             hists.append(hist)
-            print(f"{tag}: rms to critical {row['rms_critical']:.4f}, stretch-slip "
+            print(f"{tag}: rms to critical {row['rms_critical']:.4f}, own critical "
+                  f"{row['rms_own_critical']:.4f}, stretch-slip "
                   f"{row['rms_stretch_slip']:.4f}, max slack {row['rms_max_slack']:.4f} "
                   f"(noise {row['noise_rms']:.2g}; profile R-hat <= {row['profile_rhat']:.3f})"
                   f" -> {row['closest']}", flush=True)
@@ -312,7 +320,8 @@ def main(argv: list[str] | None = None) -> None:
     hist.to_parquet(args.out / "element_tension.parquet", index=False)
     for model in args.models:
         _figure(model, dist, prof, hist, args.out / f"me_profile_{model}.png")
-    cols = ["model", "N", "eps", "rms_critical", "rms_stretch_slip", "rms_max_slack",
+    cols = ["model", "N", "eps", "rms_critical", "rms_own_critical", "rms_stretch_slip",
+            "rms_max_slack",
             "closest", "noise_rms", "profile_rhat", "profile_ess", "order_parameter",
             "order_parameter_se", "max_slack_order_parameter", "seconds"]
     with pd.option_context("display.width", 200, "display.precision", 4):
