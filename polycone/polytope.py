@@ -735,8 +735,10 @@ def _perron_polytope(cone: Cone, lam: float, forced: np.ndarray, thin_tol: float
     else:
         try:
             pi = perron.perron_interior(cone, lam)
-        except ValueError as exc:
-            raise PolytopeError(str(exc)) from None
+        except ValueError as exc:  # at or below the threshold: the LP path names why
+            if required:
+                raise PolytopeError(str(exc)) from None
+            return None
         if pi is None:
             why = "another block than the dominant one is supercritical at this lam"
     if why is not None:
