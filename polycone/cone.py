@@ -15,6 +15,7 @@ Matrices are built once per network; ``lam`` enters only as ``D -+ lam * M``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,17 +27,24 @@ __all__ = ["Cone", "ConeCheck", "tension_cone"]
 
 #: Default relative tolerance of the independent certificate check.
 CERT_RTOL = 1e-9
+#: Below this fraction of max(T) a contact's residual is decided exactly (docs/model.md#10).
+LOCAL_FLOOR = 1e-6
 
 
 @dataclass(frozen=True)
 class ConeCheck:
-    """Residuals of a tension vector against the cone.
+    """Residuals of a tension vector against the cone (docs/model.md#10, "certified").
 
     ``balance``: largest ``|D_a + D_b|`` and ``cap``: largest cap excess
     ``|D_a| - lam xi T_m``, each relative to the largest of the four tensions at that
-    contact; ``negative``: largest ``-T`` and ``ends``: largest tension on a free end,
-    relative to ``scale = max(T)``. ``worst`` names the constraint with
-    the largest residual; ``ok`` is True when every residual is ``<= rtol``.
+    contact, over the contacts whose largest tension is at least ``local_floor * max(T)``;
+    ``negative``: largest ``-T`` and ``ends``: largest tension on a free end, relative
+    to ``scale = max(T)``. ``worst`` names the constraint with the largest residual.
+    ``exact`` is None when every loaded contact is above the floor; otherwise the state
+    spans more decades than floating point can judge, and ``exact`` says whether the
+    rational state on ``T``'s support (:meth:`Cone.exact_state`) lies in the cone at
+    ``lam`` exactly and agrees with ``T`` to ``rtol`` of ``max(T)``. ``ok`` is True when
+    every residual is ``<= rtol`` and ``exact`` is not False.
     """
 
     balance: float
@@ -46,6 +54,7 @@ class ConeCheck:
     scale: float
     rtol: float
     worst: str
+    exact: bool | None = None
 
     @property
     def max_residual(self) -> float:
@@ -53,7 +62,7 @@ class ConeCheck:
 
     @property
     def ok(self) -> bool:
-        return self.scale > 0 and self.max_residual <= self.rtol
+        return self.scale > 0 and self.max_residual <= self.rtol and self.exact is not False
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,21 +145,29 @@ class Cone:
         return float(max(0.0, np.max(d[pos] / m[pos])))
 
     def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL,
-              local_floor: float = 1e-6) -> ConeCheck:
+              local_floor: float = LOCAL_FLOOR) -> ConeCheck:
         """Check ``T`` against every constraint of the cone at ``lam``, independently of
-        any solver (see :class:`ConeCheck`). Contact residuals are relative to the
-        contact's largest tension, floored at ``local_floor * max(T)`` so that solver
-        round-off on nearly unloaded contacts is not mistaken for a violation."""
+        any solver: the definition of a certified state (docs/model.md#10, and
+        :class:`ConeCheck`).
+
+        Contact residuals are relative to the contact's own largest tension, so that a
+        seed of ``1e-12 max(T)`` that caps near ``lam xi = 2`` amplify is not hidden by
+        a tolerance relative to ``max(T)``. Below ``local_floor * max(T)`` solver
+        round-off is as large as such a seed, and floating point cannot tell the two
+        apart (a cascade along a chain of near-locks carries tension down many decades
+        of a cone that is exactly {0}); a state with loaded contacts there is decided
+        by the exact rational check instead (:meth:`exact_state`).
+        """
         T = self._as_tensions(T)
         scale = float(np.max(T)) if T.size else 0.0
         if scale <= 0:
             return ConeCheck(np.inf, np.inf, np.inf, np.inf, 0.0, rtol, "T has no positive entry")
-        # residuals relative to the contact's own largest tension: a tolerance relative
-        # to max(T) would pass seeds of 1e-12 max(T) that caps near lam xi = 2 amplify
         local = np.maximum.reduce([T[self._a0], T[self._a0 + 1], T[self._b0], T[self._b0 + 1]])
-        local = np.maximum(local, local_floor * scale)
-        bal = np.abs(self.E @ T) / local
-        cap = (np.abs(self.D @ T) - float(lam) * (self.M @ T)) / local
+        above = local >= local_floor * scale
+        below = (local > 0) & ~above
+        div = np.where(above, local, 1.0)
+        bal = np.where(above, np.abs(self.E @ T) / div, 0.0)
+        cap = np.where(above, (np.abs(self.D @ T) - float(lam) * (self.M @ T)) / div, 0.0)
         neg = -T / scale
         ends = np.abs(T[self.fixed]) / scale if np.any(self.fixed) else np.zeros(1)
         parts = {
@@ -166,11 +183,122 @@ class Cone:
             vals[name] = max(0.0, float(arr[i]))
             if arr[i] > worst_val:
                 worst_name, worst_val, worst_desc = name, float(arr[i]), f"{desc} {i}"
+        worst = f"{worst_desc} ({worst_name} residual {worst_val:.3g})"
+        exact = None
+        if np.any(below) and max(vals.values()) <= rtol:
+            # only worth the rational arithmetic when floating point passes the rest
+            Tq = self.exact_state(T, lam)
+            exact = Tq is not None and float(np.max(np.abs(
+                np.array([float(t) for t in Tq]) - T))) <= rtol * scale
+            if not exact:
+                worst = (f"exact check of the {int(below.sum())} contacts below "
+                         f"{local_floor:g} max(T): no rational cone state on T's support")
         return ConeCheck(
             balance=vals["balance"], cap=vals["cap"], negative=vals["negative"],
-            ends=vals["ends"], scale=scale, rtol=rtol,
-            worst=f"{worst_desc} ({worst_name} residual {worst_val:.3g})",
+            ends=vals["ends"], scale=scale, rtol=rtol, worst=worst, exact=exact,
         )
+
+    def exact_state(self, T: np.ndarray, lam: float, active_rtol: float = 1e-9):
+        """A rational cone state at ``lam`` on the support of ``T``, verified exactly, or
+        None.
+
+        The support is ``T > 0`` off the free ends. ``T`` is made exact on the
+        constraints it meets (nearly) tightly: balance, and the caps within
+        ``active_rtol`` of the contact's largest tension, which are imposed as
+        ``+-D T - lam M T = s`` with one common unknown ``s`` (a vertex of the
+        violation LP of :mod:`polycone.lp`: above a threshold those caps all hold with
+        the same margin ``-s > 0``). A one-dimensional rational null space of these
+        rows on the support (python-flint, integer arithmetic; ``lam`` and ``xi`` are
+        the exact values of their floats) gives the state; a larger one is fitted to
+        ``T`` by least squares, rounded to rationals. The result, a list of
+        ``flint.fmpq`` (zero off the support) with the sum of ``T``, is returned when it
+        is ``> 0`` on the support and every constraint of the cone holds for it exactly.
+        """
+        import flint
+
+        T = self._as_tensions(T)
+        supp = (T > 0) & ~self.fixed
+        cols = np.flatnonzero(supp)
+        if cols.size == 0:
+            return None
+        a0, b0 = self._a0, self._b0
+        elems = np.stack([a0, a0 + 1, b0, b0 + 1])
+        touch = np.flatnonzero(np.any(supp[elems], axis=0))
+        local = np.max(T[elems], axis=0)
+        lam_q = flint.fmpq(*float(lam).as_integer_ratio())
+        where = np.full(self.n_elements, -1)
+        where[cols] = np.arange(cols.size)
+        n_s = cols.size + 1  # the support, then s
+        d, m = self.D @ T, self.M @ T
+        rows = []
+        for c in touch:
+            rows.append(self._row(self.E, c, 1, None))
+            for sign in (1, -1):
+                if sign * d[c] - lam * m[c] < -active_rtol * local[c]:
+                    continue  # strictly inside: checked below, not imposed
+                row = self._row(self.D, c, sign, lam_q)
+                row[-1] = flint.fmpq(-1)  # ... = s
+                rows.append(row)
+        mat = []
+        for row in rows:  # integer rows, each scaled by its own denominator
+            den = 1
+            for v in row.values():
+                q = int(v.q)
+                den = den * q // math.gcd(den, q)
+            r = [0] * n_s
+            for j, v in row.items():
+                k = n_s - 1 if j == -1 else where[j]
+                if k >= 0:
+                    r[k] = int(v * den)
+            mat.append(r)
+        X, nullity = flint.fmpz_mat(mat).nullspace()
+        if nullity == 0:
+            return None
+        basis = [[flint.fmpq(X[i, k]) for i in range(cols.size)] for k in range(nullity)]
+        if nullity == 1:
+            coef = [flint.fmpq(1)]
+        else:  # the least-squares fit of T in that null space, rounded to rationals
+            Bf = np.array([[float(v) for v in b] for b in basis]).T
+            fit = np.linalg.lstsq(Bf, T[cols], rcond=None)[0]
+            coef = [flint.fmpq(*float(c).as_integer_ratio()) for c in fit]
+        xs = [sum((coef[k] * basis[k][i] for k in range(nullity)), flint.fmpq(0))
+              for i in range(cols.size)]
+        total = sum(xs, flint.fmpq(0))
+        if total == 0:
+            return None
+        target = flint.fmpq(*float(np.sum(T[cols])).as_integer_ratio())
+        xs = [x * target / total for x in xs]
+        if any(x <= 0 for x in xs):
+            return None
+        Tq = [flint.fmpq(0)] * self.n_elements
+        for i, j in enumerate(cols):
+            Tq[j] = xs[i]
+        zero = flint.fmpq(0)
+        for c in touch:  # the other contacts carry no tension: 0 = 0 and 0 <= 0
+            if sum((v * Tq[j] for j, v in self._row(self.E, c, 1, None).items()), zero) != 0:
+                return None
+            for sign in (1, -1):
+                row = self._row(self.D, c, sign, lam_q)
+                if sum((v * Tq[j] for j, v in row.items()), zero) > 0:
+                    return None
+        return Tq
+
+    def _row(self, A: sp.csr_matrix, c: int, sign: int, lam_q) -> dict:
+        """Row ``c`` of ``sign * A`` (``E`` or ``D``), minus ``lam M`` when ``lam_q`` is
+        given (a cap), as exact rationals by element. A stored ``M`` entry is the float
+        ``xi_c`` over a power of two, so its float value is exact."""
+        import flint
+
+        row: dict = {}
+        lo, hi = A.indptr[c], A.indptr[c + 1]
+        for j, v in zip(A.indices[lo:hi], A.data[lo:hi], strict=True):
+            row[int(j)] = flint.fmpq(sign * int(v))
+        if lam_q is not None:
+            lo, hi = self.M.indptr[c], self.M.indptr[c + 1]
+            for j, v in zip(self.M.indices[lo:hi], self.M.data[lo:hi], strict=True):
+                row[int(j)] = (row.get(int(j), flint.fmpq(0))
+                               - lam_q * flint.fmpq(*float(v).as_integer_ratio()))
+        return row
 
     def forced_zeros(self, lam: float, fixed: np.ndarray | None = None) -> np.ndarray:
         """Elements that every ``T`` in the cone at ``lam`` has at exactly zero.

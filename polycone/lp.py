@@ -124,6 +124,7 @@ class _Trial:
     own_lam: float = math.inf
     check: ConeCheck | None = None
     proof: float = -math.inf  # lam_c >= proof (a dual proof, or the solver's word if 'trusted')
+    proof_open: bool = False  # proof is a breakpoint the proof reached: itself not covered
     newton: float = math.nan  # Newton estimate of lam_c from this trial
     s: float = math.nan  # the LP optimum s*(lam)
     sol: _Solve | None = field(default=None, repr=False)
@@ -348,6 +349,79 @@ class ViolationLP:
         y[rows] = y_B
         return self.infeasibility_bound(y, mu, ~zero) if np.all(np.isfinite(y)) else -math.inf
 
+    def exact_proof(self, lam: float) -> bool:
+        """Prove the cone {0} at ``lam`` in exact rational arithmetic (python-flint).
+
+        Solves the violation LP at ``lam`` in floating point for its optimal basis
+        only; the duals of that basis are then solved exactly (``B^T y = c_B`` with the
+        exact rationals of the stored floats), and the Farkas certificate of
+        :meth:`infeasibility_bound` is evaluated exactly: caps' multipliers clipped to
+        ``<= 0``, every reduced cost of a tension not forced to zero ``> 0``. The
+        forced zeros are taken from :meth:`Cone.forced_zeros` after checking that each
+        of its comparisons ``lam < 2/xi`` agrees with the exact ``lam xi < 2``. True
+        is a proof; False proves nothing (the floating-point basis may just not be
+        optimal in exact arithmetic).
+        """
+        import flint
+
+        cone = self.cone
+        lam_q = flint.fmpq(*float(lam).as_integer_ratio())
+        two = flint.fmpq(2)
+        tight = [lam_q * flint.fmpq(*float(x).as_integer_ratio()) < two for x in cone.net.xi]
+        if not np.array_equal(np.array(tight, bool), float(lam) < cone.breakpoints):
+            return False  # lam within rounding of a breakpoint: the zeros are not exact
+        zero = cone.forced_zeros(lam)
+        if np.all(zero):
+            return True  # balance alone: every element forced to zero, exactly
+        sol = self.solve(lam, zero)
+        if sol.status == "infeasible":
+            return False  # no basis to prove it with (the forced zeros did not cover all)
+        if sol.support is None:
+            return False
+        rows = np.append(sol.tight, self.n_row - 1)
+        cols = np.append(sol.support, self.n_col - 1)
+        self.pencil(sol)  # builds self._A
+        mu_q = 1 / lam_q
+        q = lambda v: flint.fmpq(*float(v).as_integer_ratio())  # noqa: E731
+        A0 = self._A[0].tocsr()
+        A1 = self._A[1].tocsr()
+
+        def exact_row(i: int) -> dict:
+            row: dict = {}
+            for A, f in ((A0, flint.fmpq(1)), (A1, mu_q)):
+                lo, hi = A.indptr[i], A.indptr[i + 1]
+                for j, v in zip(A.indices[lo:hi], A.data[lo:hi], strict=True):
+                    if v != 0:
+                        row[int(j)] = row.get(int(j), flint.fmpq(0)) + f * q(v)
+            return row
+
+        exact_rows = {int(i): exact_row(int(i)) for i in range(self.n_row - 1)}
+        exact_rows[self.n_row - 1] = exact_row(self.n_row - 1)
+        pos = {int(j): k for k, j in enumerate(cols)}
+        Bt = flint.fmpq_mat(cols.size, rows.size)  # B^T: columns of B are rows of A
+        for k, i in enumerate(rows):
+            for j, v in exact_rows[int(i)].items():
+                if j in pos:
+                    Bt[pos[j], k] = v
+        c_B = flint.fmpq_mat(cols.size, 1)
+        c_B[cols.size - 1, 0] = 1
+        try:
+            yb = Bt.solve(c_B)
+        except ZeroDivisionError:
+            return False  # singular in exact arithmetic
+        nc = cone.n_contacts
+        red = [flint.fmpq(0)] * (self.n_col - 1)
+        for k, i in enumerate(rows[:-1]):  # the normalization's multiplier is dropped
+            y = yb[k, 0]
+            if nc <= i < 3 * nc and y > 0:
+                y = flint.fmpq(0)  # a cap's multiplier must be <= 0
+            if y == 0:
+                continue
+            for j, v in exact_rows[int(i)].items():
+                if j < self.n_col - 1:
+                    red[j] -= y * v
+        return all(red[j] > 0 for j in np.flatnonzero(~zero))
+
     def _tm_zero(self, zero: np.ndarray) -> np.ndarray:
         c = self.cone
         dead = zero[c.o0] & zero[c.o1]
@@ -390,7 +464,14 @@ class _Bracket:
 
     ``soft`` is the highest trial below the certificate that the LP could neither
     certify nor prove infeasible: near a root where ``s*`` vanishes to second order no
-    floating-point proof exists, and the bracket is closed against it instead.
+    floating-point proof exists, and the bracket is closed against it instead
+    (``resolved=False``), but only once the proven bracket is narrower than
+    ``soft_gap``: such a trial is also what a state feasible only to the solver's
+    tolerance gives (e.g. a local lock a hair above it), no evidence of a root.
+
+    ``lower_open``: ``lower`` is a breakpoint ``2/xi`` that a proof reached but does
+    not cover (the forced zeros change there), so ``lam = lower`` itself is still to
+    be tried: a local lock is feasible exactly on its breakpoint.
     """
 
     top: float  # 2/min(xi): above it no cap binds
@@ -400,6 +481,8 @@ class _Bracket:
     best: _Trial | None = None
     n_down: int = 0  # feasible trials in a row just below the certified end
     n_unproven: int = 0  # unproven trials in a row
+    lower_open: bool = False
+    soft_gap: float = 1e-4
 
     @property
     def upper(self) -> float:
@@ -407,6 +490,8 @@ class _Bracket:
 
     @property
     def floor(self) -> float:
+        if self.upper - self.lower > self.soft_gap * self.upper:
+            return self.lower  # soft evidence closes only a bracket already proven narrow
         return max(self.lower, self.soft)
 
     def add(self, tr: _Trial) -> None:
@@ -414,12 +499,19 @@ class _Bracket:
             if self.best is None or tr.own_lam < self.best.own_lam:
                 self.best = tr
         elif tr.kind != "unproven":
-            self.lower = max(self.lower, tr.proof)
+            if tr.proof > self.lower:
+                self.lower, self.lower_open = tr.proof, tr.proof_open
+            elif tr.proof == self.lower:
+                self.lower_open &= tr.proof_open
         elif tr.lam < self.upper:
             self.soft = max(self.soft, tr.lam)
 
     def closed(self) -> bool:
-        return self.best is not None and self.upper - self.floor <= self.rtol * self.upper
+        if self.best is None:
+            return False
+        if self.lower_open and self.lower >= self.floor and self.upper > self.lower:
+            return False  # the breakpoint at lower is untried: it may be the threshold
+        return self.upper - self.floor <= self.rtol * self.upper
 
     def proven(self) -> bool:
         return self.best is not None and self.upper - self.lower <= self.rtol * self.upper
@@ -454,6 +546,8 @@ class _Bracket:
         if self.best is None and (lam >= self.top or not lam == lam
                                   or floor >= self.top * (1 - rtol)):
             return self.top
+        if self.lower_open and self.lower >= floor and lam <= self.lower < upper:
+            return self.lower  # a proof up to a breakpoint: the breakpoint itself next
         if not floor < lam < upper:
             return 0.5 * upper if floor == 0.0 else 0.5 * (floor + upper)
         return lam
@@ -497,7 +591,8 @@ class _Search:
             except LPError as exc:
                 raise LPError(f"{exc} (network: {self.net.identity()})") from None
         if sol is None or sol.status == "infeasible":
-            tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf)
+            tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf,
+                        proof_open=math.isfinite(bp))
         else:
             tr = self._classify(lam, sol, zero, bp)
         self.trials.append((lam, tr.kind))
@@ -512,7 +607,7 @@ class _Search:
         if sol.s > self.s_tol and sol.proof >= lam:
             # a dual proof beats a certificate that only holds to cert_rtol
             return _Trial(lam, "infeasible", proof=min(sol.proof, bp), newton=min(newton, bp),
-                          s=sol.s, sol=sol)
+                          s=sol.s, sol=sol, proof_open=sol.proof >= bp)
         if chk.ok:
             own = min(lam, self.cone.own_lam(T, atol=1e-3 * self.cert_rtol * chk.scale))
             return _Trial(lam, "feasible", T=T, own_lam=own, newton=newton, s=sol.s, sol=sol,
@@ -553,7 +648,8 @@ class _Search:
         if hair > br.lower:  # first the trial's own basis, re-evaluated at the hair
             proof = self.lp.basis_proof(tr.sol, hair, self.cone.forced_zeros(hair))
             if proof >= hair:
-                br.lower = max(br.lower, min(proof, self.next_breakpoint(hair)))
+                bp = self.next_breakpoint(hair)
+                br.add(_Trial(hair, "infeasible", proof=min(proof, bp), proof_open=proof >= bp))
         below = None if hair <= br.lower else self.evaluate(hair)
         if below is None or (below.kind == "infeasible" and below.proof >= hair):
             if below is not None:
@@ -647,6 +743,11 @@ class _Search:
                 lam = lower
                 best.check = cone.check(best.T, lam, self.cert_rtol)
         resolved = best is None or lam - lower <= self.rtol * lam or self.proof == "pencil"
+        if not resolved and not lam - br.soft <= self.rtol * lam:
+            # never hand out the upper end of an open bracket as the threshold
+            raise LPError(
+                f"threshold not resolved: proven bracket [{lower!r}, {lam!r}] and no trial "
+                f"with s* > 0 within rtol below it (network: {self.net.identity()})")
         proof = self.proof or ("farkas" if resolved else "none")
         exact = best is not None and (self.on_pencil or bool(np.any(self.bps == lam)))
         return ThresholdResult(
