@@ -349,7 +349,7 @@ class ViolationLP:
         y[rows] = y_B
         return self.infeasibility_bound(y, mu, ~zero) if np.all(np.isfinite(y)) else -math.inf
 
-    def exact_proof(self, lam: float) -> bool:
+    def exact_proof(self, lam: float, basis_lam: float | None = None) -> bool:
         """Prove the cone {0} at ``lam`` in exact rational arithmetic (python-flint).
 
         Solves the violation LP at ``lam`` in floating point for its optimal basis
@@ -360,7 +360,10 @@ class ViolationLP:
         forced zeros are taken from :meth:`Cone.forced_zeros` after checking that each
         of its comparisons ``lam < 2/xi`` agrees with the exact ``lam xi < 2``. True
         is a proof; False proves nothing (the floating-point basis may just not be
-        optimal in exact arithmetic).
+        optimal in exact arithmetic). With ``basis_lam`` the basis is the optimum
+        there instead (same forced zeros), evaluated at ``lam``: next to a local lock
+        the floating-point optimum is lost in the amplified round-off, while the basis
+        of a trial a little further below stays optimal up to the root.
         """
         import flint
 
@@ -373,7 +376,14 @@ class ViolationLP:
         zero = cone.forced_zeros(lam)
         if np.all(zero):
             return True  # balance alone: every element forced to zero, exactly
-        sol = self.solve(lam, zero)
+        at = float(lam) if basis_lam is None else float(basis_lam)
+        if not np.array_equal(cone.forced_zeros(at), zero):
+            return False
+        # cold: a warm start from a nearby degenerate optimum lands on another optimal
+        # basis, often not optimal in exact arithmetic; a cold one is reproducible
+        self._basis = None
+        self.h.clearSolver()
+        sol = self.solve(at, zero)
         if sol.status == "infeasible":
             return False  # no basis to prove it with (the forced zeros did not cover all)
         if sol.support is None:
@@ -570,6 +580,10 @@ class _Search:
         self.proof = ""  # set when the pencil settles the threshold
         self.on_pencil = False  # the best certificate is the pencil's null vector
         self._rejected: set[float] = set()  # candidates certified but not proven
+        self._proven: list[float] = []  # trials with a dual proof and a basis
+        self.n_exact = 0  # attempts at an exact proof
+        #: exact (rational) proofs only for networks up to this many elements
+        self.exact_max_elements = 2000
         #: try a pencil only where Newton's next step is below this (relative)
         self.pencil_near = 0.05
 
@@ -625,12 +639,60 @@ class _Search:
                 br.lower = br.top  # above 2/min(xi) no cap binds: balance alone fails
                 return self.result("never_locks")
             br.add(tr)
+            if tr.kind == "infeasible" and tr.sol is not None:
+                self._proven.append(tr.lam)
             if br.closed() or self.settle(tr):
+                if not (br.proven() or self.proof):
+                    self.exact_close()
+                return self.result("locked")
+            if tr.kind == "unproven" and br.n_unproven >= 2 and self.exact_close():
                 return self.result("locked")
             lam = br.next_lam(tr, self.next_breakpoint(tr.lam), self.first_open)
         raise LPError(
             f"threshold did not converge in {max_solves} LP solves (bracket [{br.lower!r}, "
             f"{br.upper!r}]; network: {self.net.identity()})")
+
+    def exact_close(self) -> bool:
+        """Close the bracket by a Farkas proof in rational arithmetic
+        (:meth:`ViolationLP.exact_proof`), where floating point has none: next to a
+        local lock the certificate's multipliers grow by ``(1 + lam xi/2)/(1 - lam xi/2)``
+        per contact and no floating-point proof exists within ``rtol`` of the root.
+
+        The candidate is the lowest breakpoint ``2/xi`` in the bracket at which the best
+        certificate passes the check (a local lock), else the certificate's own value;
+        it is proven a hair (``rtol/2``) below, with the optimal basis of the hair or of
+        the highest proven trials below it. True when that closes the bracket.
+        """
+        br = self.bracket
+        if (br.best is None or self.n_exact >= 3
+                or self.cone.n_elements > self.exact_max_elements):
+            return False
+        self.n_exact += 1
+        T, up = br.best.T, br.upper
+        lam, chk = up, br.best.check
+        for bp in self.bps[(self.bps >= br.lower) & (self.bps <= up * (1 + 2 * self.cert_rtol))]:
+            c = self.cone.check(T, float(bp), self.cert_rtol)
+            if c.ok:
+                lam, chk = float(bp), c
+                break
+        hair = lam * (1 - 0.5 * self.rtol)
+        if hair <= br.lower:
+            return False
+        # bases: the hair's own, then from trials ever further below it (a ladder
+        # towards lower, and the highest proven trials), each solved cold: the first
+        # one optimal in exact arithmetic at the hair proves it. Next to a local lock
+        # the optimum is degenerate and the float basis near the root is often not
+        # exactly optimal, while one from further below is.
+        ladder = [lam * (1 - 10.0 ** -k) for k in range(8, 0, -1)]
+        tries = [None, *(x for x in ladder if br.lower < x < hair),
+                 *sorted(self._proven, reverse=True)[:4]]
+        for at in tries:
+            if self.lp.exact_proof(hair, at):
+                br.add(_Trial(hair, "infeasible", proof=hair))
+                br.best = _Trial(lam, "feasible", T=T, own_lam=lam, check=chk)
+                self.on_pencil, self.proof = False, "exact"
+                return True
+        return False
 
     def settle(self, tr: _Trial) -> bool:
         """Try the pencil of ``tr``'s basis: its eigenvalue, certified by its null vector
