@@ -203,14 +203,15 @@ class Cone:
         None.
 
         The support is ``T > 0`` off the free ends. ``T`` is made exact on the
-        constraints it meets (nearly) tightly: balance, and the caps within
-        ``active_rtol`` of the contact's largest tension, which are imposed as
-        ``+-D T - lam M T = s`` with one common unknown ``s`` (a vertex of the
-        violation LP of :mod:`polycone.lp`: above a threshold those caps all hold with
-        the same margin ``-s > 0``). A one-dimensional rational null space of these
-        rows on the support (python-flint, integer arithmetic; ``lam`` and ``xi`` are
-        the exact values of their floats) gives the state; a larger one is fitted to
-        ``T`` by least squares, rounded to rationals. The result, a list of
+        constraints it meets, in two tries: (1) balance, and the caps within
+        ``active_rtol`` of the contact's largest tension imposed as
+        ``+-D T - lam M T = s`` with one common unknown ``s`` (a vertex of the violation
+        LP of :mod:`polycone.lp` at ``lam``, whose tight caps share the margin
+        ``-s``); (2) balance alone (a state found at a smaller ``lam``, whose caps
+        loosened by different margins). The rational null space of those rows on the
+        support (python-flint, integer arithmetic; ``lam`` and ``xi`` are the exact
+        values of their floats) gives the state, fitted to ``T`` by least squares and
+        rounded to rationals where it has more than one dimension. The result, a list of
         ``flint.fmpq`` (zero off the support) with the sum of ``T``, is returned when it
         is ``> 0`` on the support and every constraint of the cone holds for it exactly.
         """
@@ -228,17 +229,30 @@ class Cone:
         lam_q = flint.fmpq(*float(lam).as_integer_ratio())
         where = np.full(self.n_elements, -1)
         where[cols] = np.arange(cols.size)
-        n_s = cols.size + 1  # the support, then s
         d, m = self.D @ T, self.M @ T
-        rows = []
+        balance = [self._row(self.E, c, 1, None) for c in touch]
+        caps = []
         for c in touch:
-            rows.append(self._row(self.E, c, 1, None))
             for sign in (1, -1):
-                if sign * d[c] - lam * m[c] < -active_rtol * local[c]:
-                    continue  # strictly inside: checked below, not imposed
-                row = self._row(self.D, c, sign, lam_q)
-                row[-1] = flint.fmpq(-1)  # ... = s
-                rows.append(row)
+                if sign * d[c] - lam * m[c] >= -active_rtol * local[c]:
+                    row = self._row(self.D, c, sign, lam_q)
+                    row[-1] = flint.fmpq(-1)  # ... = s
+                    caps.append(row)
+        for rows in ((balance + caps) if caps else None, balance):
+            if rows is None:
+                continue
+            Tq = self._fit_exact(T, cols, where, rows)
+            if Tq is not None and self._holds_exactly(Tq, lam_q, touch):
+                return Tq
+        return None
+
+    def _fit_exact(self, T, cols, where, rows):
+        """The rational state on ``cols`` in the null space of ``rows`` (unknowns: the
+        support, then ``s`` under key -1) nearest ``T``, scaled to ``T``'s sum; None
+        if that space is {0} or the state is not ``> 0`` on the support."""
+        import flint
+
+        n_s = cols.size + 1
         mat = []
         for row in rows:  # integer rows, each scaled by its own denominator
             den = 1
@@ -273,15 +287,22 @@ class Cone:
         Tq = [flint.fmpq(0)] * self.n_elements
         for i, j in enumerate(cols):
             Tq[j] = xs[i]
+        return Tq
+
+    def _holds_exactly(self, Tq, lam_q, touch) -> bool:
+        """Balance and both caps hold exactly for ``Tq`` at every contact in ``touch``
+        (the others carry no tension: 0 = 0 and 0 <= 0)."""
+        import flint
+
         zero = flint.fmpq(0)
-        for c in touch:  # the other contacts carry no tension: 0 = 0 and 0 <= 0
+        for c in touch:
             if sum((v * Tq[j] for j, v in self._row(self.E, c, 1, None).items()), zero) != 0:
-                return None
+                return False
             for sign in (1, -1):
                 row = self._row(self.D, c, sign, lam_q)
                 if sum((v * Tq[j] for j, v in row.items()), zero) > 0:
-                    return None
-        return Tq
+                    return False
+        return True
 
     def _row(self, A: sp.csr_matrix, c: int, sign: int, lam_q) -> dict:
         """Row ``c`` of ``sign * A`` (``E`` or ``D``), minus ``lam M`` when ``lam_q`` is

@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from ._highs import new_highs
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .networks import ContactNetwork
-from .pencil import PencilRoot, pencil_root
+from .pencil import PencilRoot, eigs_between, pencil_root
 
 __all__ = ["LPError", "ThresholdResult", "ViolationLP", "threshold"]
 
@@ -76,11 +76,17 @@ class ThresholdResult:
         infeasible on the solver's word (``s* > s_clear``) without a dual proof.
     resolved : bool
         True when ``lam`` is proven to be the threshold: the dual proof reaches within
-        ``rtol`` of it (``proof='farkas'``), or the support's pencil proves the gap
-        (``proof='pencil'``, see :func:`threshold`). False: ``lam`` is certified, only
-        ``lower`` proven.
+        ``rtol`` of it (``proof='farkas'``, or ``'exact'`` where that proof was
+        verified in rational arithmetic), or the support's pencil proves the gap
+        (``proof='pencil'``, see :func:`threshold`). False (only with
+        ``exact=False``): ``lam`` is certified and ``lower`` proven, and the gap
+        between them is closed only to ``soft_gap`` by proof, to ``rtol`` by a trial
+        that no floating-point LP could decide (a root where ``s*`` vanishes to
+        second order).
     proof : str
-        ``'farkas'``, ``'pencil'`` or ``'none'`` (not resolved).
+        ``'farkas'``, ``'exact'``, ``'pencil'``, ``'pencil-numerical'`` (the pencil
+        was too large to count its eigenvalues, docs/model.md#10) or ``'none'``
+        (not resolved).
     exact : bool
         ``lam`` is the pencil's eigenvalue (accurate to rounding), or a breakpoint
         ``2/xi`` placed exactly; False: it is the certificate's own value, accurate to
@@ -582,6 +588,7 @@ class _Search:
         self._rejected: set[float] = set()  # candidates certified but not proven
         self._proven: list[float] = []  # trials with a dual proof and a basis
         self.n_exact = 0  # attempts at an exact proof
+        self.numerical = False  # a pencil proof rested on the solver's nearest eigenvalue
         #: exact (rational) proofs only for networks up to this many elements
         self.exact_max_elements = 2000
         #: try a pencil only where Newton's next step is below this (relative)
@@ -722,7 +729,8 @@ class _Search:
             # a lower LP 'certificate' passes the check only by its tolerance: on the
             # proven gap the violation of one basis is positive
             self._take(pencil_best)
-            self.proof = "" if br.proven() else "pencil"
+            self.proof = ("" if br.proven() else
+                          "pencil-numerical" if self.numerical else "pencil")
             return True
         br.add(below)
         self._rejected.add(lam)
@@ -765,14 +773,15 @@ class _Search:
         iterations, same support). Then ``s = n det P / det B`` of that one basis has no
         root on the gap and is positive at the anchor, so the cone is {0} there."""
         if (_same_basis(tr, below) and tr.kind == "infeasible" and tr.proof >= tr.lam
-                and root.nearest):
+                and root.nearest and self._no_eig_between(tr, lam)):
             return True  # tr is the anchor
         anchor = self.evaluate(max(self.bracket.lower, lam * (1 - 1e-4)))
         self.bracket.add(anchor)
         if anchor.kind != "infeasible" or anchor.sol is None or anchor.sol.support is None:
             return False
         again = pencil_root(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam)
-        if again is None or not again.nearest or abs(1.0 / again.mu - lam) > 1e-9 * lam:
+        if (again is None or not again.nearest or abs(1.0 / again.mu - lam) > 1e-9 * lam
+                or not self._no_eig_between(anchor, lam)):
             return False
         if _same_basis(below, anchor):
             return True
@@ -780,6 +789,17 @@ class _Search:
         if hair.kind == "infeasible":
             self.bracket.add(hair)  # a dual proof after all
         return _same_basis(anchor, hair)
+
+    def _no_eig_between(self, anchor: _Trial, lam: float) -> bool:
+        """No eigenvalue of ``anchor``'s pencil between it and ``lam``: counted by a
+        dense solve (:func:`polycone.pencil.eigs_between`) where the pencil is small
+        enough; above that the shift-invert solver's word is taken and the proof is
+        called ``'pencil-numerical'``."""
+        n = eigs_between(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam, 1.0 / lam)
+        if n is None:
+            self.numerical = True
+            return True
+        return n == 0
 
     def _tensions(self, support: np.ndarray, x: np.ndarray) -> np.ndarray | None:
         """The pencil's null vector as tensions at ``<T> = 1``, or None if not >= 0."""
@@ -804,8 +824,9 @@ class _Search:
                 # breakpoint): caps loosen with lam, so it certifies the bound as well
                 lam = lower
                 best.check = cone.check(best.T, lam, self.cert_rtol)
-        resolved = best is None or lam - lower <= self.rtol * lam or self.proof == "pencil"
-        if not resolved and not lam - br.soft <= self.rtol * lam:
+        resolved = (best is None or lam - lower <= self.rtol * lam
+                    or self.proof in ("pencil", "pencil-numerical"))
+        if not resolved and (self.use_pencil or not lam - br.soft <= self.rtol * lam):
             # never hand out the upper end of an open bracket as the threshold
             raise LPError(
                 f"threshold not resolved: proven bracket [{lower!r}, {lam!r}] and no trial "
@@ -858,6 +879,9 @@ def threshold(
     (the LP there takes 0 iterations from it, same support), so the violation is
     ``s = n det P / det B`` of one basis on the whole gap, and its only root is the
     candidate (assumed: the basis stays optimal in between, checked at both ends).
+    Condition (ii) is counted by a dense eigen-solve of the pencil up to
+    ``polycone.pencil.DENSE_COUNT_MAX`` rows; above that it rests on the solver's
+    convergence and the proof is called ``'pencil-numerical'``.
 
     Parameters
     ----------
@@ -880,6 +904,13 @@ def threshold(
     exact : bool
         Use the pencil (default); False gives the LP bracket alone (``rtol``-accurate).
 
+    Where floating point has no proof near the root (next to a local lock the
+    certificate's multipliers grow by ``(1 + lam xi/2) / (1 - lam xi/2)`` per
+    contact), the bracket is closed by a Farkas certificate verified in rational
+    arithmetic (``proof='exact'``, :meth:`ViolationLP.exact_proof`; networks up to
+    2000 elements). A proof that reaches a breakpoint ``2/xi`` leaves the breakpoint
+    itself untested, and it is the next trial: a local lock is feasible exactly there.
+
     Returns
     -------
     ThresholdResult
@@ -888,8 +919,9 @@ def threshold(
     Raises
     ------
     LPError
-        A solve ended with a status other than optimal/infeasible, or no certificate
-        was found; the message names the network.
+        A solve ended with a status other than optimal/infeasible, no certificate was
+        found, or (``exact=True``) the proven bracket did not close: an unresolved
+        bracket is never returned as its upper end. The message names the network.
     """
     if not (isinstance(net, ContactNetwork)):
         raise TypeError(f"net must be a ContactNetwork, got {type(net).__name__}")

@@ -22,10 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["PencilRoot", "pencil_root"]
+__all__ = ["PencilRoot", "eigs_between", "pencil_root"]
 
 #: A power iteration with this relative residual gives its eigenvalue to rounding.
 EXACT_RES = 1e-13
+#: Pencils up to this size have their eigenvalues counted by a dense solve
+#: (:func:`eigs_between`); above it the count is not attempted.
+DENSE_COUNT_MAX = 1000
 
 
 @dataclass(frozen=True)
@@ -41,8 +44,11 @@ class PencilRoot:
     residual : float
         ``max |P(mu) x| / (max |x| * max(|P0| + mu |P1|))``.
     nearest : bool
-        The first round's Arnoldi solve (shift ``sigma0``) found no eigenvalue nearer
-        to ``sigma0`` than ``mu``: ``P`` is nonsingular on the open interval between them.
+        The first round's solve (shift ``sigma0``) converged to ``mu`` as the nearest
+        eigenvalue. That is numerical evidence, not a proof that ``P`` is nonsingular
+        between ``sigma0`` and ``mu``: a power iteration (pencils above 60 rows) also
+        converges to a farther eigenvalue when the nearer one is absent from its start
+        vector. :func:`eigs_between` counts them.
     rounds : int
         Shift-invert rounds.
     """
@@ -170,3 +176,31 @@ def _finish(P0, P1, mu, x, nearest, rounds) -> PencilRoot:
     scale = float(abs(P0).max() + mu * abs(P1).max()) * float(np.max(np.abs(x)))
     res = float(np.max(np.abs(A @ x))) / scale if scale > 0 else math.inf
     return PencilRoot(mu=mu, x=x, residual=res, nearest=nearest, rounds=rounds)
+
+
+def eigs_between(P0: sp.spmatrix, P1: sp.spmatrix, mu_a: float, mu_b: float,
+                 near_rtol: float = 1e-7, imag_rtol: float = 1e-6,
+                 max_n: int = DENSE_COUNT_MAX) -> int | None:
+    """How many real eigenvalues of ``P0 + mu P1`` lie strictly between ``mu_a`` and
+    ``mu_b``, by a dense generalized eigen-solve (QZ); None above ``max_n`` rows.
+
+    This is what the pencil's proof needs: that no eigenvalue lies between the trial
+    and the candidate (:attr:`PencilRoot.nearest` only says that the solver converged
+    to the candidate from the trial's shift; a power iteration does that also when a
+    nearer eigenvalue's component is absent from its start vector). Eigenvalues within
+    ``near_rtol`` of ``mu_b`` are the candidate itself (a double one splits by about
+    ``sqrt(eps)``), and those with ``|imag| > imag_rtol |real|`` are not real.
+    """
+    import scipy.linalg as sla
+
+    n = P0.shape[0]
+    if n > max_n:
+        return None
+    P0d = P0.toarray() if sp.issparse(P0) else np.asarray(P0)
+    P1d = P1.toarray() if sp.issparse(P1) else np.asarray(P1)
+    w = sla.eigvals(P0d, -P1d)  # P0 v = -mu P1 v
+    w = w[np.isfinite(w)]
+    lo, hi = min(mu_a, mu_b), max(mu_a, mu_b)
+    real = np.abs(w.imag) <= imag_rtol * np.abs(w.real)
+    inside = real & (w.real > lo) & (w.real < hi) & (np.abs(w.real - mu_b) > near_rtol * abs(mu_b))
+    return int(np.count_nonzero(inside))

@@ -326,11 +326,11 @@ def test_check_tiny_seed_relative_to_local_tension():
     np.testing.assert_allclose(cone.E @ T, 0, atol=1e-27)
     chk = cone.check(T, 1.0)
     assert not chk.ok
-    assert "cap" in chk.worst
     # cap excess 1e-12 (1 - 1/2) over the contact's own largest tension 2e-12 ...
     assert cone.check(T, 1.0, local_floor=0.0).cap == pytest.approx(0.25, rel=1e-6)
-    # ... or, by default, over the floor 1e-6 max(T) that absorbs solver round-off
-    assert chk.cap == pytest.approx(5e-13 / 1e-6, rel=1e-6)
+    # ... and, by default, below the floor 1e-6 max(T) floating point proves nothing:
+    # the exact check decides, and no rational cone state has that support
+    assert chk.exact is False and "exact" in chk.worst and chk.cap == 0.0
     # at lam xi = 2 the cap holds for any T >= 0, and the seed passes
     assert cone.check(T, 2.0).ok
 
