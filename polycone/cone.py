@@ -268,7 +268,15 @@ class Cone:
         X, nullity = flint.fmpz_mat(mat).nullspace()
         if nullity == 0:
             return None
-        basis = [[flint.fmpq(X[i, k]) for i in range(cols.size)] for k in range(nullity)]
+        basis = []
+        for k in range(nullity):  # scaled to max |entry| = 1: the integers overflow floats
+            b = [flint.fmpq(X[i, k]) for i in range(cols.size)]
+            top = max(abs(v) for v in b)
+            if top != 0:
+                basis.append([v / top for v in b])
+        nullity = len(basis)
+        if nullity == 0:
+            return None
         if nullity == 1:
             coef = [flint.fmpq(1)]
         else:  # the least-squares fit of T in that null space, rounded to rationals

@@ -631,8 +631,11 @@ class _Search:
                           s=sol.s, sol=sol, proof_open=sol.proof >= bp)
         if chk.ok:
             own = min(lam, self.cone.own_lam(T, atol=1e-3 * self.cert_rtol * chk.scale))
+            own_chk = self.cone.check(T, own, self.cert_rtol) if own < lam else chk
+            if not own_chk.ok:  # certified at lam, not at its own value: keep lam
+                own, own_chk = lam, chk
             return _Trial(lam, "feasible", T=T, own_lam=own, newton=newton, s=sol.s, sol=sol,
-                          check=self.cone.check(T, own, self.cert_rtol))
+                          check=own_chk)
         if sol.s > self.s_clear:
             return _Trial(lam, "trusted", proof=lam, newton=min(newton, bp), s=sol.s, sol=sol)
         return _Trial(lam, "unproven", s=sol.s, sol=sol)  # near the root: no bound taken
