@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from ._highs import new_highs
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .networks import ContactNetwork
-from .pencil import PencilRoot, pencil_root
+from .pencil import PencilRoot, eigs_between, pencil_root
 
 __all__ = ["LPError", "ThresholdResult", "ViolationLP", "threshold"]
 
@@ -76,12 +76,18 @@ class ThresholdResult:
         infeasible on the solver's word (``s* > s_clear``) without a dual proof.
     resolved : bool
         True when ``lam`` is proven to be the threshold: the dual proof reaches within
-        ``rtol`` of it (``proof='farkas'``), or the support's pencil proves the gap
-        (``proof='pencil'``, see :func:`threshold`). False: ``lam`` is certified, only
-        ``lower`` proven.
+        ``rtol`` of it (``proof='farkas'``, or ``'exact'`` where that proof was
+        verified in rational arithmetic), or the support's pencil proves the gap
+        (``proof='pencil'``, see :func:`threshold`). False (only with
+        ``exact=False``): ``lam`` is certified and ``lower`` proven, and the gap
+        between them is closed only to ``soft_gap`` by proof, to ``rtol`` by a trial
+        that no floating-point LP could decide (a root where ``s*`` vanishes to
+        second order).
     proof : str
-        ``'farkas'``, ``'pencil'``, ``'perron'`` (the Collatz-Wielandt bracket of
-        :mod:`polycone.perron`) or ``'none'`` (not resolved).
+        ``'farkas'``, ``'exact'``, ``'pencil'``, ``'pencil-numerical'`` (the pencil
+        was too large to count its eigenvalues, docs/model.md#10), ``'perron'`` (the
+        Collatz-Wielandt bracket of :mod:`polycone.perron`) or ``'none'`` (not
+        resolved).
     exact : bool
         ``lam`` is the pencil's eigenvalue (accurate to rounding), or a breakpoint
         ``2/xi`` placed exactly; False: it is the certificate's own value, accurate to
@@ -130,6 +136,7 @@ class _Trial:
     own_lam: float = math.inf
     check: ConeCheck | None = None
     proof: float = -math.inf  # lam_c >= proof (a dual proof, or the solver's word if 'trusted')
+    proof_open: bool = False  # proof is a breakpoint the proof reached: itself not covered
     newton: float = math.nan  # Newton estimate of lam_c from this trial
     s: float = math.nan  # the LP optimum s*(lam)
     sol: _Solve | None = field(default=None, repr=False)
@@ -354,6 +361,89 @@ class ViolationLP:
         y[rows] = y_B
         return self.infeasibility_bound(y, mu, ~zero) if np.all(np.isfinite(y)) else -math.inf
 
+    def exact_proof(self, lam: float, basis_lam: float | None = None) -> bool:
+        """Prove the cone {0} at ``lam`` in exact rational arithmetic (python-flint).
+
+        Solves the violation LP at ``lam`` in floating point for its optimal basis
+        only; the duals of that basis are then solved exactly (``B^T y = c_B`` with the
+        exact rationals of the stored floats), and the Farkas certificate of
+        :meth:`infeasibility_bound` is evaluated exactly: caps' multipliers clipped to
+        ``<= 0``, every reduced cost of a tension not forced to zero ``> 0``. The
+        forced zeros are taken from :meth:`Cone.forced_zeros` after checking that each
+        of its comparisons ``lam < 2/xi`` agrees with the exact ``lam xi < 2``. True
+        is a proof; False proves nothing (the floating-point basis may just not be
+        optimal in exact arithmetic). With ``basis_lam`` the basis is the optimum
+        there instead (same forced zeros), evaluated at ``lam``: next to a local lock
+        the floating-point optimum is lost in the amplified round-off, while the basis
+        of a trial a little further below stays optimal up to the root.
+        """
+        import flint
+
+        cone = self.cone
+        lam_q = flint.fmpq(*float(lam).as_integer_ratio())
+        two = flint.fmpq(2)
+        tight = [lam_q * flint.fmpq(*float(x).as_integer_ratio()) < two for x in cone.net.xi]
+        if not np.array_equal(np.array(tight, bool), float(lam) < cone.breakpoints):
+            return False  # lam within rounding of a breakpoint: the zeros are not exact
+        zero = cone.forced_zeros(lam)
+        if np.all(zero):
+            return True  # balance alone: every element forced to zero, exactly
+        at = float(lam) if basis_lam is None else float(basis_lam)
+        if not np.array_equal(cone.forced_zeros(at), zero):
+            return False
+        # cold: a warm start from a nearby degenerate optimum lands on another optimal
+        # basis, often not optimal in exact arithmetic; a cold one is reproducible
+        self._basis = None
+        self.h.clearSolver()
+        sol = self.solve(at, zero)
+        if sol.status == "infeasible":
+            return False  # no basis to prove it with (the forced zeros did not cover all)
+        if sol.support is None:
+            return False
+        rows = np.append(sol.tight, self.n_row - 1)
+        cols = np.append(sol.support, self.n_col - 1)
+        self.pencil(sol)  # builds self._A
+        mu_q = 1 / lam_q
+        q = lambda v: flint.fmpq(*float(v).as_integer_ratio())  # noqa: E731
+        A0 = self._A[0].tocsr()
+        A1 = self._A[1].tocsr()
+
+        def exact_row(i: int) -> dict:
+            row: dict = {}
+            for A, f in ((A0, flint.fmpq(1)), (A1, mu_q)):
+                lo, hi = A.indptr[i], A.indptr[i + 1]
+                for j, v in zip(A.indices[lo:hi], A.data[lo:hi], strict=True):
+                    if v != 0:
+                        row[int(j)] = row.get(int(j), flint.fmpq(0)) + f * q(v)
+            return row
+
+        exact_rows = {int(i): exact_row(int(i)) for i in range(self.n_row - 1)}
+        exact_rows[self.n_row - 1] = exact_row(self.n_row - 1)
+        pos = {int(j): k for k, j in enumerate(cols)}
+        Bt = flint.fmpq_mat(cols.size, rows.size)  # B^T: columns of B are rows of A
+        for k, i in enumerate(rows):
+            for j, v in exact_rows[int(i)].items():
+                if j in pos:
+                    Bt[pos[j], k] = v
+        c_B = flint.fmpq_mat(cols.size, 1)
+        c_B[cols.size - 1, 0] = 1
+        try:
+            yb = Bt.solve(c_B)
+        except ZeroDivisionError:
+            return False  # singular in exact arithmetic
+        nc = cone.n_contacts
+        red = [flint.fmpq(0)] * (self.n_col - 1)
+        for k, i in enumerate(rows[:-1]):  # the normalization's multiplier is dropped
+            y = yb[k, 0]
+            if nc <= i < 3 * nc and y > 0:
+                y = flint.fmpq(0)  # a cap's multiplier must be <= 0
+            if y == 0:
+                continue
+            for j, v in exact_rows[int(i)].items():
+                if j < self.n_col - 1:
+                    red[j] -= y * v
+        return all(red[j] > 0 for j in np.flatnonzero(~zero))
+
     def _tm_zero(self, zero: np.ndarray) -> np.ndarray:
         c = self.cone
         dead = zero[c.o0] & zero[c.o1]
@@ -396,7 +486,14 @@ class _Bracket:
 
     ``soft`` is the highest trial below the certificate that the LP could neither
     certify nor prove infeasible: near a root where ``s*`` vanishes to second order no
-    floating-point proof exists, and the bracket is closed against it instead.
+    floating-point proof exists, and the bracket is closed against it instead
+    (``resolved=False``), but only once the proven bracket is narrower than
+    ``soft_gap``: such a trial is also what a state feasible only to the solver's
+    tolerance gives (e.g. a local lock a hair above it), no evidence of a root.
+
+    ``lower_open``: ``lower`` is a breakpoint ``2/xi`` that a proof reached but does
+    not cover (the forced zeros change there), so ``lam = lower`` itself is still to
+    be tried: a local lock is feasible exactly on its breakpoint.
     """
 
     top: float  # 2/min(xi): above it no cap binds
@@ -406,6 +503,8 @@ class _Bracket:
     best: _Trial | None = None
     n_down: int = 0  # feasible trials in a row just below the certified end
     n_unproven: int = 0  # unproven trials in a row
+    lower_open: bool = False
+    soft_gap: float = 1e-4
 
     @property
     def upper(self) -> float:
@@ -413,6 +512,8 @@ class _Bracket:
 
     @property
     def floor(self) -> float:
+        if self.upper - self.lower > self.soft_gap * self.upper:
+            return self.lower  # soft evidence closes only a bracket already proven narrow
         return max(self.lower, self.soft)
 
     def add(self, tr: _Trial) -> None:
@@ -420,12 +521,19 @@ class _Bracket:
             if self.best is None or tr.own_lam < self.best.own_lam:
                 self.best = tr
         elif tr.kind != "unproven":
-            self.lower = max(self.lower, tr.proof)
+            if tr.proof > self.lower:
+                self.lower, self.lower_open = tr.proof, tr.proof_open
+            elif tr.proof == self.lower:
+                self.lower_open &= tr.proof_open
         elif tr.lam < self.upper:
             self.soft = max(self.soft, tr.lam)
 
     def closed(self) -> bool:
-        return self.best is not None and self.upper - self.floor <= self.rtol * self.upper
+        if self.best is None:
+            return False
+        if self.lower_open and self.lower >= self.floor and self.upper > self.lower:
+            return False  # the breakpoint at lower is untried: it may be the threshold
+        return self.upper - self.floor <= self.rtol * self.upper
 
     def proven(self) -> bool:
         return self.best is not None and self.upper - self.lower <= self.rtol * self.upper
@@ -460,6 +568,8 @@ class _Bracket:
         if self.best is None and (lam >= self.top or not lam == lam
                                   or floor >= self.top * (1 - rtol)):
             return self.top
+        if self.lower_open and self.lower >= floor and lam <= self.lower < upper:
+            return self.lower  # a proof up to a breakpoint: the breakpoint itself next
         if not floor < lam < upper:
             return 0.5 * upper if floor == 0.0 else 0.5 * (floor + upper)
         return lam
@@ -482,6 +592,11 @@ class _Search:
         self.proof = ""  # set when the pencil settles the threshold
         self.on_pencil = False  # the best certificate is the pencil's null vector
         self._rejected: set[float] = set()  # candidates certified but not proven
+        self._proven: list[float] = []  # trials with a dual proof and a basis
+        self.n_exact = 0  # attempts at an exact proof
+        self.numerical = False  # a pencil proof rested on the solver's nearest eigenvalue
+        #: exact (rational) proofs only for networks up to this many elements
+        self.exact_max_elements = 2000
         #: try a pencil only where Newton's next step is below this (relative)
         self.pencil_near = 0.05
 
@@ -503,7 +618,8 @@ class _Search:
             except LPError as exc:
                 raise LPError(f"{exc} (network: {self.net.identity()})") from None
         if sol is None or sol.status == "infeasible":
-            tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf)
+            tr = _Trial(lam, "infeasible", proof=bp, newton=bp, s=math.inf,
+                        proof_open=math.isfinite(bp))
         else:
             tr = self._classify(lam, sol, zero, bp)
         self.trials.append((lam, tr.kind))
@@ -518,11 +634,14 @@ class _Search:
         if sol.s > self.s_tol and sol.proof >= lam:
             # a dual proof beats a certificate that only holds to cert_rtol
             return _Trial(lam, "infeasible", proof=min(sol.proof, bp), newton=min(newton, bp),
-                          s=sol.s, sol=sol)
+                          s=sol.s, sol=sol, proof_open=sol.proof >= bp)
         if chk.ok:
             own = min(lam, self.cone.own_lam(T, atol=1e-3 * self.cert_rtol * chk.scale))
+            own_chk = self.cone.check(T, own, self.cert_rtol) if own < lam else chk
+            if not own_chk.ok:  # certified at lam, not at its own value: keep lam
+                own, own_chk = lam, chk
             return _Trial(lam, "feasible", T=T, own_lam=own, newton=newton, s=sol.s, sol=sol,
-                          check=self.cone.check(T, own, self.cert_rtol))
+                          check=own_chk)
         if sol.s > self.s_clear:
             return _Trial(lam, "trusted", proof=lam, newton=min(newton, bp), s=sol.s, sol=sol)
         return _Trial(lam, "unproven", s=sol.s, sol=sol)  # near the root: no bound taken
@@ -536,12 +655,60 @@ class _Search:
                 br.lower = br.top  # above 2/min(xi) no cap binds: balance alone fails
                 return self.result("never_locks")
             br.add(tr)
+            if tr.kind == "infeasible" and tr.sol is not None:
+                self._proven.append(tr.lam)
             if br.closed() or self.settle(tr):
+                if not (br.proven() or self.proof):
+                    self.exact_close()
+                return self.result("locked")
+            if tr.kind == "unproven" and br.n_unproven >= 2 and self.exact_close():
                 return self.result("locked")
             lam = br.next_lam(tr, self.next_breakpoint(tr.lam), self.first_open)
         raise LPError(
             f"threshold did not converge in {max_solves} LP solves (bracket [{br.lower!r}, "
             f"{br.upper!r}]; network: {self.net.identity()})")
+
+    def exact_close(self) -> bool:
+        """Close the bracket by a Farkas proof in rational arithmetic
+        (:meth:`ViolationLP.exact_proof`), where floating point has none: next to a
+        local lock the certificate's multipliers grow by ``(1 + lam xi/2)/(1 - lam xi/2)``
+        per contact and no floating-point proof exists within ``rtol`` of the root.
+
+        The candidate is the lowest breakpoint ``2/xi`` in the bracket at which the best
+        certificate passes the check (a local lock), else the certificate's own value;
+        it is proven a hair (``rtol/2``) below, with the optimal basis of the hair or of
+        the highest proven trials below it. True when that closes the bracket.
+        """
+        br = self.bracket
+        if (br.best is None or self.n_exact >= 3
+                or self.cone.n_elements > self.exact_max_elements):
+            return False
+        self.n_exact += 1
+        T, up = br.best.T, br.upper
+        lam, chk = up, br.best.check
+        for bp in self.bps[(self.bps >= br.lower) & (self.bps <= up * (1 + 2 * self.cert_rtol))]:
+            c = self.cone.check(T, float(bp), self.cert_rtol)
+            if c.ok:
+                lam, chk = float(bp), c
+                break
+        hair = lam * (1 - 0.5 * self.rtol)
+        if hair <= br.lower:
+            return False
+        # bases: the hair's own, then from trials ever further below it (a ladder
+        # towards lower, and the highest proven trials), each solved cold: the first
+        # one optimal in exact arithmetic at the hair proves it. Next to a local lock
+        # the optimum is degenerate and the float basis near the root is often not
+        # exactly optimal, while one from further below is.
+        ladder = [lam * (1 - 10.0 ** -k) for k in range(8, 0, -1)]
+        tries = [None, *(x for x in ladder if br.lower < x < hair),
+                 *sorted(self._proven, reverse=True)[:4]]
+        for at in tries:
+            if self.lp.exact_proof(hair, at):
+                br.add(_Trial(hair, "infeasible", proof=hair))
+                br.best = _Trial(lam, "feasible", T=T, own_lam=lam, check=chk)
+                self.on_pencil, self.proof = False, "exact"
+                return True
+        return False
 
     def settle(self, tr: _Trial) -> bool:
         """Try the pencil of ``tr``'s basis: its eigenvalue, certified by its null vector
@@ -559,7 +726,8 @@ class _Search:
         if hair > br.lower:  # first the trial's own basis, re-evaluated at the hair
             proof = self.lp.basis_proof(tr.sol, hair, self.cone.forced_zeros(hair))
             if proof >= hair:
-                br.lower = max(br.lower, min(proof, self.next_breakpoint(hair)))
+                bp = self.next_breakpoint(hair)
+                br.add(_Trial(hair, "infeasible", proof=min(proof, bp), proof_open=proof >= bp))
         below = None if hair <= br.lower else self.evaluate(hair)
         if below is None or (below.kind == "infeasible" and below.proof >= hair):
             if below is not None:
@@ -570,7 +738,8 @@ class _Search:
             # a lower LP 'certificate' passes the check only by its tolerance: on the
             # proven gap the violation of one basis is positive
             self._take(pencil_best)
-            self.proof = "" if br.proven() else "pencil"
+            self.proof = ("" if br.proven() else
+                          "pencil-numerical" if self.numerical else "pencil")
             return True
         br.add(below)
         self._rejected.add(lam)
@@ -613,14 +782,15 @@ class _Search:
         iterations, same support). Then ``s = n det P / det B`` of that one basis has no
         root on the gap and is positive at the anchor, so the cone is {0} there."""
         if (_same_basis(tr, below) and tr.kind == "infeasible" and tr.proof >= tr.lam
-                and root.nearest):
+                and root.nearest and self._no_eig_between(tr, lam)):
             return True  # tr is the anchor
         anchor = self.evaluate(max(self.bracket.lower, lam * (1 - 1e-4)))
         self.bracket.add(anchor)
         if anchor.kind != "infeasible" or anchor.sol is None or anchor.sol.support is None:
             return False
         again = pencil_root(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam)
-        if again is None or not again.nearest or abs(1.0 / again.mu - lam) > 1e-9 * lam:
+        if (again is None or not again.nearest or abs(1.0 / again.mu - lam) > 1e-9 * lam
+                or not self._no_eig_between(anchor, lam)):
             return False
         if _same_basis(below, anchor):
             return True
@@ -628,6 +798,17 @@ class _Search:
         if hair.kind == "infeasible":
             self.bracket.add(hair)  # a dual proof after all
         return _same_basis(anchor, hair)
+
+    def _no_eig_between(self, anchor: _Trial, lam: float) -> bool:
+        """No eigenvalue of ``anchor``'s pencil between it and ``lam``: counted by a
+        dense solve (:func:`polycone.pencil.eigs_between`) where the pencil is small
+        enough; above that the shift-invert solver's word is taken and the proof is
+        called ``'pencil-numerical'``."""
+        n = eigs_between(*self.lp.pencil(anchor.sol), 1.0 / anchor.lam, 1.0 / lam)
+        if n is None:
+            self.numerical = True
+            return True
+        return n == 0
 
     def _tensions(self, support: np.ndarray, x: np.ndarray) -> np.ndarray | None:
         """The pencil's null vector as tensions at ``<T> = 1``, or None if not >= 0."""
@@ -652,7 +833,13 @@ class _Search:
                 # breakpoint): caps loosen with lam, so it certifies the bound as well
                 lam = lower
                 best.check = cone.check(best.T, lam, self.cert_rtol)
-        resolved = best is None or lam - lower <= self.rtol * lam or self.proof == "pencil"
+        resolved = (best is None or lam - lower <= self.rtol * lam
+                    or self.proof in ("pencil", "pencil-numerical"))
+        if not resolved and (self.use_pencil or not lam - br.soft <= self.rtol * lam):
+            # never hand out the upper end of an open bracket as the threshold
+            raise LPError(
+                f"threshold not resolved: proven bracket [{lower!r}, {lam!r}] and no trial "
+                f"with s* > 0 within rtol below it (network: {self.net.identity()})")
         proof = self.proof or ("farkas" if resolved else "none")
         exact = best is not None and (self.on_pencil or bool(np.any(self.bps == lam)))
         return ThresholdResult(
@@ -702,6 +889,9 @@ def threshold(
     (the LP there takes 0 iterations from it, same support), so the violation is
     ``s = n det P / det B`` of one basis on the whole gap, and its only root is the
     candidate (assumed: the basis stays optimal in between, checked at both ends).
+    Condition (ii) is counted by a dense eigen-solve of the pencil up to
+    ``polycone.pencil.DENSE_COUNT_MAX`` rows; above that it rests on the solver's
+    convergence and the proof is called ``'pencil-numerical'``.
 
     Parameters
     ----------
@@ -730,6 +920,13 @@ def threshold(
         when its Collatz-Wielandt bracket is within ``rtol``; ``s_tol``, ``s_clear``,
         ``time_limit``, ``options`` and ``exact`` concern the LP only.
 
+    Where floating point has no proof near the root (next to a local lock the
+    certificate's multipliers grow by ``(1 + lam xi/2) / (1 - lam xi/2)`` per
+    contact), the bracket is closed by a Farkas certificate verified in rational
+    arithmetic (``proof='exact'``, :meth:`ViolationLP.exact_proof`; networks up to
+    2000 elements). A proof that reaches a breakpoint ``2/xi`` leaves the breakpoint
+    itself untested, and it is the next trial: a local lock is feasible exactly there.
+
     Returns
     -------
     ThresholdResult
@@ -738,8 +935,9 @@ def threshold(
     Raises
     ------
     LPError
-        A solve ended with a status other than optimal/infeasible, or no certificate
-        was found; the message names the network.
+        A solve ended with a status other than optimal/infeasible, no certificate was
+        found, or (``exact=True``) the proven bracket did not close: an unresolved
+        bracket is never returned as its upper end. The message names the network.
     """
     if not (isinstance(net, ContactNetwork)):
         raise TypeError(f"net must be a ContactNetwork, got {type(net).__name__}")
