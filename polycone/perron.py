@@ -279,21 +279,43 @@ def _pad(x: np.ndarray, idx: np.ndarray, n: int) -> np.ndarray:
 
 
 def _upstream(op: PerronOperator, v: np.ndarray, block: np.ndarray, live: np.ndarray,
-              rho: float, w: np.ndarray | None = None, max_steps: int = 10_000) -> np.ndarray:
-    """The Perron vector on everything upstream of its block: ``v_U = (A v)_U / rho``
-    with ``v`` fixed on ``block``, by fixed-point steps (exact after as many steps as
-    the longest path when the rest is acyclic, else at the rate ``rho(A_UU) / rho``).
-    Zero outside ``live``."""
+              rho: float, w: np.ndarray | None = None, fixed_steps: int = 200,
+              dense_max: int = 4000) -> np.ndarray:
+    """The Perron vector on everything upstream of its block: ``v_U`` solves
+    ``(rho I - A_UU) v_U = A_UD v_D`` with ``v`` fixed on ``block``. Fixed-point steps
+    first (exact after as many steps as the longest path where the rest is acyclic, as
+    on long fibres); where a block upstream has a root near ``rho`` they crawl, and the
+    system is solved directly (dense up to ``dense_max`` elements, else GMRES). Zero
+    outside ``live``."""
     up = live & ~block
     x = np.where(block, v, 0.0)
-    for _ in range(max_steps):
+    for _ in range(fixed_steps):
         y = np.where(up, op.matvec(x, w) / rho, x)
         y[~live] = 0.0
         if np.array_equal(y, x) or np.all(np.abs(y - x) <= 1e-15 * np.abs(y)):
             return y
         x = y
-    raise PerronError(f"the Perron vector did not settle upstream of its block in "
-                      f"{max_steps} steps (rho(A_UU) too close to rho?)")
+    u = np.flatnonzero(up)
+    rhs = op.matvec(np.where(block, v, 0.0), w)[u]
+
+    def A_uu(z):
+        return op.matvec(_pad(z, u, op.n), w)[u]
+
+    if u.size <= dense_max:
+        K = rho * np.eye(u.size) - np.column_stack([A_uu(e) for e in np.eye(u.size)])
+        z = np.linalg.solve(K, rhs)
+    else:
+        K = spla.LinearOperator((u.size, u.size), matvec=lambda z: rho * z - A_uu(z),
+                                dtype=float)
+        z, info = spla.gmres(K, rhs, x0=x[u], rtol=1e-13, restart=100, maxiter=200)
+        if info != 0:
+            raise PerronError("the Perron vector upstream of its block did not converge "
+                              "(a block upstream has a root too close to rho)")
+    if np.any(z < -1e-9 * np.max(np.abs(z), initial=0.0)):
+        raise PerronError("the Perron vector upstream of its block came out negative (a "
+                          "block upstream has a root at or above rho?)")
+    x[u] = np.maximum(z, 0.0)
+    return x
 
 
 def _block_root(op: PerronOperator, idx: np.ndarray, tol: float, max_power: int,

@@ -170,7 +170,7 @@ def test_second_order_root_is_exact():
     assert abs(r.lam - exact) <= 1e-13 * exact
     assert r.check.ok and r.check.max_residual <= 1e-12
     assert r.resolved and r.proof == "pencil" and r.exact and r.lower <= exact
-    old = threshold(net, exact=False)
+    old = threshold(net, exact=False, method="lp")
     assert not old.resolved and old.n_unproven > 0
     assert abs(old.lam - exact) <= 1e-7 * exact and old.check.ok
 

@@ -58,7 +58,7 @@ def test_max_slack_far_above_threshold():
 def test_time_limit_hit_is_an_error_naming_the_sample():
     net = self_coupled_fiber(2000, seed=7)
     with pytest.raises(LPError, match="seed=7"):
-        threshold(net, time_limit=1e-6)
+        threshold(net, time_limit=1e-6, method="lp")
 
 
 def test_splice_extreme_ratios():
