@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -88,8 +89,12 @@ class PerronOperator:
 
     Attributes
     ----------
+    order : int array, (n_contacts,)
+        The contacts in the operator's own order (by over-wrapped element, so that a
+        product reads the caps' elements in sequence): row ``r`` is contact
+        ``order[r]``.
     lo, hi : int arrays, (n_contacts,)
-        Flat element range ``[lo, hi)`` of each contact's interval.
+        Flat element range ``[lo, hi)`` of each row's interval.
     diag : float array, (n_elements,)
         The diagonal of ``A`` (exact).
     n_products : int
@@ -106,10 +111,11 @@ class PerronOperator:
         self._nb = nb
         self.cone = cone
         self.n = net.n_elements
-        off = net.offsets[net.fiber_a]
-        self.lo = (off + np.minimum(net.k_a, net.k_b)).astype(np.int64)
-        self.hi = (off + np.maximum(net.k_a, net.k_b)).astype(np.int64)
-        M = cone.M.tocsr()
+        self.order = np.argsort(cone.o1, kind="stable")
+        off = net.offsets[net.fiber_a[self.order]]
+        self.lo = (off + np.minimum(net.k_a, net.k_b)[self.order]).astype(np.int64)
+        self.hi = (off + np.maximum(net.k_a, net.k_b)[self.order]).astype(np.int64)
+        M = cone.M.tocsr()[self.order]
         M.sort_indices()
         self.M = M
         self._M = (M.indptr.astype(np.int64), M.indices.astype(np.int64), M.data)
@@ -124,20 +130,21 @@ class PerronOperator:
         self._components: tuple[int, np.ndarray] | None = None
 
     def caps(self, x: np.ndarray) -> np.ndarray:
-        """``M x`` (the caps' ``xi_c T_m,c`` of tensions ``x``)."""
+        """``M x`` (the caps' ``xi_c T_m,c`` of tensions ``x``), row by row."""
         return self._nb.cap_products(*self._M, np.asarray(x, dtype=float),
                                      np.empty(self.M.shape[0]))
 
     def tensions(self, delta: np.ndarray) -> np.ndarray:
-        """``B delta``: the tensions that the transfers ``delta`` make."""
+        """``B delta``: the tensions that the transfers ``delta`` (row by row) make."""
         return self._nb.interval_sums(self.lo, self.hi, np.asarray(delta, dtype=float),
                                       self.f_start, self.f_stop, np.empty(self.n))
 
     def matvec(self, x: np.ndarray, w: np.ndarray | None = None) -> np.ndarray:
-        """``A x = B (M x)``, or ``B diag(w) M x`` with per-contact weights ``w``."""
+        """``A x = B (M x)``, or ``B diag(w) M x`` with weights ``w`` per contact (in the
+        network's order)."""
         self.n_products += 1
         d = self.caps(x)
-        return self.tensions(d if w is None else w * d)
+        return self.tensions(d if w is None else w[self.order] * d)
 
     def reach(self, mask: np.ndarray) -> np.ndarray:
         """Elements from which an element of ``mask`` is reached in ``A``'s graph (``A[k,
@@ -245,7 +252,7 @@ def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) ->
         size = 1
         rows = np.repeat(np.arange(op.M.shape[0]), np.diff(op.M.indptr))
         hit = (op.M.indices == k) & (op.lo[rows] <= k) & (k < op.hi[rows])
-        local = int(rows[hit][0]) if np.count_nonzero(hit) == 1 else -1
+        local = int(op.order[rows[hit][0]]) if np.count_nonzero(hit) == 1 else -1
     elif dominant >= 0:
         idx, x = vectors[dominant]
         Ax = op.matvec(_pad(x, idx, op.n))
@@ -404,6 +411,24 @@ class PerronThreshold:
     seconds: float
 
 
+#: Perron roots of the last few networks, by identity (a network is immutable): the
+#: sampler's setup after a threshold (the usual order) reuses its root.
+_ROOTS: dict[int, tuple[weakref.ref, PerronRoot]] = {}
+
+
+def _remember(net: ContactNetwork, root: PerronRoot) -> None:
+    for key in [k for k, (ref, _) in _ROOTS.items() if ref() is None][:]:
+        del _ROOTS[key]
+    while len(_ROOTS) >= 4:
+        del _ROOTS[next(iter(_ROOTS))]
+    _ROOTS[id(net)] = (weakref.ref(net), root)
+
+
+def _recall(net: ContactNetwork) -> PerronRoot | None:
+    ref, root = _ROOTS.get(id(net), (None, None))
+    return root if ref is not None and ref() is net else None
+
+
 def perron_threshold(net: ContactNetwork, cone: Cone | None = None, tol: float = 1e-12,
                      cert_rtol: float = CERT_RTOL) -> PerronThreshold:
     """The threshold ``1 / rho(A)`` of a network to which :func:`applies` is True,
@@ -418,6 +443,7 @@ def perron_threshold(net: ContactNetwork, cone: Cone | None = None, tol: float =
     cone = tension_cone(net) if cone is None else cone
     op = PerronOperator(cone)
     root = perron_root(op, tol=tol)
+    _remember(net, root)
     if root.rho <= 0:
         return PerronThreshold(math.inf, math.inf, None, None, root, time.perf_counter() - t0)
     lam = (float(cone.breakpoints[root.local_lock]) if root.local_lock >= 0
@@ -468,19 +494,22 @@ class PerronInterior:
     op: PerronOperator
     root: PerronRoot
 
-    def state(self, w: np.ndarray, tol: float = 1e-10) -> np.ndarray:
-        """``T = v_w`` for per-contact weights ``w`` in ``[lam_c, lam]``, ``sum T =
-        n_elements`` (a dispersed chain start for random ``w``)."""
+    def state(self, w: np.ndarray, steps: int = 2) -> np.ndarray:
+        """A strictly interior state for per-contact weights ``w`` in ``[lam_c, lam]``,
+        ``sum T = n_elements``: ``T = A_w^steps v`` with ``A_w = B diag(w) M`` and ``v``
+        the critical state. Since ``A_w >= lam_c A`` and ``A v = v / lam_c``, ``A_w v >=
+        v``, so each step keeps ``A_w x >= x``; with transfers ``diag(w) M x`` the last
+        step's ``T = A_w x >= x`` holds every cap, strictly where ``w_c < lam``. Random
+        ``w`` give dispersed chain starts, each for ``steps`` products."""
         w = np.asarray(w, dtype=float)
-        if w.shape != (self.op.lo.size,) or np.any(w < self.lam_c * (1 - 1e-12)) or np.any(
-                w > self.lam * (1 + 1e-12)):
+        if w.shape != (self.op.lo.size,) or np.any(w < self.lam_c) or np.any(w > self.lam):
             raise ValueError(f"w must hold one weight per contact in [lam_c, lam] = "
                              f"[{self.lam_c!r}, {self.lam!r}]")
-        block = self.root.labels == self.root.dominant
-        idx = np.flatnonzero(block)
-        rho, x, _, _ = _block_root(self.op, idx, tol, 400, w=w, v0=self.T[idx])
-        T = _upstream(self.op, _pad(x, idx, self.op.n), block, self.live, rho, w)
-        return T * (T.size / T.sum())
+        x = self.T
+        for _ in range(max(1, int(steps))):
+            x = np.where(self.live, self.op.matvec(x, w), 0.0)
+            x *= x.size / x.sum()
+        return x
 
 
 def perron_interior(cone: Cone, lam: float, op: PerronOperator | None = None,
@@ -497,7 +526,7 @@ def perron_interior(cone: Cone, lam: float, op: PerronOperator | None = None,
         ``lam`` is not above the threshold ``1 / rho``.
     """
     op = PerronOperator(cone) if op is None else op
-    root = perron_root(op) if root is None else root
+    root = root or _recall(cone.net) or perron_root(op)
     lam_c = 1.0 / root.rho if root.rho > 0 else math.inf
     if not lam > lam_c:
         raise ValueError(f"lam = {lam!r} is not above the threshold lam_c = {lam_c!r}: the "
