@@ -12,7 +12,9 @@ medians. Cases (``--cases``):
   does it, compilation excluded;
 * ``me``: ``max_entropy_slack`` at each ``--me-N``, ``eps = 1``, to a relative MCSE of
   1% with R-hat < 1.01 and ESS >= 400, everything included (threshold, setup,
-  compilation from the cache, sampling), within ``--me-budget`` seconds.
+  compilation from the cache, sampling), within ``--me-budget`` seconds; from the
+  chains' trace, the seconds at which R-hat < 1.01 with 1% was first met
+  (``t_rhat_mcse``) and that with ESS >= 400 too (``t_rhat_mcse_ess400``).
 
 Run as ``python -m studies bench_long [--cases threshold setup me]``.
 """
@@ -63,13 +65,26 @@ def case(kind: str, N: int, seed: int, budget: float = 300.0) -> dict:
         lam = 2 * threshold(net).lam
         r = max_entropy_slack(net, lam, target_rel_mcse=0.01, max_seconds=budget, seed=seed,
                               workers=1)
-        row |= {"seconds": time.perf_counter() - t0, "converged": bool(r.converged),
-                "value": r.value, "mcse": r.mcse, "rel_mcse": r.rel_mcse, "rhat": r.rhat,
-                "ess": r.ess, "kernel": r.kernel, "sampling_s": r.seconds_sampling}
+        seconds = time.perf_counter() - t0
+        row |= {"seconds": seconds, "converged": bool(r.converged), "value": r.value,
+                "mcse": r.mcse, "rel_mcse": r.rel_mcse, "rhat": r.rhat, "ess": r.ess,
+                "kernel": r.kernel, "sampling_s": r.seconds_sampling,
+                **_first_met(r.trace, seconds - r.seconds_sampling)}
     else:
         raise ValueError(f"case must be 'threshold', 'setup' or 'me', got {kind!r}")
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return row
+
+
+def _first_met(trace: pd.DataFrame, before: float) -> dict:
+    """Seconds (everything included) at which the chains first met R-hat < 1.01 with a
+    relative MCSE <= 1%, and that with ESS >= 400 too (NaN if never)."""
+    ok = (trace.rhat < 1.01) & (trace.rel_mcse <= 0.01)
+    out = {}
+    for name, mask in (("t_rhat_mcse", ok), ("t_rhat_mcse_ess400", ok & (trace.ess >= 400))):
+        hit = trace.sampling_seconds[mask]
+        out[name] = before + float(hit.iloc[0]) if len(hit) else float("nan")
+    return out
 
 
 def _child(kind: str, N: int, seed: int, budget: float) -> dict:
@@ -109,7 +124,8 @@ def main(argv: list[str] | None = None) -> None:
     df = pd.DataFrame(rows)
     agg = {"seconds": "median", "peak_rss_mb": "max", "build_s": "median"}
     for col, how in (("certified", "all"), ("converged", "sum"), ("rel_bracket", "max"),
-                     ("rhat", "max"), ("rel_mcse", "max"), ("ess", "min")):
+                     ("rhat", "max"), ("rel_mcse", "max"), ("ess", "min"),
+                     ("t_rhat_mcse", "median"), ("t_rhat_mcse_ess400", "median")):
         if col in df:
             agg[col] = how
     table = df.groupby(["case", "N"], sort=False).agg(agg)
