@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse.linalg as spla
+from threadpoolctl import threadpool_limits
 
 from .cone import CERT_RTOL, Cone, tension_cone
 from .networks import ContactNetwork
@@ -344,8 +345,10 @@ def _block_root(op: PerronOperator, idx: np.ndarray, tol: float, max_power: int,
         Aop = spla.LinearOperator((m, m), matvec=restricted, dtype=float)
         start = np.ones(m) if v0 is None else np.maximum(v0, 1e-3 * np.max(v0))
         try:
-            ev, V = spla.eigs(Aop, k=1, which="LR", tol=tol * 0.1, maxiter=max(1000, 20 * m),
-                              v0=start)
+            # ARPACK's dense work is tall and thin: threaded BLAS only adds contention
+            with threadpool_limits(limits=1, user_api="blas"):
+                ev, V = spla.eigs(Aop, k=1, which="LR", tol=tol * 0.1,
+                                  maxiter=max(1000, 20 * m), v0=start)
         except spla.ArpackNoConvergence as exc:
             raise PerronError(f"ARPACK did not converge on a block of {m} elements "
                               f"({exc})") from None

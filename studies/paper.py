@@ -36,6 +36,8 @@ PARTS: dict[str, tuple[str, list[str], str]] = {
     "beta": ("beta", [], "beta as N -> infinity: local exponents, windows, collapse"),
     "me_profile": ("me_profile", [], "max-entropy tension profile T(s): closest scenario"),
     "yarn_slack": ("yarn_slack", [], "Fig. 5's yarn claim: edge averages against max entropy"),
+    "long_fibre": ("long_fibre", [], "the long-fibre limit: Lambda_c and the critical profile "
+                   "against the mean field to large N (Perron thresholds)"),
 }
 
 
@@ -168,12 +170,35 @@ def _beta_lines(out: Path) -> list[str]:
     return lines
 
 
+def _long_fibre_lines(out: Path) -> list[str]:
+    s = pd.read_parquet(out / "summary.parquet")
+    f = json.loads((out / "long_fibre.json").read_text())
+    lines = ["| N | samples | mean Lambda_c | median | width (IQR/1.349) | profile rms to "
+             "mean field | noise of the average | seconds per threshold (median) |",
+             "|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r.N} | {r.n} | {r.mean:.5f} +- {r.mean_se:.5f} | {r.median:.5f} +- "
+              f"{r.median_se:.5f} | {r.width:.4f} +- {r.width_se:.4f} | {r.rms:.4f} +- "
+              f"{r.rms_se:.4f} | {r.noise_rms:.4f} | {r.seconds_median:.3f} |"
+              for r in s.itertuples()]
+    for k in ("mean", "median"):
+        if k in f:
+            e = f[k]
+            lines.append(f"- {k}: Lambda_c(N -> inf) = {e['a']:.5f} +- {e['a_se']:.5f} "
+                         f"(omega = {e['omega']:.3f} from the widths, its error included; "
+                         f"{e['z_mean_field']:+.2f} SE from 4 x0^2 = "
+                         f"{f['Lambda_c_mean_field']:.6f})")
+    if f.get("answer"):
+        lines.append(f"- **Answer:** {f['answer']}")
+    return lines
+
+
 def _me_profile_lines(out: Path) -> list[str]:
     d = pd.read_parquet(out / "distances.parquet")
-    lines = ["| model | N | epsilon (own lam_c) | rms to critical | to stretch-slip | "
-             "to max slack (LP) | closest | MCSE noise (rms) | profile R-hat max | samples |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| model | N | epsilon (own lam_c) | rms to critical | to own critical state | "
+             "to stretch-slip | to max slack (LP) | closest | MCSE noise (rms) | profile "
+             "R-hat max | samples |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r.model} | {r.N} | {r.eps:g} | {r.rms_critical:.4f} | "
+              f"{r.rms_own_critical:.4f} | "
               f"{r.rms_stretch_slip:.4f} | {r.rms_max_slack:.4f} | **{r.closest}** | "
               f"{r.noise_rms:.2g} | {r.profile_rhat:.3f} | {r.n_samples} |"
               for r in d.itertuples()]
@@ -202,12 +227,20 @@ def _yarn_slack_lines(out: Path) -> list[str]:
 REPORTERS = {"error_time": _error_time_lines, "max_entropy": _max_entropy_lines, "fss": _fss_lines,
              "threshold": _threshold_lines, "theory": _theory_lines,
              "profile": _profile_lines, "slack": _slack_lines, "beta": _beta_lines,
-             "me_profile": _me_profile_lines, "yarn_slack": _yarn_slack_lines}
+             "me_profile": _me_profile_lines, "yarn_slack": _yarn_slack_lines,
+             "long_fibre": _long_fibre_lines}
+
+
+def _figures(out: Path, top: Path) -> list[str]:
+    """Markdown images of every figure a part wrote, relative to the report."""
+    return [f"![{png.stem}]({png.relative_to(top).as_posix()})" for png in sorted(
+        out.glob("*.png"))]
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = parser("paper", __doc__)
-    ap.add_argument("--quick", action="store_true", help="about ten minutes on a laptop")
+    ap.add_argument("--quick", action="store_true",
+                    help="every part at a lower precision (a few minutes)")
     ap.add_argument("--only", default="", help=f"comma-separated subset of {list(PARTS)}")
     args = ap.parse_args(argv)
     only = [p for p in args.only.split(",") if p] or list(PARTS)
@@ -227,6 +260,7 @@ def main(argv: list[str] | None = None) -> None:
         importlib.import_module(f"studies.{module}").main(flags)
         secs = time.perf_counter() - t0
         report += [f"## {name}: {what}", "", *REPORTERS[name](out), "",
+                   *_figures(out, args.out), "",
                    f"({secs:.0f} s; tables and figures in `{out}`)", ""]
         (args.out / "report.md").write_text("\n".join(report))
     print(f"report: {args.out / 'report.md'}")
