@@ -15,7 +15,8 @@ compared with
   two are matched at equal relative distance and no ``Lambda_c`` of the sample enters
   (``eps_abs = N lam / (2 Lambda_c^MF) - 1``, the other possible matching, is recorded);
 * ``max_slack``: the LP max-slack state of the same sample at the same ``lam``
-  (:func:`polycone.max_slack`);
+  (:func:`polycone.max_slack`; left out above ``--max-slack-max-N``, where the LP's cost
+  grows as ~N^2.8 on the self-coupled fibre);
 * ``own_critical``: the sample's own critical state, the certificate of its threshold
   (for the self-coupled fibre its Perron vector, :mod:`polycone.perron`; for a yarn the
   LP's certified state at ``lam_c``). Near the threshold every scenario falls onto the
@@ -117,8 +118,11 @@ def case_task(params: dict, seed: np.random.SeedSequence) -> dict:
         return {"status": f"threshold: {th.status}"}
     lam = (1 + eps) * th.lam
     nf, ne = net.n_fibers, N + 1
-    ms = max_slack(net, lam)
-    T_ms = ms.T / ms.T.mean()
+    if params.get("max_slack", True):
+        ms = max_slack(net, lam)
+        T_ms, ms_slack = ms.T / ms.T.mean(), float(ms.slack)
+    else:  # past the LP's reach (long fibres): the curve is left out
+        T_ms, ms_slack = np.full(net.n_elements, np.nan), float("nan")
     smp = MaxEntropySampler(net, lam, params["n_chains"], seed=child_seed(seed, 1),
                             keep_every=params["keep_every"])
     if smp.poly.n_elements != nf * ne:
@@ -136,20 +140,21 @@ def case_task(params: dict, seed: np.random.SeedSequence) -> dict:
     # max slack puts a finite fraction of elements at exactly 0 (reported apart, as in
     # Fig. 4's inset); the histogram counts the others, as fractions of all live elements
     pos = T_ms[live] > 1e-9
-    h_ms = np.histogram(T_ms[live][pos], EDGES)[0] / live.sum()
+    h_ms = (np.histogram(T_ms[live][pos], EDGES)[0] / live.sum() if np.isfinite(ms_slack)
+            else np.full(EDGES.size - 1, np.nan))
     op, res = smp.observable(), smp.result()
     return {"status": "ok", "lam": lam, "lam_c": th.lam, "n_fibers": nf,
             "eps_abs": net.N_mean * lam / (2 * theory.Lambda_c()) - 1,
             "order_parameter": float(op.mean), "order_parameter_se": float(op.mcse),
             "ess": float(op.ess), "rhat": float(op.rhat), "n_draws": smp.n_draws,
-            "max_slack_order_parameter": float(ms.slack),
+            "max_slack_order_parameter": ms_slack,
             "kernel": res.kernel, "profile": _js(prof.mean), "profile_mcse": _js(prof_mcse),
             "profile_rhat": float(np.nanmax(prof.rhat)),
             "profile_ess": float(np.nanmin(np.where(prof.mcse > 0, prof.ess, np.inf))),
             "max_slack_profile": _js(T_ms.reshape(nf, ne).mean(axis=0)),
             "own_critical_profile": _js((th.T / th.T.mean()).reshape(nf, ne).mean(axis=0)),
             "hist_me": _js(hist.mean), "hist_mcse": _js(hist_mcse), "hist_max_slack": _js(h_ms),
-            "max_slack_zero": float(np.mean(~pos)),
+            "max_slack_zero": float(np.mean(~pos)) if np.isfinite(ms_slack) else float("nan"),
             "beyond": float(1 - np.sum(hist.mean)),
             "seconds": time.perf_counter() - t0}
 
@@ -189,10 +194,12 @@ def _case(rows: pd.DataFrame, params: dict) -> tuple[dict, pd.DataFrame, pd.Data
               "own_critical": unit_mean(_arr(ok.own_critical_profile).mean(axis=0)),
               "stretch_slip": unit_mean(stretch_slip_profile(s, w)),
               "max_slack": unit_mean(_arr(ok.max_slack_profile).mean(axis=0))}
-    dist = {k: rms_distance(me, c) for k, c in curves.items()}
+    dist = {k: rms_distance(me, c) if np.all(np.isfinite(c)) else float("nan")
+            for k, c in curves.items()}
     label = {"model": params["model"], "N": N, "eps": eps}
     row = {**label, "n_samples": n, **{f"rms_{k}": v for k, v in dist.items()},
-           "closest": closest(dist), "noise_rms": float(np.sqrt(np.mean(mcse ** 2))),
+           "closest": closest({k: v for k, v in dist.items() if np.isfinite(v)}),
+           "noise_rms": float(np.sqrt(np.mean(mcse ** 2))),
            "stretch_slip_w": w, "eps_abs": float(ok.eps_abs.mean()),
            "lam": float(ok.lam.mean()), "lam_c": float(ok.lam_c.mean()),
            "order_parameter": float(ok.order_parameter.mean()),
@@ -242,7 +249,7 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
                 label=f"max slack ({h.max_slack_zero.iloc[0]:.0%} at 0)")
     sub = hist[hist.model == model]
     hit = sub[(sub.density > 0) | (sub.density_max_slack > 0)]
-    top = max(sub.density.max(), sub.density_max_slack.max())
+    top = np.nanmax([sub.density.max(), sub.density_max_slack.max()])
     ax.set_yscale("log")
     ax.set_xlim(0, 1.05 * hit.hi.max())
     ax.set_ylim(1e-4 * top, 2 * top)
@@ -267,6 +274,9 @@ def _parser():
     ap.add_argument("--yarn-seconds", type=real(0, open_min=True), default=None,
                     help="sampling seconds per yarn case (default 120; quick 4)")
     ap.add_argument("--samples", type=integer(1), default=1, help="samples per case")
+    ap.add_argument("--max-slack-max-N", type=integer(2), default=5000,
+                    help="leave the max-slack LP curve out above this fibre length (the "
+                         "LP costs ~N^2.8 on the self-coupled fibre; default 5000)")
     ap.add_argument("--chains", type=integer(2), default=4)
     ap.add_argument("--keep-every", type=integer(1), default=10,
                     help="keep the tensions of every k-th draw (memory)")
@@ -298,7 +308,8 @@ def main(argv: list[str] | None = None) -> None:
         for eps in eps_list:
             params = {"model": model, "N": sizes[model], "m": 6, "r": 2, "eps": eps,
                       "budget": budget[model], "n_chains": args.chains,
-                      "keep_every": args.keep_every}
+                      "keep_every": args.keep_every,
+                      "max_slack": bool(sizes[model] <= args.max_slack_max_N)}
             tag = f"{model}_N{sizes[model]}_eps{eps:g}"
             t = run_ensemble(case_task, params, args.samples, args.seed,
                              path=args.out / "runs" / f"{tag}.jsonl", workers=1, desc=tag)
