@@ -948,17 +948,34 @@ def threshold(
         raise ValueError(f"max_solves must be >= 2, got {max_solves!r}")
     if method not in ("auto", "lp", "perron"):
         raise ValueError(f"method must be 'auto', 'lp' or 'perron', got {method!r}")
+    fallback = None
     if method != "lp":
-        from .perron import applies
+        from .perron import PerronError, applies
 
         if applies(net):
-            return _perron_result(net, float(rtol), float(cert_rtol))
-        if method == "perron":
+            try:
+                return _perron_result(net, float(rtol), float(cert_rtol))
+            except PerronError as exc:
+                # a Perron state whose far-upstream tensions fall below the check's floor
+                # can fail its exact part; small networks then take the LP (recorded)
+                if method == "perron" or net.n_elements > PERRON_FALLBACK_MAX:
+                    raise
+                fallback = f"{exc}"[:200]
+        elif method == "perron":
             raise ValueError("method='perron' needs every contact on one fibre and every "
                              f"fibre's ends free (network: {net.identity()})")
     search = _Search(net, float(rtol), float(cert_rtol), s_tol, s_clear, zero_floor,
                      time_limit, options, bool(exact))
-    return search.run(int(max_solves))
+    res = search.run(int(max_solves))
+    if fallback is not None:
+        res.meta["perron_fallback"] = fallback
+    return res
+
+
+#: Largest network (elements) on which ``method='auto'`` falls back to the LP when the
+#: Perron state fails the independent check (rare: 1 in 200 self-coupled fibres at
+#: N = 32, none in 3000 at N >= 1000).
+PERRON_FALLBACK_MAX = 20_000
 
 
 def _perron_result(net: ContactNetwork, rtol: float, cert_rtol: float) -> ThresholdResult:

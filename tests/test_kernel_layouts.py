@@ -32,7 +32,10 @@ def golden_polytopes():
     """A self-coupled fibre (one range per move) and a yarn with an overcomplete move set."""
     out = {}
     net = self_coupled_fiber(60, seed=5)
-    out["fiber"] = (tension_polytope(net, 2 * threshold(net).lam), None)
+    # the LP threshold and setup the pinned draws were made with (the Perron root differs
+    # in its last bits, and a Perron setup starts the chains elsewhere)
+    out["fiber"] = (tension_polytope(net, 2 * threshold(net, method="lp").lam, setup="lp"),
+                    None)
     net = yarn(8, 4, 2, seed=3)
     poly = tension_polytope(net, 2 * threshold(net).lam)
     out["yarn"] = (poly, move_set(poly, seed=9))

@@ -335,3 +335,18 @@ def test_self_loop_tables_equal_the_general_ones():
             assert np.array_equal(keys, fast_keys)
             for k, v in general.items():
                 assert v.dtype == fast[k].dtype and np.array_equal(v, fast[k]), k
+
+
+def test_a_failed_perron_check_falls_back_to_the_lp():
+    """self_coupled_fiber(32, seed=196): the Perron state's far-upstream tensions fall to
+    ~1e-16 of the mean, below the check's floor, and its exact part finds no rational
+    state there; 'auto' then takes the LP (recorded), which agrees with the Perron root."""
+    from polycone.perron import PerronError, perron_root
+
+    net = self_coupled_fiber(32, seed=196)
+    with pytest.raises(PerronError, match="cone check"):
+        threshold(net, method="perron")
+    r = threshold(net)
+    assert r.method == "lp" and "perron_fallback" in r.meta and r.check.ok and r.resolved
+    rho = perron_root(PerronOperator(tension_cone(net))).rho
+    assert r.lam == pytest.approx(1 / rho, rel=1e-9)
