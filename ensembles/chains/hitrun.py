@@ -588,7 +588,7 @@ def sample_exponential(G, h, c, x0=None, n_draws: int = 1000, n_chains: int = 4,
                        burn: int = 0, seed: int | np.random.SeedSequence | None = None,
                        rounding: np.ndarray | None = None, functional: Functional = None,
                        **options) -> HitRunResult:
-    """Draws with density ``∝ exp(-c . x)`` on ``{x : G x <= h}`` by hit-and-run.
+    """Draws with density ``∝ exp(-c^T x)`` on ``{x : G x <= h}`` by hit-and-run.
 
     P may be unbounded (a cone); the density must be integrable, i.e. ``c . u > 0``
     on the recession cone. Each step draws a truncated exponential on the chord

@@ -1,0 +1,229 @@
+"""Generate the results gallery from what is stored in ``studies/results/``.
+
+One page per study: its figures (``*.png``), the tables of its printed logs (``*.log``,
+comment lines dropped) and the command that made them. Nothing here is written by hand
+except :data:`STUDIES`, the one mapping from a study to its files and commands; a file
+in ``studies/results/`` that no entry claims lands on the page "Other results", so a
+new result shows up at once and can then be given its entry. The quick paper report
+(``paper_quick_report.md``) is a page of its own.
+
+Run by ``docs/conf.py`` at every build; by hand: ``python docs/gallery.py OUT_DIR``.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import os
+import sys
+from pathlib import Path
+
+#: study -> title, what it shows, the result files it owns (glob patterns, in order),
+#: and the commands that made them (as the study's own documentation gives them).
+STUDIES: dict[str, dict] = {
+    "threshold": {
+        "findings": "threshold",
+        "title": "Thresholds against N (paper Fig. 3c)",
+        "files": ["threshold.png"],
+        "commands": [
+            "python -m studies threshold --out results/threshold_full   # full mode: 13 300 samples",
+            "python -m studies threshold --quick                        # the same picture, 150 samples",
+        ],
+        "text": "Mean, median and the 1/2 crossing of the locking probability of `N<lambda_c>` "
+                "per point; the paper's `7.3 +- 0.2` is the median (typical sample). The full-mode "
+                "table and its reading are in {doc}`/explanation/thresholds`.",
+    },
+    "fss": {
+        "findings": "exponents",
+        "title": "Finite-size scaling of thresholds and exponents",
+        "files": ["fss_quick.png"],
+        "commands": ["python -m studies paper --quick --only fss"],
+        "text": "Threshold extrapolations `a + b N^-omega`, widths and the max-slack collapse, "
+                "quick mode (numbers in the paper report's `fss` part).",
+    },
+    "max_entropy": {
+        "findings": "exponents",
+        "title": "Max entropy at N = 2000 (paper Fig. 5)",
+        "files": ["max_entropy_N2000.png"],
+        "commands": ["python -m studies max_entropy --N 2000 --eps 0.01 0.03 0.1 0.3 1 3 "
+                     "--budget 40 --out results/max_entropy_N2000"],
+        "text": "Two self-coupled samples, epsilon relative to each sample's own threshold; "
+                "every point converged (R-hat < 1.01 over 4 chains, relative MCSE <= 0.1%).",
+    },
+    "beta": {
+        "findings": "exponents",
+        "title": "beta in the long-fibre limit",
+        "files": ["beta_max_slack.png", "beta_max_slack.log"],
+        "commands": ["python -m studies beta --scenarios max_slack --N 500 1000 2000 5000 "
+                     "--slack-samples 16 --workers 1"],
+        "text": "The method checked on max slack, where the mean-field exponent 1/2 is exact: "
+                "window exponents per N and their extrapolation `beta_inf + b N^-omega`.",
+    },
+    "me_profile": {
+        "findings": "me_profile",
+        "title": "Max-entropy tension profile",
+        "files": ["me_profile_self_coupled.png", "me_profile_yarn.png", "me_profile_full.log",
+                  "me_profile_yarn_eps0.01_400s.log", "me_profile_distances.json"],
+        "commands": [
+            "python -m studies me_profile    # full mode",
+            "python -m studies me_profile --models yarn --eps 0.01 --yarn-seconds 400 "
+            "--keep-every 40    # the 400 s convergence check",
+        ],
+        "text": "`T(s)` under max entropy with MCSE bands against the mean-field critical "
+                "profile, stretch and slip and the LP max-slack state of the same sample.",
+    },
+    "yarn_slack": {
+        "findings": "yarn_slack",
+        "title": "The Fig. 5 yarn claim",
+        "files": ["yarn_slack_fig5.png", "yarn_slack_full.log"],
+        "commands": ["python -m studies yarn_slack --N 32 64 128 --samples 16 16 16 "
+                     "--eps 0.01 0.1 1 10 100 --edges 100 --me-seconds 20 --me-target 0.01 "
+                     "--sc-N 2000"],
+        "text": "Edge averages (Gaussian and exponential cost laws) against max entropy as N "
+                "grows: the ratio falls with N at every eps, so the caption's claim does not hold.",
+    },
+    "blends": {
+        "findings": "blends",
+        "title": "Fibre blends",
+        "files": ["blends.png", "blends_full.log", "blends_quick.png", "blends_quick.log"],
+        "commands": ["python -m studies blends --out results/blends_full    # full mode",
+                     "python -m studies blends --quick --out results/blends_quick"],
+        "text": "Thresholds against the fibre-length CV and the blend fraction of long and of "
+                "low-friction fibres (definitions in {doc}`/howto/blends_failure`).",
+    },
+    "failure": {
+        "findings": "failure",
+        "title": "Strength and progressive failure",
+        "files": ["failure.png", "failure_full.log", "failure_quick.png", "failure_quick.log"],
+        "commands": ["python -m studies failure --out results/failure_full    # full mode",
+                     "python -m studies failure --quick --out results/failure_quick"],
+        "text": "Strength, Weibull fit, failure curves and breaks to collapse against N at "
+                "1.5 and 3 times each sample's threshold, with the fibre-bundle comparison.",
+    },
+    "bench_moves": {
+        "title": "Benchmark: yarn mixing by move set",
+        "files": ["bench_moves.log"],
+        "commands": ["python -m studies bench_moves --N 32 64 128 --draws 3000 2000 1200"],
+        "text": "ESS per sweep and cost per sweep of each move set (see {doc}`/benchmarks`).",
+    },
+    "bench_sampler": {
+        "title": "Benchmark: the sampler against hopsy",
+        "files": ["bench_sampler_N200_N1000.log", "bench_sampler_N2000.log",
+                  "bench_sampler_yarn_20s.log", "bench_sampler_yarn_120s.log",
+                  "bench_sampler_yarn_targets.log"],
+        "commands": [
+            "python -m studies.bench_sampler --N 200 1000 --seconds 20 --hopsy-rounding none "
+            "polyround-nosimplify polyround --hopsy-limit 1200 1200 600",
+            "python -m studies.bench_sampler --N 2000 --hopsy-max-N 2000 --seconds 20 "
+            "--hopsy-rounding none polyround-nosimplify polyround --hopsy-limit 1800 2400 600",
+            "python -m studies bench_sampler --family yarn --N 32 64 128 --net-seed 3 --seconds 20 "
+            "--kernels blocks scan blocks-basis --hopsy-rounding none polyround-nosimplify "
+            "--hopsy-limit 300 --hopsy-max-N 128",
+            "python -m studies bench_sampler --family yarn --N 32 64 --net-seed 3 --seconds 120 "
+            "--kernels scan blocks-basis --hopsy-rounding none --hopsy-methods coordinate "
+            "--hopsy-limit 600",
+            "python -m studies bench_sampler --family yarn --N 32 --no-hopsy --kernels scan "
+            "--seconds 1 --seed 3 --yarn-near --yarn256",
+        ],
+        "text": "Effective samples per second against hopsy (see {doc}`/benchmarks`).",
+    },
+}
+
+REPORT = "paper_quick_report.md"
+
+
+def log_table(path: Path) -> str:
+    """The printed tables of a log: comment lines (``#``), run stamps (``===``) and
+    progress bars dropped."""
+    keep = []
+    for line in path.read_text(errors="replace").splitlines():
+        s = line.strip()
+        if s.startswith(("#", "===", "---")) or "it/s]" in s or "s/it]" in s:
+            continue
+        keep.append(line.rstrip())
+    while keep and not keep[0].strip():
+        keep.pop(0)
+    return "\n".join(keep).rstrip()
+
+
+def _fence(text: str, lang: str = "text") -> str:
+    ticks = "````" if "```" in text else "```"
+    return f"{ticks}{lang}\n{text}\n{ticks}\n"
+
+
+def study_page(name: str, entry: dict, files: list[Path], rel: str) -> str:
+    out = [f"# {entry['title']}\n", f"{entry['text']}\n"]
+    if entry.get("findings"):
+        out.append(f"What it showed, with its caveats: {{doc}}`/findings/{entry['findings']}`.\n")
+    out += [
+           "## Command\n", _fence("\n".join(entry["commands"]), "bash")]
+    figures = [f for f in files if f.suffix == ".png"]
+    if figures:
+        out.append("## Figures\n")
+        for f in figures:
+            out.append(f"```{{figure}} {rel}/{f.name}\n:alt: {f.stem}\n:width: 100%\n\n"
+                       f"`studies/results/{f.name}`\n```\n")
+    for f in files:
+        if f.suffix == ".log":
+            out += [f"## Log: `{f.name}`\n", _fence(log_table(f))]
+        elif f.suffix == ".json":
+            data = json.loads(f.read_text())
+            out += [f"## Table: `{f.name}`\n", _fence(json.dumps(data, indent=1)[:20000], "json")]
+    if not figures and not any(f.suffix in (".log", ".json") for f in files):
+        out.append("*No stored result files for this study yet.*\n")
+    return "\n".join(out)
+
+
+def build(out_dir: str | Path, results: str | Path) -> list[Path]:
+    """Write the gallery pages into ``out_dir`` from ``results``; returns the pages.
+    Pages are rewritten only when their text changes."""
+    out_dir, results = Path(out_dir), Path(results)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rel = os.path.relpath(results, out_dir).replace(os.sep, "/")
+    stored = sorted(p for p in results.iterdir() if p.is_file()
+                    and p.suffix in (".png", ".log", ".json", ".md"))
+    claimed: set[Path] = set()
+    pages: dict[str, str] = {}
+    for name, entry in STUDIES.items():
+        files = [p for pat in entry["files"] for p in stored if fnmatch.fnmatch(p.name, pat)]
+        claimed.update(files)
+        if files:
+            pages[name] = study_page(name, entry, files, rel)
+    if (results / REPORT).exists():
+        claimed.add(results / REPORT)
+        pages["paper_report"] = (
+            "# Paper report (quick mode)\n\nWritten by `python -m studies paper --quick` "
+            "(the main job of the README; it writes `results/paper/report.md`), stored as "
+            f"`studies/results/{REPORT}`.\n\n"
+            f"```{{include}} {rel}/{REPORT}\n:heading-offset: 1\n```\n")
+    other = [p for p in stored if p not in claimed]
+    if other:
+        pages["other"] = "# Other results\n\nStored in `studies/results/` but not yet given a " \
+            "gallery entry (`STUDIES` in `docs/gallery.py`).\n\n" + "\n".join(
+                (f"```{{figure}} {rel}/{p.name}\n:width: 100%\n\n`{p.name}`\n```\n"
+                 if p.suffix == ".png" else f"## `{p.name}`\n\n" + _fence(
+                     log_table(p) if p.suffix == ".log" else p.read_text()[:20000]))
+                for p in other)
+    order = ["paper_report"] + [n for n in STUDIES if n in pages] + (["other"] if other else [])
+    index = ("# Results gallery\n\nOne page per study, generated at every build by "
+             "`docs/gallery.py` from the figures, logs and reports stored in "
+             "`studies/results/`. Each page gives the command that made its files.\n\n"
+             "```{toctree}\n:maxdepth: 1\n\n" + "\n".join(order) + "\n```\n")
+    pages["index"] = index
+    written = []
+    for stem, text in pages.items():
+        path = out_dir / f"{stem}.md"
+        if not path.exists() or path.read_text() != text:
+            path.write_text(text)
+        written.append(path)
+    for stale in out_dir.glob("*.md"):
+        if stale not in written:
+            stale.unlink()
+    return written
+
+
+if __name__ == "__main__":
+    here = Path(__file__).resolve().parent
+    for p in build(sys.argv[1] if len(sys.argv) > 1 else here / "gallery",
+                   here.parent / "studies" / "results"):
+        print(p)
