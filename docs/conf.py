@@ -99,3 +99,69 @@ html_theme_options = {
     "footer_end": [],
 }
 html_sidebars = {"**": ["sidebar-nav-bs"], "index": []}
+
+
+# --- cross-references into the toolkit's own internals
+# The reference documents the package-level names (polycone.X, ensembles.X) only, so that
+# it survives modules being split or moved. Docstrings may still name an internal path
+# (:func:`polycone.perron.perron_interior`, :mod:`ensembles.chains.kernels`): such a
+# reference is linked to the public name when the object is exported, and otherwise
+# rendered as code, unlinked. Only targets inside polycone and ensembles are treated so;
+# every other unresolved reference stays an error (nitpicky).
+def _own_reference(app, env, node, contnode):
+    import importlib
+
+    from docutils import nodes
+    from sphinx.util.nodes import make_refnode  # noqa: F401
+
+    if node.get("refdomain") != "py":
+        return None
+    target = node.get("reftarget", "")
+    module = node.get("py:module") or ""
+    own = target.startswith(("polycone", "ensembles", "studies")) or module.startswith(
+        ("polycone", "ensembles"))
+    if not own:
+        return None
+    name = target.split(".")[-1] if target else ""
+    parts = target.split(".")
+    py = env.get_domain("py")
+    for pkg in ("polycone", "ensembles"):
+        # the exported object of the same name, if it is the same object
+        for k in range(len(parts)):
+            public = ".".join([pkg] + parts[k:])
+            if public in py.objects and public != target:
+                try:
+                    obj_pub = _resolve(public)
+                    obj_tgt = _resolve(target if target.startswith(("polycone", "ensembles"))
+                                       else f"{module}.{target}")
+                except Exception:  # noqa: BLE001
+                    continue
+                if obj_pub is obj_tgt:
+                    ref = py.resolve_xref(env, node["refdoc"], app.builder, node["reftype"],
+                                          public, node, contnode)
+                    if ref is not None:
+                        return ref
+    del importlib, name
+    return nodes.literal(contnode.astext(), contnode.astext())
+
+
+def _resolve(dotted: str):
+    import importlib
+
+    parts = dotted.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        for attr in parts[i:]:
+            obj = getattr(obj, attr)
+        return obj
+    raise ImportError(dotted)
+
+
+def setup(app):
+    app.connect("missing-reference", _own_reference)
+
+# MathJax 3 (tex-svg, Apache-2.0, vendored from the npm package so pages render offline)
+mathjax_path = "mathjax/tex-svg.js"
