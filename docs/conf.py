@@ -6,7 +6,8 @@ Build (from the repository root)::
 
 Generated at build time (not committed): ``docs/gallery/`` (from ``studies/results/``,
 by ``docs/gallery.py``), ``docs/reference/cli.md`` (every study's ``--help``, by
-``docs/cli_pages.py``), ``docs/reference/api.md`` (by ``docs/api_pages.py``) and ``docs/reference/generated/`` (autosummary stubs).
+``docs/cli_pages.py``), ``docs/reference/api.md`` (by ``docs/api_pages.py``) and
+``docs/reference/generated/`` (autosummary stubs).
 """
 
 from __future__ import annotations

@@ -26,8 +26,8 @@ STUDIES: dict[str, dict] = {
         "title": "Thresholds against N (paper Fig. 3c)",
         "files": ["threshold.png"],
         "commands": [
-            "python -m studies threshold --out results/threshold_full   # full mode: 13 300 samples",
-            "python -m studies threshold --quick                        # the same picture, 150 samples",
+            "python -m studies threshold --out results/threshold_full  # full: 13 300 samples",
+            "python -m studies threshold --quick  # the same picture, 150 samples",
         ],
         "text": "Mean, median and the 1/2 crossing of the locking probability of `N<lambda_c>` "
                 "per point; the paper's `7.3 +- 0.2` is the median (typical sample). The full-mode "
