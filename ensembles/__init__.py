@@ -4,9 +4,11 @@
   samples over workers with seeds by key and resumable files), ``tasks``, ``quenched``
   (threshold statistics), ``fitting`` (exponents with errors), ``scaling`` (finite-size
   scaling).
-* :mod:`ensembles.chains` — Markov chains: ``kernels`` (one protocol, numba kernels),
-  ``sampler`` (:class:`MaxEntropySampler`, :func:`max_entropy_slack`), ``store`` (chain
-  files), ``hitrun`` (generic hit-and-run), ``diagnostics`` (R-hat, ESS, MCSE).
+* :mod:`ensembles.chains` — Markov chains: ``kernels`` (one protocol, numba kernels
+  over private engines), ``sampler`` (:class:`MaxEntropySampler`,
+  :func:`max_entropy_slack`), ``store`` (chain files), ``hitrun`` (generic hit-and-run
+  sampler), ``polyhedra`` (checks and Chebyshev centre of ``{G x <= h}``),
+  ``diagnostics`` (R-hat, ESS, MCSE).
 
 Every public name of both is exported here. The numba-backed ones are imported on first
 use, so that ``import ensembles`` does not load numba. The geometry they sample

@@ -1,18 +1,22 @@
 """Markov chains on tension polytopes: kernels, the sampler object, diagnostics.
 
 ``kernels``: the kernel protocol (``start`` / ``advance`` / ``counters``) and its
-numba kernels (Gibbs scan and blocks, coordinate hit-and-run); ``hitrun``: generic
-hit-and-run on ``{G x <= h}``; ``sampler``: :class:`MaxEntropySampler` and
+kernels (Gibbs scan, blocks and tree; coordinate hit-and-run), over the private numba
+engines ``_gibbs`` (with ``_segtree``), ``_hitrun_engine`` and their shared chord draw
+``_chord``; ``polyhedra``: numba-free checks of ``{G x <= h}`` (row normalisation,
+Chebyshev centre, boundedness, integrability); ``hitrun``: the public hit-and-run
+sampler on ``{G x <= h}``; ``sampler``: :class:`MaxEntropySampler` and
 :func:`max_entropy_slack`; ``store``: chain files; ``diagnostics``: R-hat, ESS, MCSE.
 Importing this package loads numba (``import ensembles`` does not, until used).
 """
 
 from .diagnostics import ChainSummary, ess_bulk, ess_mean, mcse_mean, split_rhat, summarize
 
-#: names of the numba-backed modules, imported on first use
+#: names of the numba-backed modules (and of ``polyhedra``, which loads HiGHS and
+#: :mod:`polycone.polytope`), imported on first use
 _LAZY = {
-    "hitrun": {"ChebyshevCenter", "HitRunResult", "chebyshev_center", "sample_exponential",
-               "sample_uniform"},
+    "polyhedra": {"ChebyshevCenter", "chebyshev_center"},
+    "hitrun": {"HitRunResult", "sample_exponential", "sample_uniform"},
     "kernels": {"ChainState", "CoordinateKernel", "GibbsKernel", "Kernel", "make_kernel"},
     "sampler": {"MaxEntropyResult", "MaxEntropySampler", "Observable", "max_entropy_slack"},
 }

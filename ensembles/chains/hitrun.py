@@ -15,12 +15,22 @@ inside, so slacks are distances to the facets.
 
 Optional rounding samples ``y`` with ``x = x_ref + L y`` for a given shape matrix
 ``L``; the kernels then work on ``G L``. (A pilot-covariance rounding was tried and
-dropped: no sampler of the toolkit used it.) The kernel itself, and the truncated
-exponential it draws from, live in :mod:`ensembles.chains.kernels`.
+dropped: no sampler of the toolkit used it.)
 
 Chains run one after another; every chain draws from its own
 ``numpy.random.Generator`` spawned from one root ``SeedSequence``, so results
 depend on the root seed only (not on the number of workers or global state).
+
+A product, not a helper
+-----------------------
+:func:`sample_uniform` and :func:`sample_exponential` are public: a documented sampler
+for any polyhedron given by inequalities, tested against exactly known moments
+(``tests/test_hitrun.py``), though the toolkit's own chains on tension polytopes go
+through :mod:`ensembles.chains.kernels` instead. This module is only their front end:
+the polyhedron checks and the Chebyshev centre are in :mod:`ensembles.chains.polyhedra`
+(re-exported here), the numba engine in :mod:`ensembles.chains._hitrun_engine` (shared
+with the ``'generic'`` kernel), and the truncated exponential it draws from in
+:mod:`ensembles.chains._chord`.
 """
 
 from __future__ import annotations
@@ -32,28 +42,30 @@ from typing import Literal
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
-from ensembles.chains.diagnostics import ChainSummary, summarize
-from ensembles.chains.kernels import (
+from ensembles.chains._chord import N_INF, N_OOB, N_STEPS, OK, STATUS, UNBOUNDED_CHORD
+from ensembles.chains._hitrun_engine import (
     CHORD_SUM,
     MAX_DRIFT,
     MIN_SLACK,
-    N_INF,
-    N_OOB,
-    N_STEPS,
-    OK,
-    STATUS,
     STEP_SUM,
-    UNBOUNDED_CHORD,
-    ChainState,
     HitRunArrays,
     hitrun_advance,
     hitrun_arrays,
     hitrun_work,
 )
+from ensembles.chains.diagnostics import ChainSummary, summarize
+from ensembles.chains.kernels import ChainState
+from ensembles.chains.polyhedra import (
+    ChebyshevCenter,
+    as_csr,
+    as_vector,
+    chebyshev_center,
+    check_bounded,
+    check_integrable,
+    normalized_rows,
+)
 from ensembles.seeds import child_seed, root_seed
-from polycone.polytope import implicit_equalities
 
 __all__ = [
     "ChebyshevCenter",
@@ -64,178 +76,6 @@ __all__ = [
 ]
 
 # --------------------------------------------------------------------------- problem setup
-
-
-def _as_csr(G, name: str = "G") -> sp.csr_array:
-    if sp.issparse(G):
-        A = sp.csr_array(G, dtype=float)
-    else:
-        arr = np.asarray(G, dtype=float)
-        if arr.ndim != 2:
-            raise ValueError(f"{name} must be a 2-D matrix, got shape {arr.shape}")
-        A = sp.csr_array(arr)
-    A.sum_duplicates()
-    if not np.all(np.isfinite(A.data)):
-        raise ValueError(f"{name} has non-finite entries")
-    return A
-
-
-def _as_vector(v, n: int, name: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},), got {a.shape}")
-    if not np.all(np.isfinite(a)):
-        bad = int(np.flatnonzero(~np.isfinite(a))[0])
-        raise ValueError(f"{name} has non-finite entries (first at index {bad})")
-    return a
-
-
-def _normalized(G: sp.csr_array, h: np.ndarray) -> tuple[sp.csr_array, np.ndarray, np.ndarray]:
-    """Scale rows to unit norm and drop zero rows (raising if one is infeasible).
-
-    Returns the scaled matrix and right-hand side and the kept row indices.
-    """
-    norms = np.sqrt(np.asarray(G.multiply(G).sum(axis=1)).ravel())
-    zero = norms == 0.0
-    if np.any(zero & (h < 0.0)):
-        i = int(np.flatnonzero(zero & (h < 0.0))[0])
-        raise ValueError(f"row {i} of G is zero but h[{i}] = {h[i]:.6g} < 0: P is empty")
-    keep = np.flatnonzero(~zero)
-    if keep.size == 0:
-        raise ValueError("G has no non-zero rows: P is the whole space")
-    Gn = sp.csr_array(sp.diags_array(1.0 / norms[keep]) @ G[keep])
-    return Gn, h[keep] / norms[keep], keep
-
-
-@dataclass(frozen=True)
-class ChebyshevCenter:
-    """Centre and radius of the largest ball inside ``{x : G x <= h}``.
-
-    Attributes
-    ----------
-    center : ndarray, shape (d,)
-    radius : float
-        Radius of the ball; capped at ``max_radius`` when P is unbounded.
-    capped : bool
-        True when the radius hit the cap (P contains arbitrarily large balls).
-    """
-
-    center: np.ndarray
-    radius: float
-    capped: bool
-
-
-def chebyshev_center(
-    G,
-    h,
-    *,
-    min_radius: float = 1e-9,
-    max_radius: float = 1.0,
-    eq_tol: float = 1e-9,
-) -> ChebyshevCenter:
-    """Strictly interior point of ``{x : G x <= h}``: its Chebyshev centre, by LP.
-
-    Parameters
-    ----------
-    G : sparse or dense matrix, shape (m, d)
-    h : array, shape (m,)
-    min_radius : float, default 1e-9
-        Smaller inscribed radii (in units of x) raise: P is empty, too thin, or
-        not full-dimensional.
-    max_radius : float, default 1.0
-        Cap on the radius used only when P is unbounded (a cone, say), where the
-        LP would have no optimum; any ball of this radius inside P is returned.
-    eq_tol : float, default 1e-9
-        Slack below which a row counts as an implicit equality in the error.
-
-    Returns
-    -------
-    ChebyshevCenter
-
-    Raises
-    ------
-    ValueError
-        Empty P (LP infeasible), implicit equalities (named rows), or a radius
-        below ``min_radius``.
-    """
-    A = _as_csr(G)
-    m, d = A.shape
-    hv = _as_vector(h, m, "h")
-    Gn, hn, keep = _normalized(A, hv)
-    # rows are unit norm, so G_i x + rho <= h_i puts a ball of radius rho inside row i
-    A_ub = sp.hstack([Gn, sp.csr_array(np.ones((Gn.shape[0], 1)))], format="csr")
-    cost = np.zeros(d + 1)
-    cost[-1] = -1.0
-    bounds = [(None, None)] * d + [(0.0, None)]
-    res = linprog(cost, A_ub=A_ub, b_ub=hn, bounds=bounds, method="highs")
-    capped = False
-    if res.status == 3:  # unbounded: arbitrarily large balls fit
-        bounds[-1] = (0.0, max_radius)
-        res = linprog(cost, A_ub=A_ub, b_ub=hn, bounds=bounds, method="highs")
-        capped = True
-    if res.status == 2:
-        raise ValueError("the polyhedron {G x <= h} is empty (Chebyshev LP infeasible)")
-    if res.status != 0:
-        raise ValueError(f"Chebyshev-centre LP failed: {res.message}")
-    radius = float(res.x[-1])
-    if radius < min_radius:
-        eq = keep[implicit_equalities(Gn, hn, eq_tol=eq_tol)]
-        if eq.size:
-            shown = ", ".join(str(i) for i in eq[:20]) + (" ..." if eq.size > 20 else "")
-            raise ValueError(
-                f"the polyhedron is not full-dimensional: rows [{shown}] of G x <= h hold "
-                f"with equality everywhere (inscribed radius {radius:.3g}); eliminate them "
-                "by a reparametrization before sampling"
-            )
-        raise ValueError(
-            f"the polyhedron is too thin: inscribed radius {radius:.3g} < min_radius "
-            f"= {min_radius:.3g}"
-        )
-    return ChebyshevCenter(center=res.x[:d].copy(), radius=radius, capped=capped)
-
-
-def _check_integrable(Gn: sp.csr_array, c: np.ndarray, tol: float) -> None:
-    """Raise if ``exp(-c x)`` grows along a recession direction of P."""
-    d = Gn.shape[1]
-    res = linprog(
-        c,
-        A_ub=Gn,
-        b_ub=np.zeros(Gn.shape[0]),
-        bounds=[(-1.0, 1.0)] * d,
-        method="highs",
-    )
-    if res.status == 0 and res.fun < -tol:
-        raise ValueError(
-            f"c: exp(-c . x) is not integrable on P, it grows along the recession "
-            f"direction u (|u|_inf <= 1) with c . u = {res.fun:.3g} < 0"
-        )
-
-
-def _check_bounded(Gn: sp.csr_array, max_dense: int) -> None:
-    """Raise if ``{u : G u <= 0}`` contains a ray (Stiemke: no w > 0 with G^T w = 0)."""
-    m, d = Gn.shape
-    # maximize s subject to G^T w = 0, s <= w_i <= 1; P bounded on rays iff s > 0
-    A_eq = sp.hstack([sp.csr_array(Gn.T), sp.csr_array((d, 1))], format="csr")
-    A_ub = sp.hstack([-sp.eye_array(m), sp.csr_array(np.ones((m, 1)))], format="csr")
-    cost = np.zeros(m + 1)
-    cost[-1] = -1.0
-    res = linprog(
-        cost,
-        A_ub=A_ub,
-        b_ub=np.zeros(m),
-        A_eq=A_eq,
-        b_eq=np.zeros(d),
-        bounds=[(0.0, 1.0)] * m + [(None, None)],
-        method="highs",
-    )
-    if res.status != 0 or res.x[-1] <= 1e-12:
-        raise ValueError(
-            "the polyhedron {G x <= h} is unbounded (it contains a ray); the uniform "
-            "target needs a bounded polytope, see sample_exponential for cones"
-        )
-    # lines (G u = 0) need full column rank; checked densely when cheap
-    if m * d <= max_dense and np.linalg.matrix_rank(Gn.toarray()) < d:
-        raise ValueError("the polyhedron {G x <= h} contains a line (G has rank < d)")
 
 
 @dataclass
@@ -269,7 +109,7 @@ def _make_problem(A: sp.csr_array, hv: np.ndarray, c: np.ndarray, x_ref, L) -> _
         GL = sp.csr_array(A @ L)
         GL.eliminate_zeros()
         rate = L.T @ c  # c . x = c . x_ref + (L^T c) . y
-    Gn, hn, keep = _normalized(GL, hv - A @ x_ref)
+    Gn, hn, keep = normalized_rows(GL, hv - A @ x_ref)
     scale = max(1.0, float(np.max(np.abs(hn))))
     Gc = sp.csc_array(Gn)
     return _Problem(Gn, Gc, hn, rate, x_ref, L, keep, bool(np.any(c)), scale,
@@ -476,15 +316,15 @@ def _sample(G, h, c, x0, n_draws: int, n_chains: int, *, method: str = "coordina
             ) -> HitRunResult:
     t_start = time.perf_counter()
     _check_options(n_draws, n_chains, method, thin, burn)
-    A = _as_csr(G)
+    A = as_csr(G)
     m, d = A.shape
-    hv = _as_vector(h, m, "h")
-    cv = np.zeros(d) if c is None else _as_vector(c, d, "c")
-    Gn, _, _ = _normalized(A, hv)
+    hv = as_vector(h, m, "h")
+    cv = np.zeros(d) if c is None else as_vector(c, d, "c")
+    Gn, _, _ = normalized_rows(A, hv)
     if check and c is None:
-        _check_bounded(Gn, max_dense=4_000_000)
+        check_bounded(Gn, max_dense=4_000_000)
     elif check:
-        _check_integrable(Gn, cv, rate_tol)
+        check_integrable(Gn, cv, rate_tol)
     starts = _starts(chebyshev_center(A, hv).center if x0 is None else x0, n_chains, d, A, hv,
                      interior_tol)
     random_dir = method == "random"
