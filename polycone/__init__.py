@@ -3,17 +3,20 @@
 Contact networks and their builders (:mod:`polycone.networks`), the tension cone
 (:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`, exact roots from the
 locked support's pencil in :mod:`polycone.pencil`), strength and progressive failure by
-LP (:mod:`polycone.failure`), supercritical states by LP — max slack and random extreme
-rays (:mod:`polycone.supercritical`) — the tension polytope in transfer coordinates with
-its cycle basis and move tables (:mod:`polycone.polytope`, sampled by
-:mod:`ensembles.chains`), a plain baseline (:mod:`polycone.naive`), the mean-field theory
-(:mod:`polycone.theory`) and ways of rewriting a network without changing it
-(:mod:`polycone.transforms`, for metamorphic tests).
-Importing this package loads neither numba, dask nor seaborn.
+LP (:mod:`polycone.failure`), supercritical states by LP on the slice ``<T> = 1``
+(:mod:`polycone.slicelp`) — max slack (:mod:`polycone.maxslack`) and random extreme rays
+(:mod:`polycone.edges`), each proven extreme (:mod:`polycone.extremality`) — the tension
+polytope in transfer coordinates with its cycle basis and move tables
+(:mod:`polycone.polytope`, sampled by :mod:`ensembles.chains`), a plain baseline
+(:mod:`polycone.naive`), the mean-field theory (:mod:`polycone.theory`) and ways of
+rewriting a network without changing it (:mod:`polycone.transforms`, for metamorphic
+tests). Importing this package loads neither numba, dask nor seaborn.
 """
 
 from ._version import version as __version__
 from .cone import Cone, ConeCheck, tension_cone
+from .edges import EdgeSample, random_edges
+from .extremality import edge_rank
 from .failure import (
     FailureResult,
     StrengthLP,
@@ -23,6 +26,7 @@ from .failure import (
     strength,
 )
 from .lp import LPError, ThresholdResult, threshold
+from .maxslack import MaxSlackLP, MaxSlackResult, max_slack, slack_bound
 from .naive import NaiveThresholdResult, naive_threshold
 from .networks import (
     ContactNetwork,
@@ -38,16 +42,7 @@ from .networks import (
     yarn,
 )
 from .polytope import PolytopeError, TensionPolytope, tension_polytope
-from .supercritical import (
-    EdgeSample,
-    MaxSlackLP,
-    MaxSlackResult,
-    SliceLP,
-    edge_rank,
-    max_slack,
-    random_edges,
-    slack_bound,
-)
+from .slicelp import SliceLP
 from .transforms import (
     disjoint_union,
     relabel_fibers,

@@ -219,7 +219,7 @@ class StrengthLP:
         the exact vertex has none, which fail the contact-relative check; then the
         tensions below ``POLISH_TOL`` at the failing contacts are fixed at 0 and the LP
         re-solved (up to ``max_polish`` rounds; bounds restored afterwards), as
-        :meth:`polycone.supercritical.SliceLP.solve_checked` does. Polishing only removes
+        :meth:`polycone.slicelp.SliceLP.solve_checked` does. Polishing only removes
         states, so the certified strength is a lower bound of the raw optimum
         (``StrengthResult.lp_strength``). Raises :class:`LPError` unless optimal, or
         (``strict``) when the tensions still fail the check.

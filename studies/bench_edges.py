@@ -49,14 +49,14 @@ def _networks(quick: bool) -> list[tuple[str, object]]:
 @contextlib.contextmanager
 def _old_restarts():
     """Warm draws continue from HiGHS's own state (the behaviour before issue 12)."""
-    from polycone import supercritical
+    from polycone import edges
 
-    saved = supercritical._WARM_REFACTOR
-    supercritical._WARM_REFACTOR = False
+    saved = edges._WARM_REFACTOR
+    edges._WARM_REFACTOR = False
     try:
         yield
     finally:
-        supercritical._WARM_REFACTOR = saved
+        edges._WARM_REFACTOR = saved
 
 
 def _rates(r) -> dict:

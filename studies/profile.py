@@ -3,7 +3,7 @@
 For each sample of the model (default: the baseline abstract yarn, m = 6, r = 2; or
 ``--model self_coupled``) it finds the sample's own threshold ``lam_c``, then the
 tensions at ``lam = (1 + --eps) lam_c`` (default ``eps = 1e-3``) from the **max-slack
-LP** (:func:`polycone.supercritical.max_slack`, ``<T> = 1`` per sample), or with
+LP** (:func:`polycone.maxslack.max_slack`, ``<T> = 1`` per sample), or with
 ``--state certificate`` the threshold certificate itself (the LP's tensions at
 ``lam_c``, also ``<T> = 1``).
 
@@ -41,7 +41,7 @@ def sample_tensions(model: str, N: int, sigma: float, eps: float, state: str,
                     seed: np.random.SeedSequence) -> tuple[np.ndarray, float]:
     """Tensions of one sample as ``(n_fibers, N + 1)`` at ``<T> = 1``, and ``N lam_c``."""
     from polycone import self_coupled_fiber, threshold, yarn
-    from polycone.supercritical import max_slack
+    from polycone.maxslack import max_slack
 
     if model == "yarn":
         net = yarn(N, 6, 2, sigma=sigma, seed=seed)

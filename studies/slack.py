@@ -4,7 +4,7 @@ Two LP scenarios, written to ``--out`` (default ``results/slack``):
 
 * **max slack** for ``--samples`` (default 3) self-coupled fibers (``N = 2000``; quick:
   500) at ``epsilon = 1e-6 .. 1e6``, ``epsilon`` relative to each sample's *own*
-  ``Lambda_c = N lam_c / 2``; each sweep is one :class:`polycone.supercritical.MaxSlackLP`;
+  ``Lambda_c = N lam_c / 2``; each sweep is one :class:`polycone.maxslack.MaxSlackLP`;
 * **random edges** (extreme rays under Gaussian objectives, :func:`random_edges`) of
   abstract yarns (baseline, m = 6, r = 2) at several N, through the resumable
   :func:`ensembles.run_ensemble` (samples in ``--out/samples/*.jsonl``).
@@ -62,7 +62,7 @@ def self_coupled_sweep(N: int, sigma: float, eps: np.ndarray,
                        seed: np.random.SeedSequence, sample: int) -> list[dict]:
     """Max slack of one self-coupled fiber over ``eps`` (own Lambda_c); one row each."""
     from polycone import self_coupled_fiber, threshold
-    from polycone.supercritical import MaxSlackLP
+    from polycone.maxslack import MaxSlackLP
 
     net = self_coupled_fiber(N, sigma=sigma, seed=seed)
     th = threshold(net)
@@ -84,7 +84,8 @@ def self_coupled_sweep(N: int, sigma: float, eps: np.ndarray,
 def edge_task(params: dict, seed: np.random.SeedSequence) -> dict:
     """One yarn sample: random-edge average at one epsilon (own lam_c); for run_ensemble."""
     from polycone import tension_cone, threshold, yarn
-    from polycone.supercritical import random_edges, slack_bound
+    from polycone.edges import random_edges
+    from polycone.maxslack import slack_bound
 
     keys = ("N", "m", "r", "sigma", "variant")
     ss_net, ss_obj = seed.spawn(2)

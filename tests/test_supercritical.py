@@ -15,14 +15,9 @@ import numpy as np
 import pytest
 
 from polycone import LPError, self_coupled_fiber, tension_cone, threshold, yarn
-from polycone.supercritical import (
-    EdgeSample,
-    MaxSlackLP,
-    edge_rank,
-    max_slack,
-    random_edges,
-    slack_bound,
-)
+from polycone.edges import EdgeSample, random_edges
+from polycone.extremality import edge_rank
+from polycone.maxslack import MaxSlackLP, max_slack, slack_bound
 from polycone.theory import max_slack_curve
 
 cdd = pytest.importorskip("cdd")
@@ -314,7 +309,7 @@ def _two_face_midpoint(cone, lam):
 def test_random_edges_rejects_a_point_on_a_two_face(monkeypatch):
     """A draw on a 2-face (rank n_support - 2) is not an extreme ray: a weakened
     extremality test (rank >= n_support - 2) would count it."""
-    from polycone.supercritical import SliceLP
+    from polycone.slicelp import SliceLP
 
     net = self_coupled_fiber(12, seed=2)
     lam = 1.5 * threshold(net).lam
@@ -331,7 +326,7 @@ def test_random_edges_rejects_a_point_on_a_two_face(monkeypatch):
 def test_random_edges_rejects_a_draw_that_fails_the_cone_check(monkeypatch):
     """An exact extreme ray whose check failed (e.g. a polish that did not help) is
     counted failed: dropping the cone check from the verdict would count it."""
-    from polycone.supercritical import SliceLP
+    from polycone.slicelp import SliceLP
 
     net = self_coupled_fiber(12, seed=2)
     lam = 1.5 * threshold(net).lam
@@ -433,14 +428,15 @@ def test_basis_certificate_agrees_with_the_dense_rank_test(name, make):
 def test_certificate_rejects_what_it_cannot_prove():
     """The certificate is sufficient only: a 2-face point, or a true ray with another
     vertex's basis, is not proven (and then the dense test decides)."""
-    from polycone.supercritical import SliceLP, _active, _certify, _scaled_rows
+    from polycone.extremality import active_set, certify, scaled_rows
+    from polycone.slicelp import SliceLP
 
     net = self_coupled_fiber(12, seed=2)
     lam = 1.5 * threshold(net).lam
     cone = tension_cone(net)
     lp = SliceLP(cone)
     lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
-    rows = _scaled_rows(cone, lam)
+    rows = scaled_rows(cone, lam)
     rng = np.random.default_rng(0)
     got = []
     for _ in range(2):
@@ -453,8 +449,8 @@ def test_certificate_rejects_what_it_cannot_prove():
     assert not np.allclose(T0, T1)
 
     def cert(T, nom):
-        supp, act_p, act_m, _ = _active(cone, T, lam, 1e-9, 1e-8)
-        return _certify(rows, T, supp, act_p, act_m, *nom, 1e-7)
+        supp, act_p, act_m, _ = active_set(cone, T, lam, 1e-9, 1e-8)
+        return certify(rows, T, supp, act_p, act_m, *nom, 1e-7)
 
     assert cert(T0, nom0) and cert(T1, nom1)
     assert not cert(T0, nom1) and not cert(T1, nom0)
@@ -468,8 +464,8 @@ def test_certificate_rejects_what_it_cannot_prove():
     bad_rows = rows.tolil()
     bad_rows[j] = bad_rows[i]
     tight2[j] = True
-    supp, act_p, act_m, _ = _active(cone, T0, lam, 1e-9, 1e-8)
-    assert not _certify(bad_rows.tocsr(), T0, supp, act_p, act_m, basic, tight2, 1e-7)
+    supp, act_p, act_m, _ = active_set(cone, T0, lam, 1e-9, 1e-8)
+    assert not certify(bad_rows.tocsr(), T0, supp, act_p, act_m, basic, tight2, 1e-7)
 
 
 def test_bad_law_and_rank_test_names():

@@ -1,0 +1,309 @@
+"""The slice polytope ``P(lam) = cone(lam) ∩ {sum T = n_elements}`` in one HiGHS model.
+
+Both supercritical LPs run on this slice (``<T> = 1``): the max-slack LP
+(:mod:`polycone.maxslack`, with one slack column per contact) and the random vertices
+of :mod:`polycone.edges` (without). :class:`SliceLP` keeps the sparsity pattern fixed,
+passes new values at each ``lam`` and keeps the basis between solves.
+
+Numerics
+--------
+* Rows are scaled: cap rows of contact ``c`` are divided by ``1 + lam xi_c`` and its
+  slack column multiplied by the same factor (``u_c = S_c / (1 + lam xi_c)``), so that
+  every matrix entry is at most 1 in magnitude from ``lam xi ~ 1e-3`` (near threshold at
+  ``N = 4000``) to ``lam xi ~ 1e4`` (``epsilon = 1e6``); the objective is divided by its
+  largest coefficient.
+* HiGHS tolerances (primal and dual feasibility ``1e-10``, on the scaled rows where
+  tensions are ``O(1)``) are chosen below the independent check's ``1e-9`` (relative to
+  each contact's largest tension, :meth:`Cone.check`), which every returned state must
+  pass; presolve is off so that bases carry over between solves.
+* Elements that every cone member has at zero (:meth:`Cone.forced_zeros`) are fixed to
+  zero, and returned tensions below ``zero_rtol * max(T)`` are set to zero: a solver
+  tolerance would otherwise seed spurious tension that contacts with ``lam xi`` near 2
+  amplify.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._highs import new_highs
+from .cone import CERT_RTOL, Cone, ConeCheck
+from .lp import LPError
+from .networks import ContactNetwork
+
+__all__ = ["POLISH_RTOL", "ZERO_RTOL", "SliceLP", "as_net"]
+
+#: Returned tensions below this fraction of ``max(T)`` are solver round-off, set to 0.
+ZERO_RTOL = 1e-9
+#: Free tensions below this fraction of ``max(T)`` are fixed at zero when polishing an
+#: answer that fails the independent check (:meth:`SliceLP.solve_checked`).
+POLISH_RTOL = 1e-8
+
+
+def _default_options() -> dict:
+    return {
+        "output_flag": False,
+        "presolve": "off",  # keeps bases valid between solves (warm starts)
+        "primal_feasibility_tolerance": 1e-10,
+        "dual_feasibility_tolerance": 1e-10,
+        "simplex_strategy": 1,  # dual simplex for cold solves
+    }
+
+
+class SliceLP:
+    """``cone(lam) ∩ {sum T = n_elements}`` in one highspy model (module docstring).
+
+    Columns: the ``n_elements`` tensions, then (``with_slack``) one scaled slack column
+    ``u_c = S_c / (1 + lam xi_c)`` per contact. Rows: balance (``n_c``), ``+`` caps
+    (``n_c``), ``-`` caps (``n_c``), the normalization ``sum T = n_elements``. The
+    sparsity pattern is fixed; :meth:`set_lam` passes new values and keeps the basis.
+
+    Parameters
+    ----------
+    cone : Cone
+    with_slack : bool
+        Add the slack columns (the max-slack LP); without them the caps are plain rows.
+    options : dict, optional
+        HiGHS options overriding the defaults (feasibility tolerances 1e-10, presolve
+        off, dual simplex).
+    time_limit : float, optional
+        Seconds per solve; hitting it raises :class:`LPError`.
+    """
+
+    def __init__(self, cone: Cone, with_slack: bool = False, options: dict | None = None,
+                 time_limit: float | None = None) -> None:
+        import highspy  # deferred: keeps `import polycone` light
+
+        self._hs = highspy
+        self.cone = cone
+        self.with_slack = bool(with_slack)
+        nc, ne = cone.n_contacts, cone.n_elements
+        self.n_T = ne
+        E, D, M = (x.tocoo() for x in (cone.E, cone.D, cone.M))
+        rows = [E.row, nc + D.row, nc + M.row, 2 * nc + D.row, 2 * nc + M.row,
+                np.full(ne, 3 * nc)]
+        cols = [E.col, D.col, M.col, D.col, M.col, np.arange(ne)]
+        v0 = [E.data, D.data, 0 * M.data, -D.data, 0 * M.data, np.ones(ne)]
+        v1 = [0 * E.data, 0 * D.data, -M.data, 0 * D.data, -M.data, np.zeros(ne)]
+        n_col = ne + (nc if self.with_slack else 0)
+        if self.with_slack:
+            cidx = np.arange(nc)
+            rows += [nc + cidx, 2 * nc + cidx]
+            cols += [ne + cidx, ne + cidx]
+            v0 += [np.ones(nc), np.ones(nc)]
+            v1 += [np.zeros(nc), np.zeros(nc)]
+        n_row = 3 * nc + 1
+        r, c = np.concatenate(rows), np.concatenate(cols)
+        key, inv = np.unique(c.astype(np.int64) * n_row + r, return_inverse=True)
+        self._v0, self._v1 = np.zeros(key.size), np.zeros(key.size)
+        np.add.at(self._v0, inv, np.concatenate(v0))
+        np.add.at(self._v1, inv, np.concatenate(v1))
+        self._index = (key % n_row).astype(np.int32)
+        col_of = key // n_row
+        self._start = np.searchsorted(col_of, np.arange(n_col + 1)).astype(np.int32)
+        # row scaling applies to tension entries of cap rows; slack entries stay 1
+        self._cap_contact = np.where((self._index >= nc) & (self._index < 3 * nc) &
+                                     (col_of < ne), self._index % nc, -1)
+        self.n_row, self.n_col = n_row, n_col
+        self._row_lower = np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf), [ne]])
+        self._row_upper = np.concatenate([np.zeros(nc), np.zeros(2 * nc), [ne]])
+        self.h = new_highs()
+        opts = _default_options()
+        opts.update(options or {})
+        if time_limit is not None:
+            opts["time_limit"] = float(time_limit)
+        self.options = opts
+        for k, val in opts.items():
+            self.h.setOptionValue(k, val)
+        self.lam = math.nan
+        self.zero = np.zeros(ne, dtype=bool)
+        self._cost = np.zeros(n_col)
+        self._maximize = False
+        self.n_solves = 0
+
+    def row_scale(self, lam: float) -> np.ndarray:
+        """Per-contact divisor ``1 + lam xi_c`` of the cap rows."""
+        return 1.0 + float(lam) * self.cone.net.xi
+
+    def set_lam(self, lam: float, cost: np.ndarray | None = None,
+                maximize: bool = False, keep_basis: bool = True) -> None:
+        """Pass the model at ``lam`` (forced zeros fixed), warm from the last basis."""
+        hs = self._hs
+        lam = float(lam)
+        if not (lam > 0 and math.isfinite(lam)):
+            raise ValueError(f"lam must be finite and > 0, got {lam!r}")
+        basis = self.h.getBasis() if keep_basis and self.n_solves else None
+        self.lam = lam
+        self.zero = self.cone.forced_zeros(lam)
+        scale = np.ones(self._v0.size)
+        cap = self._cap_contact >= 0
+        scale[cap] = 1.0 / self.row_scale(lam)[self._cap_contact[cap]]
+        if cost is not None:
+            self._cost = np.asarray(cost, dtype=float).copy()
+        self._maximize = bool(maximize)
+        lp = hs.HighsLp()
+        lp.num_col_, lp.num_row_ = self.n_col, self.n_row
+        lp.col_cost_ = self._cost
+        upper = np.full(self.n_col, np.inf)
+        upper[:self.n_T][self.zero] = 0.0
+        lp.col_lower_ = np.zeros(self.n_col)
+        lp.col_upper_ = upper
+        lp.row_lower_ = self._row_lower
+        lp.row_upper_ = self._row_upper
+        lp.sense_ = hs.ObjSense.kMaximize if self._maximize else hs.ObjSense.kMinimize
+        lp.a_matrix_.format_ = hs.MatrixFormat.kColwise
+        lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = self.n_col, self.n_row
+        lp.a_matrix_.start_ = self._start
+        lp.a_matrix_.index_ = self._index
+        lp.a_matrix_.value_ = scale * (self._v0 + lam * self._v1)
+        self.h.passModel(lp)
+        if basis is not None and basis.valid:
+            self.h.setBasis(basis)
+
+    def set_cost(self, cost: np.ndarray) -> None:
+        """New objective on the same constraints; the current basis is kept (warm)."""
+        cost = np.asarray(cost, dtype=float)
+        self._cost = cost.copy()
+        self.h.changeColsCost(self.n_col, np.arange(self.n_col, dtype=np.int32), cost)
+
+    def cold(self) -> None:
+        """Forget the basis: the next :meth:`run` starts from scratch."""
+        self.h.clearSolver()
+
+    def basis(self):
+        """The current simplex basis (a ``highspy.HighsBasis``), e.g. for :meth:`restart`."""
+        return self.h.getBasis()
+
+    def restart(self, basis) -> None:
+        """Warm start from ``basis`` with a fresh factorization and fresh edge weights.
+
+        Passing a basis back makes HiGHS refactor it and reset its pricing weights; on
+        the yarn N = 128 slice this cuts the time per primal iteration by about a third
+        against continuing from the solver's own state after a cost change (measured
+        75-85 against 115-155 microseconds, same iteration counts).
+        """
+        self.h.setBasis(basis)
+
+    def nominated(self, basis) -> tuple[np.ndarray, np.ndarray]:
+        """``(basic_T, tight_rows)`` of ``basis``: basic tension columns (bool,
+        ``n_elements``) and nonbasic balance and cap rows (bool, ``3 n_contacts``)."""
+        basic = self._hs.HighsBasisStatus.kBasic
+        cols = np.array(basis.col_status, dtype=object)[:self.n_T] == basic
+        rows = np.array(basis.row_status, dtype=object)[:3 * self.cone.n_contacts] != basic
+        return cols.astype(bool), rows.astype(bool)
+
+    def run(self, strategy: int | None = None) -> tuple[np.ndarray, int]:
+        """Solve; return the column values and the simplex iteration count.
+
+        ``strategy`` overrides the simplex strategy for this run (1 dual, 4 primal).
+        Raises :class:`LPError` (naming the network) unless HiGHS reports optimal.
+        """
+        hs = self._hs
+        if strategy is not None:
+            self.h.setOptionValue("simplex_strategy", int(strategy))
+        status = self.h.run()
+        self.n_solves += 1
+        st = self.h.getModelStatus()
+        if status != hs.HighsStatus.kOk or st != hs.HighsModelStatus.kOptimal:
+            # a warm basis HiGHS could not use: one cold retry before giving up
+            self.h.clearSolver()
+            self.h.setOptionValue("simplex_strategy", 1)
+            self.h.run()
+            self.n_solves += 1
+            st = self.h.getModelStatus()
+        if strategy is not None:
+            self.h.setOptionValue("simplex_strategy", self.options["simplex_strategy"])
+        if st != hs.HighsModelStatus.kOptimal:
+            what = self.h.modelStatusToString(st)
+            hint = (" (the cone is {0} here: lam below the sample's threshold?)"
+                    if st == hs.HighsModelStatus.kInfeasible else "")
+            raise LPError(f"HiGHS returned '{what}' at lam = {self.lam!r}{hint}; "
+                          f"network: {self.cone.net.identity()}")
+        x = np.asarray(self.h.getSolution().col_value)
+        return x, int(self.h.getInfo().simplex_iteration_count)
+
+    def solve_checked(self, cert_rtol: float = CERT_RTOL, zero_rtol: float = ZERO_RTOL,
+                      polish_rtol: float = POLISH_RTOL, max_polish: int = 3,
+                      strategy: int | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, ConeCheck, int, int]:
+        """Solve, clean and check; polish answers that fail the independent check.
+
+        A basic solution within HiGHS's feasibility tolerance may carry tension of order
+        1e-10 where the exact vertex has none; relative to the contact's own (tiny)
+        tensions such seeds break the check, and contacts with ``lam xi`` near 2 amplify
+        them along chains. Then the elements below ``polish_rtol * max(T)`` at the
+        contacts that fail are fixed at zero and the LP re-solved (dual simplex from the
+        current basis), up to ``max_polish`` times; the bounds are restored afterwards.
+        If a polished LP fails, the unpolished answer is returned with its failed check
+        (the caller raises or counts it).
+
+        Returns
+        -------
+        x, T, check, iterations, polish_rounds
+            Raw column values, tensions at ``<T> = 1`` (cleaned), their
+            :meth:`Cone.check` at ``self.lam``, simplex iterations (all rounds), rounds.
+        """
+        x, iters = self.run(strategy)
+        fixed = self.zero.copy()
+        rounds = 0
+        try:
+            while True:
+                T = self._normalized(x, zero_rtol)
+                chk = self.cone.check(T, self.lam, cert_rtol)
+                if chk.ok or rounds >= max_polish:
+                    return x, T, chk, iters, rounds
+                # only elements at the contacts that fail, and only near-zero ones
+                c = self.cone
+                bad = self._failing_contacts(T, cert_rtol)
+                at_bad = np.zeros(self.n_T, dtype=bool)
+                for arr in (c._a0, c._a0 + 1, c._b0, c._b0 + 1):
+                    at_bad[arr[bad]] = True
+                xT = x[:self.n_T]
+                small = at_bad & (xT < polish_rtol * float(np.max(xT))) & ~fixed
+                if not np.any(small):
+                    return x, T, chk, iters, rounds
+                fixed |= small
+                idx = np.flatnonzero(small).astype(np.int32)
+                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
+                rounds += 1
+                try:
+                    x_new, it = self.run(strategy=1)
+                except LPError:
+                    # the near-zero tensions were needed (or HiGHS gave up): keep the
+                    # unpolished answer; its failed check is reported, never hidden
+                    return x, T, chk, iters, rounds
+                x, iters = x_new, iters + it
+        finally:
+            extra = np.flatnonzero(fixed & ~self.zero).astype(np.int32)
+            if extra.size:
+                self.h.changeColsBounds(extra.size, extra, np.zeros(extra.size),
+                                        np.full(extra.size, np.inf))
+
+    def _normalized(self, x: np.ndarray, zero_rtol: float) -> np.ndarray:
+        T = self.tensions(x, zero_rtol)
+        return T / T.mean() if T.mean() > 0 else T
+
+    def _failing_contacts(self, T: np.ndarray, rtol: float) -> np.ndarray:
+        """Contacts whose balance or cap residual (as in :meth:`Cone.check`) exceeds rtol."""
+        c = self.cone
+        local = np.maximum.reduce([T[c._a0], T[c._a0 + 1], T[c._b0], T[c._b0 + 1]])
+        local = np.where(local > 0, local, max(float(np.max(T)), 1e-300))
+        bal = np.abs(c.E @ T) / local
+        cap = (np.abs(c.D @ T) - self.lam * (c.M @ T)) / local
+        return (bal > rtol) | (cap > rtol)
+
+    def tensions(self, x: np.ndarray, zero_rtol: float = ZERO_RTOL) -> np.ndarray:
+        """The tension part of ``x``, cleaned: forced zeros and round-off set to 0."""
+        T = np.array(x[:self.n_T], dtype=float)
+        T[self.zero] = 0.0
+        T[T < zero_rtol * max(float(np.max(T)), 0.0)] = 0.0
+        return T
+
+
+def as_net(net: ContactNetwork) -> ContactNetwork:
+    """``net`` itself, or a TypeError naming what was passed instead."""
+    if not isinstance(net, ContactNetwork):
+        raise TypeError(f"net must be a ContactNetwork or Cone, got {type(net).__name__}")
+    return net
