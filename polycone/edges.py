@@ -197,6 +197,7 @@ def random_edges(
     options: dict | None = None,
     time_limit: float | None = None,
     rank_test: str = "basis",
+    refactor: bool = True,
 ) -> EdgeSample:
     """Draw ``n`` extreme rays of the cone at ``lam`` as optimal vertices of its slice.
 
@@ -248,6 +249,11 @@ def random_edges(
         active rows (a few ms), the dense SVD of :func:`polycone.extremality.edge_rank`
         where it fails; ``'svd'``: the dense SVD on every distinct ray
         (``O(n_support^3)``: 0.4-0.8 s at ``yarn(128)``). See :mod:`polycone.extremality`.
+    refactor : bool
+        With ``warm``: restart each draw from the previous optimal basis passed back to
+        HiGHS, refactored with fresh pricing weights (default, :meth:`SliceLP.restart`);
+        False continues from the solver's own state after the cost change (the older
+        behaviour, kept for benchmarks: ``studies/bench_edges.py``).
 
     Returns
     -------
@@ -274,7 +280,7 @@ def random_edges(
                 raise ValueError(f"objective returned shape {c.shape}, need ({cone.n_elements},)")
             t1 = time.perf_counter()
             out = _solve_draw(lp, c, first=i == 0, basis=basis, warm=warm, cert_rtol=cert_rtol,
-                              zero_rtol=zero_rtol, polish_rtol=polish_rtol)
+                              zero_rtol=zero_rtol, polish_rtol=polish_rtol, refactor=refactor)
             if out is None:
                 basis = None
                 log.failed(i, time.perf_counter() - t1)
@@ -307,15 +313,17 @@ def _objective(objective: str | Objective) -> tuple[Objective, str]:
 
 
 def _solve_draw(lp: SliceLP, c: np.ndarray, first: bool, basis, warm: bool,
-                cert_rtol: float, zero_rtol: float, polish_rtol: float):
+                cert_rtol: float, zero_rtol: float, polish_rtol: float, refactor: bool = True):
     """One draw: ``(x, T, check, iterations)``, or None where HiGHS gave up on this
     objective (a failed draw, counted, not averaged). ``basis``: the previous draw's
     optimal basis (None after a failure: then cold). A failure on the first draw is
-    the cone's own (e.g. {0} below threshold) and raises."""
+    the cone's own (e.g. {0} below threshold) and raises. ``refactor``: a warm draw
+    restarts from ``basis`` passed back to HiGHS (:meth:`SliceLP.restart`), else it
+    continues from the solver's own state."""
     warm = warm and not first and basis is not None
     if not warm:
         lp.cold()
-    elif _WARM_REFACTOR:
+    elif refactor:
         lp.restart(basis)
     lp.set_cost(c)
     try:
@@ -327,11 +335,6 @@ def _solve_draw(lp: SliceLP, c: np.ndarray, first: bool, basis, warm: bool,
         lp.cold()
         return None
     return x, T, chk, iters
-
-
-#: Warm draws restart from the previous basis passed back to HiGHS (:meth:`SliceLP.restart`);
-#: False continues from the solver's own state (the behaviour before; for benchmarks).
-_WARM_REFACTOR = True
 
 
 class _Rays:

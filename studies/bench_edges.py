@@ -23,7 +23,6 @@ Run as ``python -m studies bench_edges [--quick] [--section methods]``; writes
 
 from __future__ import annotations
 
-import contextlib
 import time
 
 import numpy as np
@@ -46,19 +45,6 @@ def _networks(quick: bool) -> list[tuple[str, object]]:
     return nets
 
 
-@contextlib.contextmanager
-def _old_restarts():
-    """Warm draws continue from HiGHS's own state (the behaviour before issue 12)."""
-    from polycone import edges
-
-    saved = edges._WARM_REFACTOR
-    edges._WARM_REFACTOR = False
-    try:
-        yield
-    finally:
-        edges._WARM_REFACTOR = saved
-
-
 def _rates(r) -> dict:
     per_draw = r.solve_time + r.verify_time
     return {"rays_per_s": int(np.sum(r.extreme)) / r.seconds,
@@ -79,9 +65,9 @@ def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
         lam = 2.0 * threshold(net).lam
         cone = tension_cone(net)
         for law in LAWS:
-            with _old_restarts():
-                old = random_edges(cone, lam, n_old, seed=seed, objective=law,
-                                   rank_test="svd", keep_tensions=False)
+            # the old method: warm draws continue from HiGHS's own state
+            old = random_edges(cone, lam, n_old, seed=seed, objective=law, rank_test="svd",
+                               keep_tensions=False, refactor=False)
             new = random_edges(cone, lam, n_new, seed=seed, objective=law, keep_tensions=False)
             k = min(n_old, n_new)
             o, w = _rates(old), _rates(new)

@@ -236,6 +236,20 @@ def test_warm_and_cold_find_the_same_rays():
     assert w.n_distinct == c.n_distinct > 5
 
 
+def test_warm_restart_without_refactoring_is_a_parameter():
+    """``refactor=False`` (warm draws continue from HiGHS's own state, for benchmarks)
+    is an argument, not a module switch: the default run is untouched by it."""
+    net = yarn(8, 6, 2, sigma=0.3, seed=5)
+    lam = 1.2 * threshold(net).lam
+    first = random_edges(net, lam, 20, seed=3)
+    old = random_edges(net, lam, 20, seed=3, refactor=False)
+    again = random_edges(net, lam, 20, seed=3, refactor=True)
+    assert old.n_failed == 0 and old.n_distinct > 3
+    np.testing.assert_allclose(old.slack, first.slack, rtol=1e-7)
+    for k in ("slack", "ray", "iterations", "extreme"):
+        np.testing.assert_array_equal(getattr(again, k), getattr(first, k), err_msg=k)
+
+
 def test_objective_callable_and_dedup():
     net = self_coupled_fiber(12, seed=2)
     lam = 1.5 * threshold(net).lam
