@@ -1,0 +1,155 @@
+"""The layout of the project's modules: no import cycles, no oversized modules.
+
+Every module of ``polycone``, ``ensembles`` and ``studies`` is parsed with :mod:`ast`
+(nothing is imported). An edge ``a -> b`` is an import of project module ``b`` anywhere
+in ``a``: at module level, inside a function (a lazy import is still a dependency), or
+under ``if TYPE_CHECKING``. ``from pkg import name`` counts as an import of the module
+``pkg.name`` when that is a module, else of ``pkg`` itself. The implicit import of a
+module's parent packages is not an edge (Python runs a package's ``__init__`` before
+its submodules whatever the code says).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("polycone", "ensembles", "studies")
+
+#: Lines above which a module should be split.
+MAX_LINES = 800
+
+#: Modules allowed above MAX_LINES, each with its reason.
+LONG_MODULES: dict[str, str] = {
+    "polycone.lp": "the violation LP, its bracket and its search share private trial and "
+                   "solve records (_Trial, _Solve, _Bracket, _Search); a split would cut "
+                   "through them",
+    "polycone.networks": "the network type, its file formats and its builders; a split "
+                         "along those three lines is not done yet",
+    "polycone.theory": "the mean-field theory's closed-form curves and their solvers; not "
+                       "split yet",
+    "polycone.polytope": "the tension polytope, the cycles and move tables of its closure "
+                         "multigraph, and its interior point; not split yet",
+}
+
+
+def _modules() -> dict[str, Path]:
+    mods = {}
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            rel = path.relative_to(ROOT).with_suffix("")
+            parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
+            mods[".".join(parts)] = path
+    return mods
+
+
+def _is_package(path: Path) -> bool:
+    return path.name == "__init__.py"
+
+
+def import_graph() -> dict[str, set[str]]:
+    """``module -> project modules it imports`` (module docstring)."""
+    mods = _modules()
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+
+    def resolve(name: str) -> str | None:
+        # the longest prefix of a dotted name that is a project module
+        parts = name.split(".")
+        for k in range(len(parts), 0, -1):
+            cand = ".".join(parts[:k])
+            if cand in mods:
+                return cand
+        return None
+
+    for mod, path in mods.items():
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
+        package = mod if _is_package(path) else mod.rpartition(".")[0]
+        for node in ast.walk(tree):
+            targets: list[str] = []
+            if isinstance(node, ast.Import):
+                targets = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                if node.level:
+                    base = package.split(".")
+                    base = base[:len(base) - (node.level - 1)]
+                    src = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    src = node.module or ""
+                targets = [f"{src}.{a.name}" if f"{src}.{a.name}" in mods else src
+                           for a in node.names]
+            for t in targets:
+                dep = resolve(t)
+                if dep is not None and dep != mod:
+                    graph[mod].add(dep)
+    return graph
+
+
+def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One cycle of ``graph`` as ``[a, b, ..., a]``, or None (iterative DFS)."""
+    WHITE, GREY, BLACK = 0, 1, 2
+    color = dict.fromkeys(graph, WHITE)
+    for root in sorted(graph):
+        if color[root] != WHITE:
+            continue
+        stack = [(root, iter(sorted(graph[root])))]
+        path = [root]
+        color[root] = GREY
+        while stack:
+            node, it = stack[-1]
+            nxt = next(it, None)
+            if nxt is None:
+                stack.pop()
+                path.pop()
+                color[node] = BLACK
+            elif color[nxt] == GREY:
+                return path[path.index(nxt):] + [nxt]
+            elif color[nxt] == WHITE:
+                color[nxt] = GREY
+                path.append(nxt)
+                stack.append((nxt, iter(sorted(graph[nxt]))))
+    return None
+
+
+def all_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """One cycle per strongly connected component that has one."""
+    cycles = []
+    g = {k: set(v) for k, v in graph.items()}
+    while (cyc := find_cycle(g)) is not None:
+        cycles.append(cyc)
+        g[cyc[-2]].discard(cyc[-1])  # cut one edge and look for the next
+    return cycles
+
+
+def test_graph_sees_known_edges():
+    """The parser sees module-level, relative, lazy and ``from pkg import module`` imports."""
+    g = import_graph()
+    assert "polycone.cone" in g["polycone.lp"]  # from .cone import ...
+    assert "polycone.networks" in g["polycone.cone"]
+    assert "polycone.polytope" in g["ensembles.chains.sampler"]
+    assert "ensembles.chains.sampler" in g["ensembles.disorder.tasks"]  # inside a function
+    assert "polycone.perron" in g["polycone.polytope"]  # from polycone import perron
+
+
+def test_no_import_cycle():
+    cycles = all_cycles(import_graph())
+    assert not cycles, "import cycles between modules:\n" + "\n".join(
+        " -> ".join(c) for c in cycles)
+
+
+def test_cycle_finder_reports_a_cycle():
+    g = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}
+    assert find_cycle(g) == ["a", "b", "c", "a"]
+    assert find_cycle({"a": {"b"}, "b": set()}) is None
+
+
+def test_module_sizes():
+    mods = _modules()
+    assert set(LONG_MODULES) <= set(mods), "stale exceptions: " + ", ".join(
+        sorted(set(LONG_MODULES) - set(mods)))
+    long = {m: n for m, p in mods.items()
+            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
+    unexplained = {m: n for m, n in long.items() if m not in LONG_MODULES}
+    assert not unexplained, f"modules over {MAX_LINES} lines: {unexplained}"
+    stale = sorted(set(LONG_MODULES) - set(long))
+    assert not stale, f"exceptions no longer needed (now <= {MAX_LINES} lines): {stale}"
