@@ -40,14 +40,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from polycone.polytope import (
-    TensionPolytope,
-    _closure_net,
-    _cycle_runs,
-    _cycles,
-    _fiber_of_element,
-    _move_tables,
+from polycone.cycles import (
+    closure_cycles,
+    closure_net,
+    cycle_runs,
+    fiber_of_element,
+    move_tables,
 )
+from polycone.polytope import TensionPolytope
 
 __all__ = ["MoveSet", "move_set", "short_cycle_basis", "short_cycles", "tree_cycles",
            "window_cycles"]
@@ -95,7 +95,8 @@ class MoveSet:
 
 def tree_cycles(poly: TensionPolytope, rng: np.random.Generator) -> list[Cycle]:
     """The fundamental cycles of a breadth-first spanning forest in a random order."""
-    cycles, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber, rng=rng)
+    cycles, _ = closure_cycles(closure_net(poly.net, poly.zero), poly.active, poly.var_fiber,
+                               rng=rng)
     return cycles
 
 
@@ -103,7 +104,7 @@ def _jump_graph(poly: TensionPolytope) -> dict[tuple[int, int], list[tuple[tuple
     """Neighbours of each jump point ``(contact, side)`` along its fiber, with distance."""
     net = poly.net
     nc = net.n_contacts
-    fib = _fiber_of_element(net)
+    fib = fiber_of_element(net)
     on_fiber: dict[int, list[tuple[int, int, int]]] = {}
     for c in np.flatnonzero(poly.active[:nc]):
         for j in range(2):
@@ -168,7 +169,7 @@ def short_cycles(poly: TensionPolytope) -> list[tuple[float, Cycle]]:
 def _segment_work(poly: TensionPolytope, cycle: Cycle, fib: np.ndarray) -> int:
     """Elements whose tension a move along ``cycle`` changes (``fib``: fiber of each
     element)."""
-    runs = _cycle_runs(cycle, poly.var_pos, poly.var_sgn, fib, poly.net.offsets)
+    runs = cycle_runs(cycle, poly.var_pos, poly.var_sgn, fib, poly.net.offsets)
     return sum(hi - lo + 1 for lo, hi, _ in runs)
 
 
@@ -177,9 +178,9 @@ def short_cycle_basis(poly: TensionPolytope) -> list[Cycle]:
     independent from :func:`short_cycles`, the cycles of small windows
     (:func:`window_cycles`, radii 1/16 and 1/8 of the mean fibre length) and, last, the
     polytope's own basis (so that it is complete)."""
-    basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
+    basis, _ = closure_cycles(closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
     rng = np.random.default_rng(0)
-    fib = _fiber_of_element(poly.net)
+    fib = fiber_of_element(poly.net)
     cands = [(w, 0, cyc) for w, cyc in short_cycles(poly)]
     cands += [(_segment_work(poly, cyc, fib), 1, cyc) for r in (1 / 16, 1 / 8)
               for cyc in window_cycles(poly, r * poly.net.N_mean, rng)]
@@ -236,7 +237,7 @@ def window_cycles(poly: TensionPolytope, radius: float, rng: np.random.Generator
     gives cycles of its size, so a set of radii gives moves at every length scale."""
     nc = poly.net.n_contacts
     nbr = _jump_graph(poly)
-    net = _closure_net(poly.net, poly.zero)
+    net = closure_net(poly.net, poly.zero)
     live = np.flatnonzero(poly.active[:nc])
     covered = np.zeros(nc, dtype=bool)
     out: list[Cycle] = []
@@ -246,7 +247,7 @@ def window_cycles(poly: TensionPolytope, radius: float, rng: np.random.Generator
         covered[list(_ball(int(c0), radius / 2, nbr))] = True
         act = np.zeros_like(poly.active)
         act[list(_ball(int(c0), radius, nbr))] = True
-        out += _cycles(net, act & poly.active, poly.var_fiber, rng=rng)[0]
+        out += closure_cycles(net, act & poly.active, poly.var_fiber, rng=rng)[0]
     return out
 
 
@@ -278,7 +279,7 @@ def move_set(poly: TensionPolytope, trees: int = 0, local: int = 4,
     if not all(np.isfinite(w) and w > 0 for w in windows):
         raise ValueError(f"windows must be radii > 0 (units of the mean fibre length), "
                          f"got {windows!r}")
-    basis, _ = _cycles(_closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
+    basis, _ = closure_cycles(closure_net(poly.net, poly.zero), poly.active, poly.var_fiber)
     cycles: list[Cycle] = list(basis)
     kinds = ["basis"] * len(basis)
     if not poly.self_loops:
@@ -291,7 +292,7 @@ def move_set(poly: TensionPolytope, trees: int = 0, local: int = 4,
         for kind, cyc in extra:
             cycles += cyc
             kinds += [kind] * len(cyc)
-    tables = _move_tables(poly.net, poly.cone, poly.var_pos, poly.var_sgn, cycles)
+    tables = move_tables(poly.net, poly.cone, poly.var_pos, poly.var_sgn, cycles)
     spec = {"trees": int(trees), "local": int(local), "windows": list(windows),
             "seed": int(seed)}
     return MoveSet(tables, np.array(kinds), spec)

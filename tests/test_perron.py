@@ -313,13 +313,8 @@ def test_perron_setup_samples_the_same_law():
 def test_self_loop_tables_equal_the_general_ones():
     """The move tables built at once for self-loops equal the cycle-by-cycle tables entry
     for entry (plain, symmetrized, a union of fibres; lam below and above breakpoints)."""
-    from polycone.polytope import (
-        _closure_net,
-        _cycles,
-        _move_tables,
-        _self_loop_tables,
-        _variables,
-    )
+    from polycone.cycles import closure_cycles, closure_net, move_tables, self_loop_tables
+    from polycone.polytope import _variables
 
     nets = [self_coupled_fiber(200, seed=1),
             replace(self_coupled_fiber(64, sigma=0.3, seed=2), symmetrized=True),
@@ -329,9 +324,9 @@ def test_self_loop_tables_equal_the_general_ones():
         for lam in (0.05, 0.5, 3.0):
             zero = cone.forced_zeros(lam)
             pos, sgn, fib, act = _variables(net, zero)
-            cycles, keys = _cycles(_closure_net(net, zero), act, fib)
-            general = _move_tables(net, cone, pos, sgn, cycles)
-            fast, fast_keys = _self_loop_tables(net, cone, pos, act)
+            cycles, keys = closure_cycles(closure_net(net, zero), act, fib)
+            general = move_tables(net, cone, pos, sgn, cycles)
+            fast, fast_keys = self_loop_tables(net, cone, pos, act)
             assert np.array_equal(keys, fast_keys)
             for k, v in general.items():
                 assert v.dtype == fast[k].dtype and np.array_equal(v, fast[k]), k

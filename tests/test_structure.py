@@ -29,8 +29,6 @@ LONG_MODULES: dict[str, str] = {
                          "along those three lines is not done yet",
     "polycone.theory": "the mean-field theory's closed-form curves and their solvers; not "
                        "split yet",
-    "polycone.polytope": "the tension polytope, the cycles and move tables of its closure "
-                         "multigraph, and its interior point; not split yet",
 }
 
 

@@ -31,6 +31,7 @@ from ensembles.chains._segtree import (
     tree_range_min,
     tree_set,
 )
+from polycone.cycles import MOVE_KEYS
 
 __all__ = ["GibbsArrays", "GibbsWork", "gibbs_advance", "gibbs_arrays", "gibbs_refresh"]
 
@@ -91,7 +92,7 @@ def gibbs_arrays(poly, moves=None) -> GibbsArrays:
     cone = poly.cone
     nc = net.n_contacts
     qslot = np.where(poly.active[:nc], el_slot[cone.o1] - 1, -1)
-    t = {k: getattr(poly, k) for k in _MOVE_KEYS} if moves is None else moves.tables
+    t = {k: getattr(poly, k) for k in MOVE_KEYS} if moves is None else moves.tables
     fib_seg = fib[t["seg_lo"]]
     return GibbsArrays(
         el_slot=el_slot.astype(np.int64),
@@ -108,8 +109,6 @@ def gibbs_arrays(poly, moves=None) -> GibbsArrays:
     )
 
 
-_MOVE_KEYS = ("seg_ptr", "seg_lo", "seg_hi", "seg_coef", "mv_ptr", "mv_var", "mv_coef",
-              "cap_ptr", "cap_c", "cap_u", "cap_h", "g")
 
 
 # reassociation lets LLVM vectorize the min reductions; infinities stay valid (no 'ninf')
