@@ -1,0 +1,33 @@
+"""The documentation site builds from the tree with warnings as errors and nitpicky
+cross-references, its tutorials executed (the command the README names)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_site_builds_with_warnings_as_errors(tmp_path):
+    pytest.importorskip("sphinx")
+    pytest.importorskip("myst_nb")
+    out = tmp_path / "html"
+    run = subprocess.run(
+        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-n", "-q", "-b", "html",
+         "-d", str(tmp_path / "doctrees"), str(ROOT / "docs"), str(out)],
+        capture_output=True, text=True, cwd=ROOT, timeout=1200)
+    assert run.returncode == 0, run.stdout[-4000:] + run.stderr[-4000:]
+    pages = list(out.rglob("*.html"))
+    assert len(pages) > 50 and (out / "index.html").exists()
+    tutorials = sorted((out / "tutorials").glob("0*.html"))
+    assert len(tutorials) >= 5
+    # every executed tutorial shows output cells, none an error
+    for page in tutorials:
+        html = page.read_text()
+        assert "cell_output" in html and "Traceback" not in html, page.name
+    shutil.rmtree(tmp_path / "doctrees", ignore_errors=True)
