@@ -21,6 +21,26 @@ from pathlib import Path
 #: study -> title, what it shows, the result files it owns (glob patterns, in order),
 #: and the commands that made them (as the study's own documentation gives them).
 STUDIES: dict[str, dict] = {
+    "long_fibre": {
+        "findings": "long_fibre",
+        "title": "The long-fibre limit: Lambda_c and the critical profile to N = 10^6",
+        "files": ["long_fibre.png", "long_fibre.log", "long_fibre.json"],
+        "commands": ["python -m studies long_fibre --N 1000 10000 100000 1000000 "
+                     "--samples 1000 1000 1000 200 --workers 1"],
+        "text": "Perron thresholds of self-coupled fibres: mean, median and width of "
+                "`Lambda_c` against N with the extrapolation against `4 x0^2`, and the "
+                "averaged critical profile against the mean field.",
+    },
+    "bench_long": {
+        "findings": "long_fibre",
+        "title": "Long self-coupled fibres: the targets",
+        "files": ["bench_long_*.log"],
+        "commands": ["python -m studies bench_long --cases threshold setup",
+                     "python -m studies bench_long --cases me --me-N 20000 100000 "
+                     "--repeats 2 --me-budget 240"],
+        "text": "Perron thresholds, the max-entropy setup and chains on long fibres, each "
+                "case in a fresh process, medians over fibres, peak memory.",
+    },
     "threshold": {
         "findings": "threshold",
         "title": "Thresholds against N (paper Fig. 3c)",
@@ -63,9 +83,12 @@ STUDIES: dict[str, dict] = {
         "findings": "me_profile",
         "title": "Max-entropy tension profile",
         "files": ["me_profile_self_coupled.png", "me_profile_yarn.png", "me_profile_full.log",
-                  "me_profile_yarn_eps0.01_400s.log", "me_profile_distances.json"],
+                  "me_profile_yarn_eps0.01_400s.log", "me_profile_distances.json",
+                  "me_profile_own_critical_N2000.png", "me_profile_own_critical_N2000.log"],
         "commands": [
             "python -m studies me_profile    # full mode",
+            "python -m studies me_profile --models self_coupled --N 2000 --eps 0.01 0.1 1 "
+            "--seconds 10 --samples 16    # against each sample's own critical state",
             "python -m studies me_profile --models yarn --eps 0.01 --yarn-seconds 400 "
             "--keep-every 40    # the 400 s convergence check",
         ],

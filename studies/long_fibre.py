@@ -126,7 +126,7 @@ def _extrapolations(summary: pd.DataFrame) -> dict:
                   if o > 0]
         a_om = max((abs(a - fit.a) for a in shifts), default=0.0)
         a_se = math.hypot(fit.a_se, a_om)
-        rec = {"a": fit.a, "a_se_stat": fit.a_se, "a_se_omega": a_om, "a_se": a_se,
+        rec = {"a": fit.a, "b": fit.b, "a_se_stat": fit.a_se, "a_se_omega": a_om, "a_se": a_se,
                "omega": om, "chi2_dof": fit.chi2_dof,
                "z_mean_field": (fit.a - theory.Lambda_c()) / a_se}
         if N.size >= 4:
@@ -142,14 +142,15 @@ def _answer(fits: dict, dist: pd.DataFrame) -> str:
     m = fits["mean"]
     verdict = ("consistent with the mean field" if abs(m["z_mean_field"]) < 2 else
                "different from the mean field")
-    falls = dist.rms_debiased.iloc[-1] < dist.rms_debiased.iloc[0]
+    within = dist.N[dist.rms_debiased <= 0]
+    noise = (f"within the noise of the average from N = {int(within.min())} on"
+             if len(within) else "above the noise of the average at every N")
     return (f"Lambda_c(N -> inf) = {m['a']:.5f} +- {m['a_se']:.5f} (mean), "
             f"{fits['median']['a']:.5f} +- {fits['median']['a_se']:.5f} (median) against "
             f"4 x0^2 = {ref:.6f}: {verdict} ({m['z_mean_field']:+.1f} SE); the critical "
-            f"profile's rms distance from the mean field "
-            f"{'falls' if falls else 'does not fall'} with N "
-            f"({dist.rms_debiased.iloc[0]:.3g} at N = {int(dist.N.iloc[0])} to "
-            f"{dist.rms_debiased.iloc[-1]:.3g} at N = {int(dist.N.iloc[-1])}).")
+            f"profile's rms distance from the mean field falls from {dist.rms.iloc[0]:.2g} "
+            f"at N = {int(dist.N.iloc[0])} to {dist.rms.iloc[-1]:.2g} at N = "
+            f"{int(dist.N.iloc[-1])}, {noise}.")
 
 
 def _figure(summary: pd.DataFrame, prof: pd.DataFrame, dist: pd.DataFrame, fits: dict,
@@ -163,8 +164,7 @@ def _figure(summary: pd.DataFrame, prof: pd.DataFrame, dist: pd.DataFrame, fits:
                     capsize=3, label=stat)
         grid = np.linspace(0, t.max() * 1.05, 50)
         f = fits[stat]
-        ax.plot(grid, f["a"] + (summary[stat].to_numpy() - f["a"]).mean() / t.mean() * grid,
-                lw=0.8, alpha=0.6)
+        ax.plot(grid, f["a"] + f["b"] * grid, lw=0.8, alpha=0.6)
     ax.axhline(fits["Lambda_c_mean_field"], color="k", ls="--", lw=1, label="4 x0^2 = 3.4161")
     ax.set(xlabel=rf"$N^{{-\omega}}$, $\omega = {om:.3f}$", ylabel=r"$\Lambda_c$",
            title="self-coupled fibre: threshold against size")
@@ -178,7 +178,8 @@ def _figure(summary: pd.DataFrame, prof: pd.DataFrame, dist: pd.DataFrame, fits:
     ax.legend(fontsize=8)
     ax = axes[2]
     ax.errorbar(dist.N, dist.rms, yerr=dist.rms_se, marker="o", capsize=3, label="rms")
-    ax.plot(dist.N, dist.rms_debiased, "s:", label="rms, noise removed")
+    ax.plot(dist.N, dist.rms_debiased.where(dist.rms_debiased > 0), "s:",
+            label="rms, noise removed (none left: not drawn)")
     ax.plot(dist.N, dist.noise_rms, "x:", color="grey", label="noise of the average")
     ax.set(xscale="log", yscale="log", xlabel="N", ylabel="rms distance",
            title="profile against mean field")
