@@ -137,7 +137,7 @@ class StrengthResult:
         return self.strength > 0
 
     def record(self) -> dict:
-        """Scalars in the shared record vocabulary (GUIDE.md)."""
+        """Scalars in the shared record vocabulary (docs/reference/layout.md)."""
         return {"lam": self.lam, "strength": self.strength, "load_per_row": self.load_per_row,
                 "n_critical": int(self.critical.size),
                 "max_residual": self.check.max_residual if self.check else 0.0,
@@ -417,7 +417,8 @@ class FailureResult:
         return float(self.strengths[0])
 
     def record(self) -> dict:
-        """Scalars in the shared record vocabulary (GUIDE.md) plus the failure summary."""
+        """Scalars in the shared record vocabulary (docs/reference/layout.md) plus the
+        failure summary."""
         s = self.strengths
         return {
             "lam": self.lam, "rule": self.rule, "tie_break": self.tie_break,

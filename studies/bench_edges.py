@@ -2,11 +2,11 @@
 
 Two sections (``--section``, default both):
 
-* **methods** (issue 12): on the yarn family ``yarn(N, 6, 2, seed=3)`` at
+* **methods**: on the yarn family ``yarn(N, 6, 2, seed=3)`` at
   ``epsilon = 1`` (``lam = 2 lam_c``, own threshold), N = 32, 64, 128 (``--quick``:
   32, 64), for each cost law (``'gaussian'``, ``'exponential'``), the **old** method
   (dense SVD extremality test on every ray, warm restarts from HiGHS's own state after a
-  cost change, as before issue 12) and the **new** one (sparse basis certificate with
+  cost change, the earlier method) and the **new** one (sparse basis certificate with
   dense fallback, warm restarts from a refactored basis), same seed, in the same run.
   Rays/s count *verified* rays (cone check and extremality passed) over the whole
   wall time of :func:`random_edges` (cone setup excluded: it is shared); ``median``

@@ -1,4 +1,4 @@
-"""Study: error reached against wall seconds spent, for each estimator (issue 5, item 4).
+"""Study: error reached against wall seconds spent, for each estimator.
 
 * quenched threshold mean (yarn N = 32, m = 6, r = 2): running standard error of the
   median-free mean over samples against the cumulative per-sample seconds;

@@ -1,4 +1,4 @@
-"""Study: the max-entropy mean tension profile ``T(s)`` against the three scenarios (issue 11).
+"""Study: the max-entropy mean tension profile ``T(s)`` against the scenarios.
 
 For the self-coupled fiber (default ``N = 2000``) and the baseline yarn (default
 ``N = 64``, ``m = 6``, ``r = 2``), at each ``--eps`` (``lam = (1 + eps) lam_c``,

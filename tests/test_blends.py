@@ -1,4 +1,4 @@
-"""Fibre-length laws and two-type blends in ``yarn`` (polycone.networks, issue 15)."""
+"""Fibre-length laws and two-type blends in ``yarn`` (polycone.networks)."""
 
 import math
 from collections import Counter

@@ -178,7 +178,7 @@ def test_valid_flags_pass_the_checks(model, tmp_path):
 
 
 def test_bench_edges_methods_table_compares_on_the_same_rays():
-    """The old-vs-new table (issue 12): both methods verify every ray, only the old one
+    """The old-vs-new table: both methods verify every ray, only the old one
     by the dense SVD, and they agree on the rays of the shared first draws."""
     from studies.bench_edges import methods
 
