@@ -10,8 +10,8 @@ are kept in ``--out/samples/*.jsonl`` as they finish) and writes to ``--out``
   the median with a bootstrap error, the 1/2 crossing of the locking probability with a
   95% interval, the fraction that never lock, sample count and wall seconds;
 * ``threshold.png``: the statistics against N with the paper's 7.3 +- 0.2 and the
-  mean-field ``N lambda_c = 6.83``; the distribution of per-sample thresholds; the
-  locking probability curves.
+  mean-field ``N lambda_c = 2 Lambda_c`` (``polycone.theory.N_lambda_c()``, about
+  6.83); the distribution of per-sample thresholds; the locking probability curves.
 
 Run as ``python -m studies threshold [--quick]``.
 """
@@ -26,13 +26,15 @@ import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
 from ensembles.disorder.tasks import yarn_threshold
-from polycone import yarn
+from polycone import theory, yarn
 from polycone.networks import XI_DISTRIBUTIONS
 from studies._common import check_builder, figure, integer, parser, point_key, real, save
 
 __all__ = ["main", "points"]
 
 PAPER = (7.3, 0.2)
+#: the mean-field critical ``N lambda_c = 2 Lambda_c`` (``polycone.theory``), not a rounded copy
+MEAN_FIELD = theory.N_lambda_c()
 
 
 def points(quick: bool, Ns: list[int] | None, samples: int | None, m: int, r: int,
@@ -70,7 +72,7 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
                     stat == "median" else ":", label=f"{lab}: {stat}", alpha=0.85)
     ax.axhspan(PAPER[0] - PAPER[1], PAPER[0] + PAPER[1], color="grey", alpha=0.25,
                label="paper 7.3 +- 0.2")
-    ax.axhline(6.832, color="k", ls="--", lw=1, label="mean field 6.83")
+    ax.axhline(MEAN_FIELD, color="k", ls="--", lw=1, label=f"mean field {MEAN_FIELD:.3f}")
     ax.set(xscale="log", xlabel="N", ylabel=r"$N\langle\lambda\rangle_c$",
            title="critical N<lambda> (locked samples: mean; all: median)")
     ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=2)
@@ -139,7 +141,8 @@ def main(argv: list[str] | None = None) -> None:
     cols = ["N", "label", "statistic", "value", "error", "n", "never", "cpu_seconds"]
     with pd.option_context("display.width", 160, "display.precision", 4):
         print(summary[cols].to_string(index=False))
-    print(f"paper: N<lambda_c> = {PAPER[0]} +- {PAPER[1]} for N >~ 30; "
+    print(f"paper: N<lambda_c> = {PAPER[0]} +- {PAPER[1]} for N >~ 30; mean field "
+          f"{MEAN_FIELD:.4f}; "
           f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
 
 

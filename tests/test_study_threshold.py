@@ -39,3 +39,13 @@ def test_interrupted_run_resumes_to_the_same_table(reference, tmp_path):
     samples, _ = _run(tmp_path)
     pd.testing.assert_frame_equal(samples.drop(columns=TIMING, errors="ignore"),
                                   reference[0].drop(columns=TIMING, errors="ignore"))
+
+
+def test_mean_field_line_is_the_theory_value():
+    """The figure's mean-field line is ``theory.N_lambda_c()`` itself, not a rounded copy."""
+    import inspect
+
+    from polycone import theory
+
+    assert study.MEAN_FIELD == theory.N_lambda_c()
+    assert "6.832" not in inspect.getsource(study)
