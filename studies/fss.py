@@ -90,16 +90,29 @@ def _slack_collapse(Ns: list[int], samples: int, eps: np.ndarray, seed: int
 
 def _fit_extrapolation(per_n: pd.DataFrame, stat: str, reference: float,
                        omega: float | None) -> dict:
-    """``a + b N^-omega``; omega fixed (e.g. 1/nu from the width) or fitted if None."""
-    ok = per_n[np.isfinite(per_n[stat]) & (per_n[f"{stat}_se"] > 0)]
+    """``a + b N^-omega``; omega fixed (e.g. 1/nu from the width) or fitted if None.
+
+    Sizes whose value is not finite or whose error is not finite and > 0 cannot enter
+    a weighted fit: they are listed under ``dropped`` (size and reason) and printed,
+    never left out in silence."""
+    val, err = per_n[stat].to_numpy(float), per_n[f"{stat}_se"].to_numpy(float)
+    good = np.isfinite(val) & np.isfinite(err) & (err > 0)
+    dropped = [{"N": int(N), "reason": ("value not finite" if not np.isfinite(v)
+                                        else f"error {float(e)!r} not finite and > 0")}
+               for N, v, e in zip(per_n.N, val, err, strict=True)
+               if not (np.isfinite(v) and np.isfinite(e) and e > 0)]
+    if dropped:
+        print(f"extrapolation of the {stat}: dropped "
+              + ", ".join(f"N={d['N']} ({d['reason']})" for d in dropped))
+    ok = per_n[good]
     if len(ok) < (3 if omega is not None else 4):
-        return {"note": f"too few sizes with errors ({len(ok)})"}
+        return {"note": f"too few sizes with errors ({len(ok)})", "dropped": dropped}
     ex = extrapolate(ok.N.to_numpy(), ok[stat].to_numpy(), ok[f"{stat}_se"].to_numpy(),
                      omega=omega)
     cmp = compare(ex.a, ex.a_se, reference)
     return {"statistic": stat, "limit": ex.a, "limit_se": ex.a_se, "omega": ex.omega,
             "omega_se": ex.omega_se, "chi2": ex.chi2, "dof": ex.dof, "p_value": ex.p_value,
-            "reference": reference, "z": cmp.z, "sizes": ok.N.tolist()}
+            "reference": reference, "z": cmp.z, "sizes": ok.N.tolist(), "dropped": dropped}
 
 
 def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[dict]:

@@ -7,8 +7,9 @@ are kept in ``--out/samples/*.jsonl`` as they finish) and writes to ``--out``
 
 * ``samples.parquet``: one row per sample (parameters, seed, ``N_lam``, LP solves, seconds);
 * ``summary.parquet``: per point, the mean over locked samples with its standard error,
-  the median with a bootstrap error, the 1/2 crossing of the locking probability with a
-  95% interval, the fraction that never lock, sample count and wall seconds;
+  the median with the SE of its distribution-free (order-statistic) 95% interval
+  ``lo95``, ``hi95`` (also the interval of the 1/2 crossing of the locking probability),
+  the fraction that never lock, sample count and wall seconds;
 * ``threshold.png``: the statistics against N with the paper's 7.3 +- 0.2 and the
   mean-field ``N lambda_c = 2 Lambda_c`` (``polycone.theory.N_lambda_c()``, about
   6.83); the distribution of per-sample thresholds; the locking probability curves.

@@ -8,7 +8,13 @@ curves and their extrapolation in N; ``scaling``: finite-size scaling.
 
 from .exponents import extrapolate_exponent, local_exponents
 from .fitting import BootstrapFit, PowerLawFit, bootstrap_power_law, fit_power_law, window_scan
-from .quenched import ThresholdSummary, locking_curve, summarize_thresholds
+from .quenched import (
+    ThresholdSummary,
+    locking_curve,
+    median_interval,
+    median_se_from_interval,
+    summarize_thresholds,
+)
 from .runner import read_results, run_ensemble
 from .scaling import (
     CollapseResult,
@@ -43,6 +49,8 @@ __all__ = [
     "fit_width",
     "local_exponents",
     "locking_curve",
+    "median_interval",
+    "median_se_from_interval",
     "read_results",
     "run_ensemble",
     "summarize_thresholds",
