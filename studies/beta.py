@@ -13,9 +13,13 @@ the local exponent ``d ln(N<S>/<T>) / d ln epsilon`` of the disorder mean over t
 consecutive grid points, with a bootstrap error over samples (which holds the MCSE too)
 and its Monte Carlo part (:func:`ensembles.disorder.exponents.local_exponents`); the exponent over
 fixed windows, extrapolated to N -> infinity as ``beta_inf + b N^-omega`` (omega fixed
-to the collapse's ``1/nu``); and a scaling collapse ``N^(beta/nu) y`` against
-``epsilon N^(1/nu)`` with both exponents fitted (nu is *fitted*, not taken from the
-threshold width) and its quality ``S``.
+to the collapse's ``1/nu``); for max entropy also the fixed-effects slope over each
+window (one amplitude per sample, one exponent, weighted by the MCSE:
+:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`), quoted with its
+statistical error and the window's model error (half the spread of the slopes of the
+adjacent windows) apart, and extrapolated with both (``beta_inf_fe``); and a scaling
+collapse ``N^(beta/nu) y`` against ``epsilon N^(1/nu)`` with both exponents fitted (nu
+is *fitted*, not taken from the threshold width) and its quality ``S``.
 
 Writes ``curves.parquet``, ``local.parquet``, ``windows.parquet``, ``beta.json`` and
 ``beta.png`` to ``--out`` (default ``results/beta``).
@@ -33,6 +37,7 @@ import pandas as pd
 
 from ensembles import collapse, collapsed_frame, run_ensemble
 from ensembles.disorder.exponents import extrapolate_exponent, local_exponents
+from ensembles.disorder.fitting import fit_power_law_fixed_effects
 from ensembles.disorder.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
 from polycone import theory
 from studies._common import figure, integer, parser, real, save
@@ -100,9 +105,29 @@ def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
     return fit, collapsed_frame(N, x, y, s, res.a, res.b)
 
 
+def _fixed_effects(g: pd.DataFrame, lo: float, hi: float, seed: int) -> dict:
+    """The common slope over the window of one N's samples, amplitudes per sample
+    (:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`, weighted by the
+    MCSE), with its model error from the adjacent windows; empty where the points
+    carry no errors (LP values) or too few samples."""
+    if not (g[COLUMNS[3]] > 0).all() or g[COLUMNS[0]].nunique() < 1:
+        return {}
+    try:
+        f = fit_power_law_fixed_effects(g, (lo * 0.999, hi * 1.001), columns=COLUMNS,
+                                        scale_errors=True, n_boot=200 if
+                                        g[COLUMNS[0]].nunique() >= 3 else 0, seed=seed)
+    except ValueError:
+        return {}
+    return {"beta_fe": f.beta, "beta_fe_se": f.beta_se, "beta_fe_se_boot": f.beta_se_boot,
+            "beta_fe_model_se": f.beta_model_se, "beta_fe_total_se": f.beta_total_se,
+            "beta_fe_chi2_dof": f.chi2_dof, "beta_fe_samples_dropped": len(f.samples_dropped)}
+
+
 def _windows(curves: pd.DataFrame, omega: float | None, seed: int
              ) -> tuple[pd.DataFrame, list]:
-    """The exponent over each fixed window per N, and its extrapolation N -> infinity."""
+    """The exponent over each fixed window per N, and its extrapolation N -> infinity:
+    the local exponent of the disorder mean (bootstrap error) and, for chains (points
+    with an MCSE), the fixed-effects slope with its statistical and model errors."""
     rows, limits = [], []
     for lo, hi in WINDOWS:
         sub = curves[(curves.epsilon >= lo * 0.999) & (curves.epsilon <= hi * 1.001)]
@@ -112,17 +137,31 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
         for N, g in sub.groupby("N"):
             loc = local_exponents(g, points=g.epsilon.nunique(), seed=seed, columns=COLUMNS)
             if len(loc):
+                fe = _fixed_effects(curves[curves.N == N], lo, hi, seed)
                 rows.append({"window": f"{lo:g}..{hi:g}", "N": N, **loc.iloc[0].to_dict(),
-                             "mean_field": mf})
+                             "mean_field": mf, **fe})
     table = pd.DataFrame(rows)
     for w, g in table.groupby("window", sort=False) if len(table) else []:
         err = np.where(np.isfinite(g.se), g.se, g.se_mc)
         if omega is not None and len(g) >= 3 and np.all(err > 0):
             ex = extrapolate_exponent(g.N, g.beta, err, omega=omega)
-            limits.append({"window": w, "beta_inf": ex.a, "beta_inf_se": ex.a_se,
-                           "mean_field_max_slack": float(g.mean_field.iloc[0]),
-                           "omega": omega, "chi2": ex.chi2, "dof": ex.dof,
-                           "sizes": [int(v) for v in g.N]})
+            lim = {"window": w, "beta_inf": ex.a, "beta_inf_se": ex.a_se,
+                   "mean_field_max_slack": float(g.mean_field.iloc[0]),
+                   "omega": omega, "chi2": ex.chi2, "dof": ex.dof,
+                   "sizes": [int(v) for v in g.N]}
+            if "beta_fe" in g and g.beta_fe.notna().all() and (g.beta_fe_se > 0).all():
+                # the fixed-effects slopes: statistical (sample bootstrap where there is
+                # one) and model (window drift) errors apart, and in quadrature
+                stat = np.where(np.isfinite(g.beta_fe_se_boot), g.beta_fe_se_boot,
+                                g.beta_fe_se)
+                model = np.nan_to_num(g.beta_fe_model_se.to_numpy(float))
+                fs = extrapolate_exponent(g.N, g.beta_fe, stat, omega=omega)
+                ft = extrapolate_exponent(g.N, g.beta_fe, np.hypot(stat, model), omega=omega)
+                lim.update({"beta_inf_fe": fs.a, "beta_inf_fe_se_stat": fs.a_se,
+                            "beta_inf_fe_se_model": float(np.sqrt(max(
+                                ft.a_se**2 - fs.a_se**2, 0.0))),
+                            "beta_inf_fe_se": ft.a_se, "beta_inf_fe_total": ft.a})
+            limits.append(lim)
     return table, limits
 
 

@@ -14,8 +14,9 @@ stopped, with the seeds a fresh run would use. Writes to ``--out`` (default
   ``order_parameter_se`` (MCSE), ESS, R-hat, converged, wall ``seconds`` (and setup,
   starts, compile, sampling), ``chain_seed``, ``status`` (``ok`` or the error);
 * ``trace.parquet``: error against wall time of every run;
-* ``fit.parquet``: a first power-law fit ``N<S>/<T> = A epsilon^beta`` (weighted least
-  squares in log space on the points with ``epsilon <= --fit-max``);
+* ``fit.parquet``: the power law ``N<S>/<T> = A_s epsilon^beta`` on the points with
+  ``epsilon <= --fit-max``: one exponent, one amplitude per sample (fixed effects,
+  weighted by the MCSE: :func:`fit_beta`), its statistical and window (model) errors;
 * ``max_entropy.png``: the points with MCSE bars over the max-slack and stretch-and-slip
   theory curves, and the relative MCSE of every run against its wall time.
 
@@ -38,16 +39,38 @@ __all__ = ["fit_beta", "main"]
 PAPER_BETA = (0.75, 0.05)
 
 
-def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray) -> dict:
-    """``N<S>/<T> = A epsilon^beta`` by :func:`ensembles.disorder.fitting.fit_power_law` (weighted
-    least squares in log space), errors scaled by the reduced chi-square: two disorder
-    samples differ by far more than their MCSE."""
-    from ensembles.disorder.fitting import fit_power_law
+def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray,
+             sample: np.ndarray | None = None, *,
+             window: tuple[float, float] | None = None) -> dict:
+    """``N<S>/<T> = A_s epsilon^beta``: one exponent, one amplitude per disorder sample.
 
-    f = fit_power_law(eps, value, mcse, window=(float(np.min(eps)), float(np.max(eps))),
-                      scale_errors=True)
-    return {"beta": f.beta, "beta_se": f.beta_se, "A": f.A, "chi2_red": f.chi2_dof,
-            "n_points": f.n_points}
+    With ``sample`` (the sample of each point): the fixed-effects fit
+    :func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`, weighted by the MCSE,
+    its error scaled by ``sqrt(chi2/dof)`` only where that exceeds 1, with the window's
+    model error (half the spread of the slopes of the adjacent windows, on the grid of
+    all points given) beside it. A pooled fit with one amplitude reads the spread of
+    the samples' amplitudes as noise and inflates its error by ``sqrt(chi2/dof)`` (tens)
+    while biasing the slope. Without ``sample`` (one sample): the plain weighted fit.
+    ``window``: the epsilon range fitted (default all points). ``A``: the geometric
+    mean of the amplitudes (for a line on the figure)."""
+    from ensembles.disorder.fitting import fit_power_law, fit_power_law_fixed_effects
+
+    eps, value, mcse = (np.asarray(v, dtype=float) for v in (eps, value, mcse))
+    window = (float(np.min(eps)), float(np.max(eps))) if window is None else window
+    if sample is None or np.unique(np.asarray(sample)).size < 2:
+        f = fit_power_law(eps, value, mcse, window=window, scale_errors=True)
+        return {"beta": f.beta, "beta_se": f.beta_se, "beta_model_se": float("nan"),
+                "A": f.A, "chi2_red": f.chi2_dof, "n_points": f.n_points,
+                "method": "single sample"}
+    table = pd.DataFrame({"sample": np.asarray(sample), "epsilon": eps, "value": value,
+                          "se": mcse})
+    f = fit_power_law_fixed_effects(table, (window[0] * 0.999, window[1] * 1.001),
+                                    scale_errors=True)
+    amps = np.fromiter(f.amplitudes.values(), float)
+    return {"beta": f.beta, "beta_se": f.beta_se, "beta_model_se": f.beta_model_se,
+            "beta_total_se": f.beta_total_se, "A": float(np.exp(np.mean(np.log(amps)))),
+            "chi2_red": f.chi2_dof, "n_points": f.n_points, "n_samples": f.n_samples,
+            "samples_dropped": len(f.samples_dropped), "method": "fixed effects"}
 
 
 def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: Path) -> None:
@@ -132,15 +155,20 @@ def main(argv: list[str] | None = None) -> None:
     rows = table.drop(columns="trace", errors="ignore").to_dict("records")
     points = pd.DataFrame(rows)
     trace = pd.concat(traces, ignore_index=True) if traces else pd.DataFrame()
-    ok = points[(points.status == "ok") & (points.epsilon <= args.fit_max)]
+    good = points[points.status == "ok"]
+    ok = good[good.epsilon <= args.fit_max]
     fit = None
     if len(ok) >= 2 and ok.epsilon.nunique() >= 2:
-        fit = {**fit_beta(ok.epsilon.to_numpy(), ok.order_parameter.to_numpy(),
-                          ok.order_parameter_se.to_numpy()),
+        # all good points go in: the window picks the fitted ones, and the adjacent
+        # windows of the model error may reach beyond it
+        fit = {**fit_beta(good.epsilon.to_numpy(), good.order_parameter.to_numpy(),
+                          good.order_parameter_se.to_numpy(), good["sample"].to_numpy(),
+                          window=(float(ok.epsilon.min()), float(args.fit_max))),
                "fit_max": args.fit_max, "N": N, "samples": args.samples}
         pd.DataFrame([fit]).to_parquet(args.out / "fit.parquet", index=False)
-        print(f"power-law fit on eps <= {args.fit_max}: beta = {fit['beta']:.3f} +- "
-              f"{fit['beta_se']:.3f} (chi2/dof {fit['chi2_red']:.2f}; paper "
+        print(f"power-law fit ({fit['method']}) on eps <= {args.fit_max}: beta = "
+              f"{fit['beta']:.3f} +- {fit['beta_se']:.3f} (stat) +- "
+              f"{fit['beta_model_se']:.3f} (window) (chi2/dof {fit['chi2_red']:.2f}; paper "
               f"{PAPER_BETA[0]} +- {PAPER_BETA[1]})")
     points.to_parquet(args.out / "points.parquet", index=False)
     trace.to_parquet(args.out / "trace.parquet", index=False)

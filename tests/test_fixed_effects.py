@@ -1,0 +1,134 @@
+"""Fixed-effects power law: a common exponent over samples whose amplitudes differ.
+
+Synthetic disorder samples ``y_s(eps) = A_s eps^beta`` with lognormal amplitudes and
+relative noise at their stated errors; each sample covers its own part of the epsilon
+grid (as when epsilon is relative to the sample's own threshold), with the amplitude
+tied to where it starts, so that a pooled fit with one amplitude is biased.
+"""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from ensembles.disorder.fitting import fit_power_law, fit_power_law_fixed_effects
+
+BETA = 0.75
+GRID = np.geomspace(1e-3, 1.0, 13)
+WINDOW = (1e-3, 1.0)
+
+
+def samples(rng, n_samples=8, rel=1e-3, points=7):
+    rows = []
+    for s in range(n_samples):
+        start = rng.integers(0, GRID.size - points + 1)
+        eps = GRID[start:start + points]
+        amp = np.exp(0.5 * rng.standard_normal() + 0.4 * start)  # differ, and with coverage
+        y = amp * eps**BETA
+        rows.append(pd.DataFrame({"sample": s, "epsilon": eps,
+                                  "value": y * (1 + rel * rng.standard_normal(eps.size)),
+                                  "se": rel * y}))
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_fixed_effects_recovers_beta_where_the_pooled_fit_cannot():
+    t = samples(np.random.default_rng(1))
+    fe = fit_power_law_fixed_effects(t, WINDOW)
+    pooled = fit_power_law(t.epsilon, t.value, t.se, WINDOW, scale_errors=True)
+    print(f"fixed effects {fe.beta:.5f} +- {fe.beta_se:.5f} (chi2/dof {fe.chi2_dof:.2f}); "
+          f"pooled {pooled.beta:.4f} +- {pooled.beta_se:.4f} (chi2/dof {pooled.chi2_dof:.3g})")
+    assert abs(fe.beta - BETA) < 3 * fe.beta_se
+    assert 0.3 < fe.chi2_dof < 3
+    assert fe.n_samples == 8 and len(fe.amplitudes) == 8 and fe.samples_dropped == []
+    # the pooled fit reads the amplitudes as noise: chi2/dof in the thousands, the
+    # error inflated by its square root (tens), and still off by many of the honest
+    # errors (the slope is biased by which samples cover which epsilon)
+    assert pooled.chi2_dof > 1e3
+    assert pooled.beta_se > 30 * fe.beta_se
+    assert abs(pooled.beta - BETA) > 20 * fe.beta_se
+
+
+def test_fixed_effects_error_is_honest():
+    """Over 400 synthetic replicates |beta - 0.75| <= beta_se in about 68% of them."""
+    rng = np.random.default_rng(2)
+    z = []
+    for _ in range(400):
+        f = fit_power_law_fixed_effects(samples(rng), WINDOW, model_error=False)
+        z.append((f.beta - BETA) / f.beta_se)
+    z = np.asarray(z)
+    cover = np.mean(np.abs(z) <= 1)
+    print(f"coverage of 1 sigma: {cover:.3f}; mean z {z.mean():.3f}, sd {z.std():.3f}")
+    assert 0.61 <= cover <= 0.75  # 68% +- 3 binomial SE
+    assert abs(z.mean()) < 0.15 and 0.9 < z.std() < 1.1
+
+
+def test_model_error_from_adjacent_windows():
+    """A curve whose local exponent drifts (a correction to scaling): the model error is
+    half the spread of the slopes of the window and its neighbours, and the total error
+    holds it in quadrature; on a pure power law it is at the noise level."""
+    eps = GRID
+    rows = []
+    for s, amp in enumerate((1.0, 2.0, 0.5)):
+        y = amp * eps**BETA * (1 + 2.0 * eps**0.5)
+        rows.append(pd.DataFrame({"sample": s, "epsilon": eps, "value": y, "se": 1e-6 * y}))
+    t = pd.concat(rows, ignore_index=True)
+    win = (GRID[3] * 0.999, GRID[8] * 1.001)
+    f = fit_power_law_fixed_effects(t, win)
+    slopes = [f.beta] + [b for _, _, b in f.adjacent]
+    assert len(f.adjacent) == 2
+    assert f.beta_model_se == pytest.approx((max(slopes) - min(slopes)) / 2)
+    assert f.beta_model_se > 100 * f.beta_se
+    assert f.beta_total_se == pytest.approx(np.hypot(f.beta_se, f.beta_model_se))
+    pure = t.assign(value=t.value / (1 + 2.0 * t.epsilon**0.5))
+    g = fit_power_law_fixed_effects(pure, win)
+    assert g.beta == pytest.approx(BETA, abs=1e-9) and g.beta_model_se < 1e-9
+
+
+def test_bootstrap_and_dropped_samples():
+    t = samples(np.random.default_rng(3), n_samples=12)
+    one = pd.DataFrame({"sample": [99], "epsilon": [0.01], "value": [1.0], "se": [1e-3]})
+    f = fit_power_law_fixed_effects(pd.concat([t, one]), WINDOW, n_boot=300, seed=4)
+    assert f.samples_dropped == [99] and f.n_samples == 12
+    assert 0.3 < f.beta_se_boot / f.beta_se < 3
+    with pytest.raises(ValueError, match="seed"):
+        fit_power_law_fixed_effects(t, WINDOW, n_boot=10)
+    with pytest.raises(ValueError, match="no sample"):
+        fit_power_law_fixed_effects(one, WINDOW)
+
+
+def test_max_entropy_study_fits_fixed_effects():
+    from studies.max_entropy import fit_beta
+
+    t = samples(np.random.default_rng(5))
+    f = fit_beta(t.epsilon, t.value, t.se, t["sample"], window=(1e-3, 0.1))
+    assert f["method"] == "fixed effects"
+    assert abs(f["beta"] - BETA) < 3 * f["beta_se"] and f["chi2_red"] < 3
+    assert np.isfinite(f["beta_model_se"])  # the window one grid point up exists
+    assert np.isnan(fit_beta(t.epsilon, t.value, t.se, t["sample"])["beta_model_se"])
+    one = t[t["sample"] == 0]
+    g = fit_beta(one.epsilon, one.value, one.se)  # the old call, one sample
+    assert g["method"] == "single sample" and abs(g["beta"] - BETA) < 3 * g["beta_se"]
+
+
+def test_beta_study_windows_carry_fixed_effects(monkeypatch):
+    import studies.beta as study
+
+    # the exact mean-field slope costs eigen-solves and is not what is tested here
+    monkeypatch.setattr(study, "_mean_field_slope", lambda eps: float("nan"))
+    _windows = study._windows
+
+    rng = np.random.default_rng(6)
+    grid = np.geomspace(1e-3, 1.0, 7)
+    rows = []
+    for N in (500, 1000, 2000):
+        for s in range(4):
+            y = np.exp(0.5 * rng.standard_normal()) * grid**BETA * (1 + 0.5 * grid**0.5)
+            rows.append(pd.DataFrame({"N": N, "sample": s, "epsilon": grid,
+                                      "order_parameter": y * (1 + 1e-3 * rng.standard_normal(7)),
+                                      "order_parameter_se": 1e-3 * y}))
+    table, limits = _windows(pd.concat(rows, ignore_index=True), 0.5, seed=1)
+    assert {"beta_fe", "beta_fe_se", "beta_fe_model_se", "beta_fe_total_se"} <= set(table)
+    mid = table[table.window == "0.01..0.1"]
+    # the correction to scaling makes the slope drift: the window's model error shows it
+    assert (mid.beta_fe_model_se > mid.beta_fe_se_boot).all()
+    assert all("beta_inf_fe" in lim and lim["beta_inf_fe_se"] >= lim["beta_inf_fe_se_stat"]
+               for lim in limits)
