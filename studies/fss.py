@@ -2,7 +2,8 @@
 
 * Self-coupled fibers: per-sample ``Lambda_c = N lam_c / 2`` over N (resumable samples
   in ``--out/samples``), the median's extrapolation ``a + b N^-omega`` to N -> infinity
-  against the mean-field 3.416, and the width of the threshold distribution against N.
+  against the mean-field 3.416 (omega = 1/nu from the robust width IQR/1.349 of the
+  threshold distribution against N, its error propagated into the limit).
 * Yarns: the same extrapolation of the median ``N<lambda_c>`` from a threshold study's
   ``summary.parquet`` (``--threshold DIR``), against the mean-field 6.83.
 * Scaling collapse of the max-slack curves of self-coupled fibers over N:
@@ -57,7 +58,8 @@ def _self_coupled(out: Path, Ns: list[int], samples: int, seed: int, workers,
                      "se": s.se, "cpu_seconds": float(df.seconds.sum())})
     per_n = pd.DataFrame(rows)
     allv = pd.concat(tables)
-    w = threshold_widths(allv.N.to_numpy(), allv.Lambda_c.to_numpy(), seed=seed)
+    # robust width (IQR/1.349): a few samples far out (local locks) do not set it
+    w = threshold_widths(allv.N.to_numpy(), allv.Lambda_c.to_numpy(), seed=seed, robust=True)
     w = w.rename(columns={"se": "width_se", "n": "n_width"})
     return per_n.merge(w[["N", "width", "width_se"]], on="N", how="left")
 
@@ -89,8 +91,10 @@ def _slack_collapse(Ns: list[int], samples: int, eps: np.ndarray, seed: int
 
 
 def _fit_extrapolation(per_n: pd.DataFrame, stat: str, reference: float,
-                       omega: float | None) -> dict:
-    """``a + b N^-omega``; omega fixed (e.g. 1/nu from the width) or fitted if None.
+                       omega: float | tuple[float, float] | None) -> dict:
+    """``a + b N^-omega``; omega fixed, ``(value, se)`` (e.g. 1/nu from the width, its
+    error propagated into the limit: ``limit_se`` holds ``limit_se_stat`` and
+    ``limit_se_omega`` in quadrature) or fitted if None.
 
     Sizes whose value is not finite or whose error is not finite and > 0 cannot enter
     a weighted fit: they are listed under ``dropped`` (size and reason) and printed,
@@ -110,7 +114,8 @@ def _fit_extrapolation(per_n: pd.DataFrame, stat: str, reference: float,
     ex = extrapolate(ok.N.to_numpy(), ok[stat].to_numpy(), ok[f"{stat}_se"].to_numpy(),
                      omega=omega)
     cmp = compare(ex.a, ex.a_se, reference)
-    return {"statistic": stat, "limit": ex.a, "limit_se": ex.a_se, "omega": ex.omega,
+    return {"statistic": stat, "limit": ex.a, "limit_se": ex.a_se,
+            "limit_se_stat": ex.a_se_stat, "limit_se_omega": ex.a_se_omega, "omega": ex.omega,
             "omega_se": ex.omega_se, "chi2": ex.chi2, "dof": ex.dof, "p_value": ex.p_value,
             "reference": reference, "z": cmp.z, "sizes": ok.N.tolist(), "dropped": dropped}
 
@@ -209,24 +214,27 @@ def main(argv: list[str] | None = None) -> None:
     Ns = args.N or ([32, 64, 128, 256, 512] if args.quick else [32, 64, 128, 256, 512, 1024])
     samples = args.samples or (60 if args.quick else 300)
     per_n = _self_coupled(args.out, Ns, samples, args.seed, args.workers, args.scheduler)
-    # The shift of the threshold scales like its width, N^(-1/nu): the width fit fixes
-    # the correction exponent of the extrapolation (fitting both from a few sizes is
-    # ill-conditioned).
+    # The shift of the threshold scales like its width, N^(-1/nu): the (robust) width
+    # fit fixes the correction exponent of the extrapolation (fitting both from a few
+    # sizes is ill-conditioned), with its error propagated into the limit. The yarn
+    # borrows this omega from the self-coupled fibre (the same universality is assumed,
+    # not measured: the limit's omega error is then a lower bound).
     ext: dict = {}
     omega = None
     ok = per_n[per_n.width_se > 0]
     if len(ok) >= 3:
         wf = fit_width(ok.N.to_numpy(), ok.width.to_numpy(), ok.width_se.to_numpy())
         ext["self_coupled_width"] = {"exponent": wf.exponent, "exponent_se": wf.exponent_se,
-                                     "nu": wf.nu, "nu_se": wf.nu_se}
-        omega = -wf.exponent if wf.exponent < 0 else None
+                                     "nu": wf.nu, "nu_se": wf.nu_se, "width": "IQR/1.349"}
+        omega = (-wf.exponent, wf.exponent_se) if wf.exponent < 0 else None
     ext["self_coupled"] = _fit_extrapolation(per_n, "median", theory.Lambda_c(), omega)
     if args.threshold is not None and (args.threshold / "summary.parquet").is_file():
         s = pd.read_parquet(args.threshold / "summary.parquet")
         first = s.label.iloc[0]
         med = s[(s.label == first) & (s.statistic == "median") & (s.N >= 16)]
         yarn = pd.DataFrame({"N": med.N, "median": med.value, "median_se": med.error})
-        ext["yarn"] = _fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega)
+        ext["yarn"] = {**_fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega),
+                       "omega_from": "self-coupled width" if omega is not None else "fitted"}
     per_n.to_parquet(args.out / "fss.parquet", index=False)
     eps = np.logspace(-4, 0, 9 if args.quick else 13)
     cNs = [100, 200, 400, 800] if args.quick else [250, 500, 1000, 2000]

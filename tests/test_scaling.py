@@ -2,6 +2,7 @@
 scaling collapse recovering known exponents, bad input."""
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from ensembles.disorder.scaling import (
@@ -140,3 +141,77 @@ def test_collapse_with_one_exponent_fixed():
 def test_bad_input(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+# ---------------------------------------------------------------- omega with an error
+
+
+def test_omega_error_is_propagated_into_the_limit():
+    N = np.array([16.0, 32, 64, 128, 256])
+    v = 6.83 + 3.0 * N**-0.7
+    se = np.full(N.size, 1e-3)
+    fixed = extrapolate(N, v, se, omega=0.7)
+    r = extrapolate(N, v, se, omega=(0.7, 0.1))
+    lo, hi = (extrapolate(N, v, se, omega=o).a for o in (0.6, 0.8))
+    assert r.a == fixed.a and r.a_se_stat == fixed.a_se and r.omega_se == 0.1
+    assert r.a_se_omega == pytest.approx(abs(hi - lo) / 2)
+    assert r.a_se == pytest.approx(np.hypot(fixed.a_se, r.a_se_omega))
+    assert r.a_se > 5 * fixed.a_se
+    assert fixed.a_se_omega == 0.0
+    assert extrapolate(N, v, se, omega=(0.7, 0.0)).a_se == fixed.a_se
+    one_sided = extrapolate(N, v, se, omega=(0.05, 0.1))  # 0.05 - 0.1 <= 0: one side
+    assert one_sided.a_se_omega == pytest.approx(
+        abs(extrapolate(N, v, se, omega=0.15).a - one_sided.a))
+    with pytest.raises(ValueError, match="omega"):
+        extrapolate(N, v, se, omega=(-0.7, 0.1))
+    with pytest.raises(ValueError, match="se"):
+        extrapolate(N, v, se, omega=(0.7, np.nan))
+
+
+def test_propagated_omega_error_covers_where_a_fixed_omega_does_not():
+    """omega measured elsewhere with error 0.1 (a fresh measurement per replicate): the
+    limit's error with omega's part covers the truth about 68% of the time; treating
+    the measured omega as exact does not come close."""
+    rng = np.random.default_rng(7)
+    N = np.array([16.0, 32, 64, 128, 256])
+    hit_fixed, hit_prop = [], []
+    for _ in range(400):
+        v = 6.83 + 3.0 * N**-0.7 + 1e-3 * rng.standard_normal(N.size)
+        om = 0.7 + 0.1 * rng.standard_normal()
+        f = extrapolate(N, v, np.full(N.size, 1e-3), omega=float(max(om, 0.05)))
+        p = extrapolate(N, v, np.full(N.size, 1e-3), omega=(float(max(om, 0.05)), 0.1))
+        hit_fixed.append(abs(f.a - 6.83) <= f.a_se)
+        hit_prop.append(abs(p.a - 6.83) <= p.a_se)
+    print(f"coverage: omega as exact {np.mean(hit_fixed):.3f}, propagated "
+          f"{np.mean(hit_prop):.3f}")
+    assert np.mean(hit_fixed) < 0.3
+    assert 0.6 <= np.mean(hit_prop) <= 0.8
+
+
+def test_robust_width_ignores_far_samples():
+    rng = np.random.default_rng(8)
+    x = rng.normal(3.4, 0.2, 400)
+    far = x.copy()
+    far[:20] = 7.0  # 5% far out, as local locks are
+    N = np.full(x.size, 64.0)
+    sd = threshold_widths(N, far, seed=1).width.iloc[0]
+    rob = threshold_widths(N, far, seed=1, robust=True)
+    assert rob.width.iloc[0] == pytest.approx(0.2, rel=0.15)
+    assert sd > 3 * rob.width.iloc[0]
+    assert 0 < rob.se.iloc[0] < 0.05
+    clean = threshold_widths(N, x, seed=1, robust=True).width.iloc[0]
+    assert clean == pytest.approx(np.std(x, ddof=1), rel=0.15)
+
+
+def test_fss_extrapolation_reports_the_omega_part(capsys):
+    from polycone import theory
+    from studies.fss import _fit_extrapolation
+
+    Ns = np.array([16, 32, 64, 128, 256])
+    per_n = pd.DataFrame({"N": Ns, "median": 6.83 + 3.0 * Ns**-0.7,
+                          "median_se": np.full(Ns.size, 1e-3)})
+    out = _fit_extrapolation(per_n, "median", theory.N_lambda_c(), (0.7, 0.1))
+    assert out["limit_se_omega"] > 5 * out["limit_se_stat"]
+    assert out["limit_se"] == pytest.approx(np.hypot(out["limit_se_stat"],
+                                                     out["limit_se_omega"]))
+    assert out["omega_se"] == 0.1 and out["dropped"] == []

@@ -1,10 +1,12 @@
 """Finite-size scaling: extrapolation in N, threshold widths, scaling collapse.
 
 * ``extrapolate``: ``value = a + b N^-omega [+ c N^-2 omega]`` with errors, omega
-  fixed or fitted; ``a`` is the N -> infinity limit; ``compare`` puts it against a
-  reference (e.g. ``polycone.theory``'s ``Lambda_c``) in units of its error.
+  fixed, fixed with an error that is propagated (``omega=(value, se)``), or fitted;
+  ``a`` is the N -> infinity limit; ``compare`` puts it against a reference (e.g.
+  ``polycone.theory``'s ``Lambda_c``) in units of its error.
 * ``threshold_widths`` and ``fit_width``: the spread of per-sample thresholds
-  against N, fitted as ``width ~ N^p`` with ``p = -1/nu``.
+  (standard deviation, or ``robust``: IQR/1.349) against N, fitted as ``width ~ N^p``
+  with ``p = -1/nu``.
 * ``collapse``: exponents ``a, b`` that put ``y N^a`` against ``x N^b`` from
   several N onto one curve, by a Houdayer-Hartmann quality ``S`` (PRB 70,
   014418, 2004): each point is compared with the master curve that the other
@@ -18,7 +20,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -84,7 +86,11 @@ def compare(estimate: float, se: float, reference: float) -> Comparison:
 @dataclass(frozen=True, eq=False)
 class ExtrapolationResult:
     """Result of ``extrapolate``: ``covariance`` over ``params`` in that order;
-    ``c`` is NaN for ``model='power'``; ``omega_se`` is NaN when omega was fixed."""
+    ``c`` is NaN for ``model='power'``; ``omega_se`` is NaN when omega was fixed
+    exactly, the given error with ``omega=(value, se)``. ``a_se_stat``: the error of
+    ``a`` at the omega used; ``a_se_omega``: the part from omega's error (0 for a
+    fixed exact omega, NaN for a fitted one, whose ``a_se`` already holds it);
+    ``a_se``: both in quadrature."""
 
     a: float
     a_se: float
@@ -101,6 +107,8 @@ class ExtrapolationResult:
     params: tuple[str, ...]
     c: float = np.nan
     c_se: float = np.nan
+    a_se_stat: float = np.nan
+    a_se_omega: float = np.nan
 
     @property
     def chi2_dof(self) -> float:
@@ -120,17 +128,23 @@ def extrapolate(
     value: np.ndarray,
     se: np.ndarray,
     model: Literal["power", "power2"] = "power",
-    omega: float | None = None,
+    omega: float | tuple[float, float] | None = None,
     *,
     omega_bounds: tuple[float, float] = DEFAULT_OMEGA_BOUNDS,
 ) -> ExtrapolationResult:
     """Fit ``value = a + b N^-omega`` (``'power'``) or ``+ c N^-2omega``
     (``'power2'``) with weights ``1/se^2``.
 
-    ``omega``: fixed exponent, or None to fit it within ``omega_bounds``. Fixed
+    ``omega``: fixed exponent; ``(value, se)``, an exponent measured elsewhere with
+    its error (e.g. ``1/nu`` from a width fit), which is propagated into ``a``: the
+    fit is repeated at ``value - se`` and ``value + se`` and half the change of ``a``
+    between them (the one-sided change where ``value - se <= 0``) is added in
+    quadrature (``a_se_omega``); or None to fit it within ``omega_bounds``. Fixed
     omega is a linear fit (exact errors); fitted omega is nonlinear, started from
     the best of a grid of fixed-omega fits, errors from the Jacobian.
     """
+    if isinstance(omega, tuple | list | np.ndarray):
+        return _extrapolate_uncertain_omega(N, value, se, model, omega)
     if model not in ("power", "power2"):
         raise ValueError(f"model must be 'power' or 'power2', got {model!r}")
     _check_omega(omega)
@@ -183,7 +197,29 @@ def extrapolate(
         p_value=_p_value(float(chi2), dof), n_points=Nv.size, model=model, covariance=cov,
         params=params, c=float(p[2]) if n_lin == 3 else np.nan,
         c_se=float(se_p[2]) if n_lin == 3 else np.nan,
+        a_se_stat=float(se_p[0]), a_se_omega=0.0 if omega is not None else np.nan,
     )
+
+
+def _extrapolate_uncertain_omega(N, value, se, model, omega) -> ExtrapolationResult:
+    """``extrapolate`` at ``omega = (value, se)``, omega's error propagated into ``a``."""
+    try:
+        om, om_se = (float(v) for v in omega)
+    except (TypeError, ValueError):
+        raise ValueError(f"omega as a pair must be (value, se), got {omega!r}") from None
+    if not (np.isfinite(om) and om > 0):
+        raise ValueError(f"omega must be a positive number, got {om!r}")
+    if not (np.isfinite(om_se) and om_se >= 0):
+        raise ValueError(f"omega's se must be finite and >= 0, got {om_se!r}")
+    fit = extrapolate(N, value, se, model, om)
+    shifted = [extrapolate(N, value, se, model, o).a for o in (om - om_se, om + om_se)
+               if o > 0] if om_se > 0 else []
+    if len(shifted) == 2:
+        a_om = abs(shifted[1] - shifted[0]) / 2
+    else:
+        a_om = max((abs(a - fit.a) for a in shifted), default=0.0)
+    return replace(fit, a_se=float(np.hypot(fit.a_se, a_om)), a_se_omega=float(a_om),
+                   omega_se=om_se)
 
 
 # ---------------------------------------------------------------- widths
@@ -200,11 +236,23 @@ class WidthFit:
     nu_se: float
 
 
+#: IQR of a normal distribution in units of its standard deviation
+IQR_NORMAL = 2 * float(stats.norm.ppf(0.75))
+
+
+def _iqr_width(x: np.ndarray) -> np.ndarray:
+    q75, q25 = np.quantile(x, [0.75, 0.25], axis=-1)
+    return (q75 - q25) / IQR_NORMAL
+
+
 def threshold_widths(
     N: np.ndarray, values: np.ndarray, *, seed: int | np.random.Generator, n_boot: int = 400,
+    robust: bool = False,
 ) -> pd.DataFrame:
-    """Standard deviation of the finite per-sample thresholds at each N, with a
-    bootstrap error. Columns: N, n (finite samples), n_inf, width, se."""
+    """Width of the finite per-sample thresholds at each N, with a bootstrap error:
+    the standard deviation, or with ``robust`` the interquartile range over 1.349
+    (the standard deviation for a normal law; not dominated by a few samples far out,
+    as near local locks). Columns: N, n (finite samples), n_inf, width, se."""
     Nv = np.asarray(N, dtype=float).ravel()
     x = np.asarray(values, dtype=float).ravel()
     if Nv.size != x.size:
@@ -217,9 +265,13 @@ def threshold_widths(
         xs = x[(Nv == n) & np.isfinite(x)]
         if xs.size < 3:
             raise ValueError(f"N = {n:g} has {xs.size} finite values; need >= 3 for a width")
-        boot = np.std(rng.choice(xs, size=(n_boot, xs.size)), axis=1, ddof=1)
+        draws = rng.choice(xs, size=(n_boot, xs.size))
+        if robust:
+            width, boot = float(_iqr_width(xs)), _iqr_width(draws)
+        else:
+            width, boot = float(np.std(xs, ddof=1)), np.std(draws, axis=1, ddof=1)
         rows.append(dict(N=n, n=xs.size, n_inf=int(np.sum(Nv == n) - xs.size),
-                         width=float(np.std(xs, ddof=1)), se=float(np.std(boot, ddof=1))))
+                         width=width, se=float(np.std(boot, ddof=1))))
     return pd.DataFrame(rows)
 
 
