@@ -11,7 +11,9 @@ stopped, with the seeds a fresh run would use. Writes to ``--out`` (default
 ``results/max_entropy``):
 
 * ``points.parquet``: one row per (sample, epsilon): ``order_parameter``,
-  ``order_parameter_se`` (MCSE), ESS, R-hat, converged, wall ``seconds`` (and setup,
+  ``order_parameter_se`` (MCSE), ESS, R-hat, converged (a confirmed pass) and the
+  criteria apart (``converged_rhat``, ``converged_ess``, ``converged_mcse``), wall
+  ``seconds`` (and setup,
   starts, compile, sampling), ``chain_seed``, ``status`` (``ok`` or the error);
 * ``trace.parquet``: error against wall time of every run;
 * ``fit.parquet``: the power law ``N<S>/<T> = A_s epsilon^beta`` on the points with

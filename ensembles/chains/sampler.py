@@ -56,7 +56,12 @@ class MaxEntropyResult:
         Chain average over the kept draws (after warm-up), its Monte Carlo standard
         error, bulk ESS and split R-hat (:func:`ensembles.chains.diagnostics.summarize`).
     converged : bool
-        ``rhat < rhat_tol``, ``ess >= min_ess`` and ``mcse <= target_rel_mcse |value|``.
+        ``rhat < rhat_tol``, ``ess >= min_ess`` and ``mcse <= target_rel_mcse |value|``
+        at a check and again at the confirming check after it (see
+        :meth:`MaxEntropySampler.run`); always False without a target.
+    converged_rhat, converged_ess, converged_mcse : bool
+        The three criteria apart, on the reported draws: ``rhat < rhat_tol``, ``ess >=
+        min_ess``, ``mcse <= target_rel_mcse |value|`` (False without a target).
     n_draws, n_warmup : int
         Draws per chain stored, and discarded at its start.
     n_chains, n_steps : int
@@ -113,6 +118,9 @@ class MaxEntropyResult:
     n_moves: int = 0
     n_dead_elements: int = 0
     n_dead_contacts: int = 0
+    converged_rhat: bool = False
+    converged_ess: bool = False
+    converged_mcse: bool = False
 
     @property
     def rel_mcse(self) -> float:
@@ -125,7 +133,8 @@ class MaxEntropyResult:
         out = {"order_parameter": self.value, "order_parameter_se": self.mcse,
                "rel_mcse": self.rel_mcse}
         out.update({k: getattr(self, k) for k in (
-            "ess", "rhat", "converged", "n_draws", "n_warmup", "n_chains", "n_steps")})
+            "ess", "rhat", "converged", "converged_rhat", "converged_ess", "converged_mcse",
+            "n_draws", "n_warmup", "n_chains", "n_steps")})
         out["seconds"] = self.seconds_total
         out.update({k: getattr(self, k) for k in (
             "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
@@ -265,6 +274,7 @@ class MaxEntropySampler:
         self.trace: list[dict] = []
         self.seconds_sampling = 0.0
         self.converged = False  # as judged by the last run
+        self._criteria: tuple[float, float, float | None] | None = None  # of the last run
         self.file = None if path is None else self._open(path)
 
     # -- setup ------------------------------------------------------------------------
@@ -361,7 +371,8 @@ class MaxEntropySampler:
     def run(self, seconds: float | None = None, draws: int | None = None,
             target_rel_mcse: float | None = None, *, check_every: float = 2.0,
             min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
-            min_ess: float = 400.0, progress: bool = False) -> bool:
+            min_ess: float = 400.0, confirm_fraction: float | None = 0.5,
+            progress: bool = False) -> bool:
         """Draw more: until ``seconds`` of sampling, ``draws`` more draws per chain, or the
         order parameter's relative MCSE is ``<= target_rel_mcse`` with ``rhat < rhat_tol``
         and ``ess >= min_ess`` (whichever comes first). Returns whether it converged.
@@ -369,32 +380,56 @@ class MaxEntropySampler:
         Blocks are aimed at ``check_every`` seconds; after each, convergence is checked
         on the draws after the first ``warmup_fraction`` (a trace row is added). Call
         again to continue: the draws do not depend on how a run was cut into blocks.
+
+        Stopping at the first check that passes picks the moment the estimated MCSE
+        (and ESS) happens to fluctuate in its favour, so the reported MCSE is biased
+        low. A first pass at ``n1`` draws per chain therefore only arms a confirming
+        check at ``ceil((1 + confirm_fraction) n1)`` draws (checks in between are
+        traced but decide nothing); the run stops converged only if that check passes
+        too, and otherwise looks for a new first pass. ``confirm_fraction=0`` asks for
+        two consecutive passing checks; None restores the first-pass rule (biased; for
+        comparisons only).
         """
         if seconds is None and draws is None and target_rel_mcse is None:
             raise ValueError("run: give seconds, draws or target_rel_mcse")
         if not 0.0 <= warmup_fraction < 1.0:
             raise ValueError(f"warmup_fraction must be in [0, 1), got {warmup_fraction!r}")
+        if confirm_fraction is not None and not (np.isfinite(confirm_fraction)
+                                                 and confirm_fraction >= 0):
+            raise ValueError(f"confirm_fraction must be >= 0 or None, got {confirm_fraction!r}")
         from concurrent.futures import ThreadPoolExecutor
 
         from tqdm.auto import tqdm
 
+        self._criteria = (rhat_tol, min_ess, target_rel_mcse)
         goal = math.inf if draws is None else self.n_draws + int(draws)
         budget = math.inf if seconds is None else float(seconds)
         block, t0, converged = max(4, min_draws), time.perf_counter(), False
+        confirm_at: int | None = None  # draws per chain of the confirming check, once armed
         bar = tqdm(total=None if draws is None else int(draws), disable=not progress,
                    unit="draw", desc="max entropy")
         with ThreadPoolExecutor(max_workers=self.workers) as pool, bar:
             while self.n_draws < goal:
                 n = int(min(block, goal - self.n_draws))
+                if confirm_at is not None:
+                    n = int(min(n, max(confirm_at - self.n_draws, 1)))
                 t1 = time.perf_counter()
                 self._advance(n, pool)
                 dt = time.perf_counter() - t1
                 self.seconds_sampling += dt
                 bar.update(n)
                 n_trace = len(self.trace)
-                converged = self._check(warmup_fraction, rhat_tol, min_ess, target_rel_mcse,
-                                        time.perf_counter() - t0)
+                passed = self._check(warmup_fraction, rhat_tol, min_ess, target_rel_mcse,
+                                     time.perf_counter() - t0)
                 self._save(len(self.trace) > n_trace)
+                if confirm_fraction is None:
+                    converged = passed
+                elif confirm_at is None:
+                    if passed:
+                        confirm_at = max(math.ceil((1 + confirm_fraction) * self.n_draws),
+                                         self.n_draws + 1)
+                elif self.n_draws >= confirm_at:
+                    converged, confirm_at = passed, None
                 elapsed = time.perf_counter() - t0
                 if converged or elapsed >= budget:
                     break
@@ -404,6 +439,14 @@ class MaxEntropySampler:
         self.converged = converged
         return converged
 
+    def _criteria_met(self, s, rhat_tol, min_ess, target) -> tuple[bool, bool, bool]:
+        """The R-hat, ESS and MCSE criteria apart (the MCSE one False without a target)."""
+        if s.failed:
+            return False, False, False
+        rel = s.mcse / abs(s.mean) if s.mean else math.inf
+        return (bool(s.rhat < rhat_tol), bool(s.ess >= min_ess),
+                bool(target is not None and rel <= target))
+
     def _check(self, warmup_fraction, rhat_tol, min_ess, target, seconds) -> bool:
         """Trace row and convergence test of the order parameter."""
         R = self.order_parameter_draws()
@@ -412,11 +455,11 @@ class MaxEntropySampler:
             return False
         s = summarize(kept)
         rel = s.mcse / abs(s.mean) if s.mean else math.inf
+        ok = self._criteria_met(s, rhat_tol, min_ess, target)
         self.trace.append({"seconds": seconds, "sampling_seconds": self.seconds_sampling,
                            "n_draws": R.shape[1], "value": s.mean, "mcse": s.mcse,
-                           "rel_mcse": rel, "ess": s.ess, "rhat": s.rhat})
-        return bool(not s.failed and s.rhat < rhat_tol and s.ess >= min_ess
-                    and target is not None and rel <= target)
+                           "rel_mcse": rel, "ess": s.ess, "rhat": s.rhat, "passed": all(ok)})
+        return all(ok)
 
     # -- draws and observables --------------------------------------------------------
     def order_parameter_draws(self) -> np.ndarray:
@@ -512,6 +555,10 @@ class MaxEntropySampler:
         n_warm = int(warmup_fraction * x.shape[1])
         s = summarize(x[:, n_warm:]) if x.shape[1] - n_warm >= 8 else summarize(x)
         r, c = self.root, self.counters()
+        crit = ((False, False, False) if self._criteria is None
+                else self._criteria_met(s, *self._criteria))
+        converged = bool(converged and self._criteria is not None
+                         and self._criteria[2] is not None)
         return MaxEntropyResult(
             value=s.mean, mcse=s.mcse, ess=s.ess, rhat=s.rhat, converged=converged,
             n_draws=int(x.shape[1]), n_warmup=n_warm, n_chains=self.n_chains,
@@ -527,7 +574,8 @@ class MaxEntropySampler:
             starts_R=self.starts_R, counters=c,
             n_moves=int(getattr(self.kernel, "n_moves", self.poly.dim)),
             n_dead_elements=int(self.poly.info.get("n_dead_elements", 0)),
-            n_dead_contacts=int(self.poly.info.get("n_dead_contacts", 0)))
+            n_dead_contacts=int(self.poly.info.get("n_dead_contacts", 0)),
+            converged_rhat=crit[0], converged_ess=crit[1], converged_mcse=crit[2])
 
     def to_inference_data(self, discard: int = 0, tensions: bool = True):
         """The draws as an ``arviz.InferenceData`` (needs arviz: ``pip install arviz``).
@@ -583,7 +631,8 @@ def max_entropy_slack(
     target_rel_mcse: float | None = 1e-3, max_seconds: float = 120.0, n_chains: int = 4,
     seed: Any = None, *, max_draws: int | None = None, check_every: float = 2.0,
     min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
-    min_ess: float = 400.0, progress: bool = False, **options,
+    min_ess: float = 400.0, confirm_fraction: float | None = 0.5, progress: bool = False,
+    **options,
 ) -> MaxEntropyResult:
     """``N<S>/<T>`` under the uniform law on ``cone ∩ {<T> = 1}``, with honest MC errors.
 
@@ -603,8 +652,9 @@ def max_entropy_slack(
     max_draws : int, optional
         Draws per chain at most; with ``target_rel_mcse=None`` the run is then
         deterministic given the seed (bit for bit, whatever ``check_every``).
-    check_every, min_draws, warmup_fraction, rhat_tol, min_ess, progress
-        As for :meth:`MaxEntropySampler.run`.
+    check_every, min_draws, warmup_fraction, rhat_tol, min_ess, confirm_fraction, progress
+        As for :meth:`MaxEntropySampler.run` (a first passing check is confirmed by a
+        second after ``confirm_fraction`` more draws before the run stops).
     **options
         ``kernel``, ``block``, ``moves``, ``thin``, ``starts``, ``spread``, ``lp_starts_max``,
         ``greedy_sweeps``, ``workers``, ``path``, ``thin_tol`` of :class:`MaxEntropySampler`.
@@ -617,5 +667,5 @@ def max_entropy_slack(
     s = MaxEntropySampler(net, lam, n_chains, seed, keep_every=0, **options)
     ok = s.run(max_seconds, max_draws, target_rel_mcse, check_every=check_every,
                min_draws=min_draws, warmup_fraction=warmup_fraction, rhat_tol=rhat_tol,
-               min_ess=min_ess, progress=progress)
+               min_ess=min_ess, confirm_fraction=confirm_fraction, progress=progress)
     return s.result(warmup_fraction, ok, seconds_total=time.perf_counter() - t0)
