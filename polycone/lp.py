@@ -938,6 +938,19 @@ def threshold(
         A solve ended with a status other than optimal/infeasible, no certificate was
         found, or (``exact=True``) the proven bracket did not close: an unresolved
         bracket is never returned as its upper end. The message names the network.
+
+    Examples
+    --------
+    >>> from polycone import self_coupled_fiber, tension_cone, threshold, yarn
+    >>> r = threshold(yarn(16, 6, 2, seed=1))
+    >>> r.status, r.method, r.resolved, r.check.ok
+    ('locked', 'lp', True, True)
+    >>> net = self_coupled_fiber(1000, seed=1)
+    >>> p = threshold(net)  # one fibre with free ends: the Perron route
+    >>> p.method, p.proof, tension_cone(net).check(p.T, p.lam).ok
+    ('perron', 'perron', True)
+    >>> bool(p.lam - p.lower <= 1e-12 * p.lam)
+    True
     """
     if not (isinstance(net, ContactNetwork)):
         raise TypeError(f"net must be a ContactNetwork, got {type(net).__name__}")

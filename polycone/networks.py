@@ -606,6 +606,15 @@ def splice(xi1: float, xi2: float) -> ContactNetwork:
     free and carries ``T2``, ``T3`` (loaded end). Contact 1 (coefficient ``lam*xi1``)
     is over-wrapped by fiber 0, contact 2 (``lam*xi2``) by fiber 1. It locks at
     ``lam`` solving ``lam (xi1 + xi2) + 1.5 lam^2 xi1 xi2 = 2``.
+
+    Examples
+    --------
+    >>> from polycone import splice, threshold
+    >>> net = splice(1.0, 1.0)
+    >>> net.n_fibers, net.n_contacts, net.n_elements
+    (2, 2, 6)
+    >>> round(threshold(net).lam, 12)  # 2 lam + 1.5 lam^2 = 2
+    0.666666666667
     """
     xi1 = _check_real("xi1", xi1, *XI_RANGE)  # the message names the range and the value
     xi2 = _check_real("xi2", xi2, *XI_RANGE)

@@ -31,3 +31,15 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
         html = page.read_text()
         assert "cell_output" in html and "Traceback" not in html, page.name
     shutil.rmtree(tmp_path / "doctrees", ignore_errors=True)
+
+
+def test_docstring_examples_run():
+    """The examples in the docstrings run as doctests."""
+    import doctest
+
+    import polycone.lp
+    import polycone.networks
+
+    for module in (polycone.networks, polycone.lp):
+        res = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert res.attempted > 0 and res.failed == 0, module.__name__
