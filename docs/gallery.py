@@ -26,7 +26,7 @@ STUDIES: dict[str, dict] = {
         "title": "The long-fibre limit: Lambda_c and the critical profile to N = 10^6",
         "files": ["long_fibre.png", "long_fibre.log", "long_fibre.json"],
         "commands": ["python -m studies long_fibre --N 1000 10000 100000 1000000 "
-                     "--samples 1000 1000 1000 200 --workers 1"],
+                     "--samples 1000 1000 1000 1000"],
         "text": "Perron thresholds of self-coupled fibres: mean, median and width of "
                 "`Lambda_c` against N with the extrapolation against `4 x0^2`, and the "
                 "averaged critical profile against the mean field.",
