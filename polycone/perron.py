@@ -98,6 +98,9 @@ class PerronOperator:
         Flat element range ``[lo, hi)`` of each row's interval.
     diag : float array, (n_elements,)
         The diagonal of ``A`` (exact).
+    diag_contact : int array, (n_elements,)
+        The one contact whose cap makes an element's diagonal entry (its breakpoint is
+        that 1x1 block's root exactly), or -1.
     n_products : int
         Products with ``A`` so far.
     """
@@ -127,6 +130,11 @@ class PerronOperator:
         cols = M.indices
         inside = (self.lo[rows] <= cols) & (cols < self.hi[rows])
         self.diag = np.bincount(cols[inside], weights=M.data[inside], minlength=self.n)
+        # the contact (network order) whose cap alone makes an element's diagonal entry
+        once = np.bincount(cols[inside], minlength=self.n) == 1
+        self.diag_contact = np.full(self.n, -1, np.int64)
+        hit = inside & once[cols]
+        self.diag_contact[cols[hit]] = self.order[rows[hit]]
         self.n_products = 0
         self._components: tuple[int, np.ndarray] | None = None
 
@@ -239,10 +247,10 @@ def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) ->
     vectors = {}
     for comp in np.flatnonzero(counts > 1):
         idx = np.flatnonzero(lab == comp)
-        rho, x, _, hi_b = _block_root(op, idx, tol, max_power)
+        rho, x, lo_b, hi_b = _block_root(op, idx, tol, max_power)
         block_rho[comp] = rho
         rho_up = max(rho_up, hi_b)
-        vectors[comp] = (idx, x)
+        vectors[comp] = (idx, x, lo_b)
     dominant = _dominant(op, lab, block_rho)
     best_rho = float(block_rho[dominant]) if dominant >= 0 else 0.0
     v = np.zeros(op.n)
@@ -251,13 +259,9 @@ def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) ->
         k = int(np.flatnonzero(lab == dominant)[0])
         v[k] = 1.0
         size = 1
-        rows = np.repeat(np.arange(op.M.shape[0]), np.diff(op.M.indptr))
-        hit = (op.M.indices == k) & (op.lo[rows] <= k) & (k < op.hi[rows])
-        local = int(op.order[rows[hit][0]]) if np.count_nonzero(hit) == 1 else -1
+        local = int(op.diag_contact[k])
     elif dominant >= 0:
-        idx, x = vectors[dominant]
-        Ax = op.matvec(_pad(x, idx, op.n))
-        rho_low, _ = _cw(Ax[idx], x)
+        idx, x, rho_low = vectors[dominant]  # _polish's bracket is of this very x
         v[idx] = x / np.max(x)
         size = idx.size
     return PerronRoot(rho=best_rho, rho_upper=rho_up * (1 + CW_MARGIN),

@@ -573,14 +573,21 @@ def _perron_polytope(cone: Cone, lam: float, forced: np.ndarray, thin_tol: float
         raise PolytopeError(
             f"the Perron interior point of the tension polytope at lam = {lam!r} has depth "
             f"{depth:.3g} <T> < thin_tol = {thin_tol:.3g} (network: {net.identity()})")
-    active0 = _variables(net, forced)[3][: net.n_contacts]
-    nc = net.n_contacts
-    dead_caps = active0 & ((cone.M @ (~zero).astype(float)) == 0)  # T_m = 0: 2 caps
-    n_dead = int((zero & ~forced).sum())
-    info = {**poly.info, "lp_depth": math.nan, "setup": "perron", "n_dead_elements": n_dead,
-            "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
-            "n_implicit_equalities": n_dead + 2 * int(dead_caps.sum()) if n_dead else 0}
+    dead = (_dead_counts(poly, forced, _variables(net, forced)[3][: net.n_contacts])
+            if np.any(zero & ~forced) else {})
+    info = {**poly.info, "lp_depth": math.nan, "setup": "perron", **dead}
     return replace(poly, center=center, depth=depth, info=info, perron=pi)
+
+
+def _dead_counts(poly: TensionPolytope, forced: np.ndarray, active0: np.ndarray) -> dict:
+    """``info``'s dead-branch counts of ``poly`` against its forced zeros ``forced`` and
+    the contacts ``active0`` active before the dead branches were removed."""
+    nc = poly.net.n_contacts
+    dead_caps = active0 & ((poly.cone.M @ (~poly.zero).astype(float)) == 0)  # T_m = 0: 2 caps
+    n_dead = int((poly.zero & ~forced).sum())
+    return {"n_dead_elements": n_dead,
+            "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
+            "n_implicit_equalities": n_dead + 2 * int(dead_caps.sum())}
 
 
 def _assemble(cone: Cone, lam: float, zero: np.ndarray) -> TensionPolytope:
@@ -647,11 +654,7 @@ def _without_dead_branches(poly: TensionPolytope, x: np.ndarray, eq_tol: float,
         x = _cone_lp(cone, lam, poly.zero, poly.active, depth=True)
         if x[-1] > eq_tol:
             break
-    dead_caps = active0 & ((cone.M @ (~poly.zero).astype(float)) == 0)  # T_m = 0: 2 caps
-    info = {**poly.info, "n_dead_elements": int((poly.zero & ~forced).sum()),
-            "n_dead_contacts": int((active0 & ~poly.active[:nc]).sum()),
-            "n_implicit_equalities": int((poly.zero & ~forced).sum() + 2 * dead_caps.sum())}
-    return replace(poly, info=info), x, names
+    return replace(poly, info={**poly.info, **_dead_counts(poly, forced, active0)}), x, names
 
 
 def _check_dead_fixed(poly: TensionPolytope) -> None:
