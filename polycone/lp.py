@@ -861,7 +861,8 @@ def threshold(
     network's tension cone holds a state other than :math:`T = 0`: below it the network
     slides apart, above it it is *locked* (:doc:`/model`, section 4). The result carries
     a certified tension state at ``lam`` and a proven lower end ``lower`` of the
-    bracket. Two routes (``method``); :doc:`/explanation/thresholds` explains both.
+    bracket. Three routes (``method``); :doc:`/explanation/thresholds` explains the
+    first two.
 
     * **LP search** (any network). Each trial ``lam`` solves one LP whose optimum
       ``s*`` is the largest relative violation of the caps over the normalized
@@ -880,6 +881,12 @@ def threshold(
       bracketed by the *Collatz-Wielandt* bounds
       :math:`\min_i (Ax)_i/x_i \le \rho \le \max_i (Ax)_i/x_i` of any positive vector
       :math:`x`, and the result is resolved when that bracket is within ``rtol``.
+    * **Interior point** (``method='ipm'``; any network, taken by ``'auto'`` on
+      mid-sized ones). The LP search's violation LP solved by Clarabel's sparse
+      interior-point method (:mod:`polycone.ipm`), about O(N) per solve on yarns; its
+      optimal face gives the root, its duals a Farkas proof verified from the
+      matrices, and its tensions a state that passes the cone check. Where it cannot
+      prove the root, the LP search takes over.
 
     Parameters
     ----------
