@@ -45,6 +45,18 @@ class ConeCheck:
     rational state on ``T``'s support (:meth:`Cone.exact_state`) lies in the cone at
     ``lam`` exactly and agrees with ``T`` to ``rtol`` of ``max(T)``. ``ok`` is True when
     every residual is ``<= rtol`` and ``exact`` is not False.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polycone import tension_cone, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> r = threshold(net)
+    >>> c = tension_cone(net).check(r.T, r.lam)
+    >>> c.ok, bool(c.max_residual < 1e-9)
+    (True, True)
+    >>> tension_cone(net).check(r.T, 0.9 * r.lam).ok  # below lam_c some cap fails
+    False
     """
 
     balance: float
@@ -77,6 +89,19 @@ class ContactResiduals:
     ``(+-D_a - lam xi T_m) / local`` (``> 0``: violated, ``0``: tight); ``decidable``:
     ``local >= local_floor * max(T)``, where floating point can judge the contact (below,
     :meth:`Cone.check` decides exactly). A contact with no tension has residuals 0.
+
+    Examples
+    --------
+    >>> from polycone import tension_cone, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> r = threshold(net)
+    >>> res = tension_cone(net).residuals(r.T, r.lam)
+    >>> res.cap.shape  # one residual per contact
+    (96,)
+    >>> bool(res.cap.max() < 1e-9), int(res.failing(1e-9).sum())
+    (True, 0)
+    >>> int(tension_cone(net).residuals(r.T, 0.9 * r.lam).failing(1e-9).sum()) > 0
+    True
     """
 
     balance: np.ndarray
@@ -117,6 +142,19 @@ class Cone:
     o0, o1, p0, p1 : int arrays, (n_contacts,)
         Elements before/after each contact on its over-wrapped fiber (o) and on the
         other fiber (p).
+
+    Examples
+    --------
+    >>> from polycone import tension_cone, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> cone = tension_cone(net)
+    >>> cone.E.shape  # one force-balance row per contact, one column per element
+    (96, 204)
+    >>> r = threshold(net)
+    >>> bool(cone.slack(r.T, r.lam).min() > -1e-9), cone.check(r.T, r.lam).ok
+    (True, True)
+    >>> round(float(cone.order_parameter(r.T, 2 * r.lam)), 3)  # N<S>/<T> of it at 2 lam_c
+    4.511
     """
 
     net: ContactNetwork

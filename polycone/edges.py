@@ -106,6 +106,16 @@ class EdgeSample:
     n_dense_rank : int
         Distinct rays decided by the dense SVD test (with ``'basis'``: those whose
         certificate failed).
+
+    Examples
+    --------
+    >>> from polycone import random_edges, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> e = random_edges(net, 2 * threshold(net).lam, n=8, seed=0)
+    >>> e.n, e.n_failed, e.tensions.shape  # 8 verified extreme rays, one per row
+    (8, 0, (8, 204))
+    >>> bool(e.mean > 0), bool(e.se > 0)  # mean N<S>/<T> over the rays, its error
+    (True, True)
     """
 
     lam: float

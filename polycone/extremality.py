@@ -130,6 +130,22 @@ def edge_rank(cone: Cone, T: np.ndarray, lam: float, zero_rtol: float = ZERO_RTO
     rank, n_support, signature
         ``signature`` (support and active caps as bytes) identifies the ray's face:
         draws of the same ray have the same signature.
+
+    Examples
+    --------
+    A vertex of the slice ``sum T = n_elements`` (here the max-slack state) spans an
+    extreme ray; the midpoint of two such states does not:
+
+    >>> from polycone import edge_rank, max_slack, tension_cone, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> cone, lam_c = tension_cone(net), threshold(net).lam
+    >>> T1, T2 = max_slack(net, 2 * lam_c).T, max_slack(net, 3 * lam_c).T
+    >>> rank, n_support, _ = edge_rank(cone, T1, 2 * lam_c)
+    >>> rank == n_support - 1
+    True
+    >>> rank, n_support, _ = edge_rank(cone, T1 + T2, 3 * lam_c)
+    >>> rank < n_support - 1
+    True
     """
     T = np.asarray(T, dtype=float)
     lam = float(lam)

@@ -124,6 +124,14 @@ class StrengthResult:
         Simplex iterations of this solve.
     seconds : float
     network : str
+
+    Examples
+    --------
+    >>> from polycone import strength, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> s = strength(net, 1.5 * threshold(net).lam)
+    >>> s.locked, bool(s.T.max() <= 1 + 1e-9), round(s.strength, 4)
+    (True, True, 0.4706)
     """
 
     lam: float
@@ -157,6 +165,17 @@ class StrengthLP:
     caps (``<= 0``), each cap row divided by ``1 + lam xi_c`` so that entries are at
     most 1. :meth:`fix_zero` tightens bounds in place; the next :meth:`solve` starts
     from the last optimal basis.
+
+    Examples
+    --------
+    >>> from polycone import StrengthLP, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> lp = StrengthLP(net, 1.5 * threshold(net).lam)
+    >>> s0 = lp.solve()
+    >>> broken = lp.fix_zero([int(s0.T.argmax())])  # break the most loaded element
+    >>> s1 = lp.solve()
+    >>> round(s0.strength, 4), round(s1.strength, 4)
+    (0.4706, 0.3137)
     """
 
     def __init__(self, net: ContactNetwork | Cone, lam: float, options: dict | None = None,
@@ -404,6 +423,16 @@ class FailureResult:
         LP solves and simplex iterations, all steps.
     seconds : float
     network : str
+
+    Examples
+    --------
+    >>> from polycone import progressive_failure, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> f = progressive_failure(net, 1.5 * threshold(net).lam, seed=0)
+    >>> f.n_breaks, round(f.strength, 4), f.collapsed  # two breaks and it slides apart
+    (2, 0.4706, True)
+    >>> list(f.breaks.columns)[:4]  # one row per break
+    ['step', 'element', 'fiber', 'e']
     """
 
     lam: float

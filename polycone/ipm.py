@@ -55,7 +55,17 @@ __all__ = ["Face", "IPMUnresolved", "IPMViolationLP", "balanced_state", "farkas_
 
 class IPMUnresolved(RuntimeError):
     """The interior-point route (``ipm_threshold``) could not certify and prove this
-    threshold; ``threshold`` falls back to the HiGHS route on it."""
+    threshold; ``threshold`` falls back to the HiGHS route on it.
+
+    Examples
+    --------
+    >>> from polycone import IPMUnresolved, ipm_threshold, yarn
+    >>> try:
+    ...     ipm_threshold(yarn(16, 6, 2, seed=1), max_solves=1)
+    ... except IPMUnresolved as err:
+    ...     print(type(err).__name__)
+    IPMUnresolved
+    """
 
 
 @dataclass
@@ -667,6 +677,14 @@ def ipm_threshold(net, rtol: float = 1e-9, cert_rtol: float | None = None,
         No proof and certificate within ``rtol`` in ``max_solves`` solves (a face
         the complementarity does not name cleanly, a double root or a root on a
         breakpoint ``2/xi``): ``threshold`` then takes the HiGHS route.
+
+    Examples
+    --------
+    >>> from polycone import ipm_threshold, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> r = ipm_threshold(net)
+    >>> r.method, r.resolved, bool(abs(r.lam - threshold(net, method="lp").lam) < 1e-9 * r.lam)
+    ('ipm', True, True)
     """
     from .cone import CERT_RTOL
 

@@ -62,6 +62,14 @@ class MaxSlackResult:
         Wall time of this solve.
     network : str
         ``net.identity()``.
+
+    Examples
+    --------
+    >>> from polycone import max_slack, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> ms = max_slack(net, 2 * threshold(net).lam)
+    >>> ms.status, ms.check.ok, ms.T.shape, ms.S.shape  # tensions per element, slack per contact
+    ('Optimal', True, (204,), (96,))
     """
 
     lam: float
@@ -134,6 +142,17 @@ class MaxSlackLP:
         HiGHS options (see :class:`SliceLP`).
     time_limit : float, optional
         Seconds per solve.
+
+    Examples
+    --------
+    A sweep in ``lam`` on one model, each solve warm from the last:
+
+    >>> from polycone import MaxSlackLP, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> lam_c = threshold(net).lam
+    >>> lp = MaxSlackLP(net)
+    >>> [round(float(r.slack), 3) for r in lp.sweep([1.5 * lam_c, 2 * lam_c, 3 * lam_c])]
+    [5.125, 8.272, 14.709]
     """
 
     def __init__(self, net: ContactNetwork | Cone, cert_rtol: float = CERT_RTOL,

@@ -76,6 +76,13 @@ class NaiveThresholdResult:
     seconds : float
         Wall time.
     network : str
+
+    Examples
+    --------
+    >>> from polycone import naive_threshold, yarn
+    >>> r = naive_threshold(yarn(16, 6, 2, seed=1))
+    >>> round(r.lam, 6), bool(r.lam - r.lower <= 1e-9 * r.lam), r.n_solves > 10
+    (0.502055, True, True)
     """
 
     lam: float

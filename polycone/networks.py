@@ -74,7 +74,17 @@ _XI_WHY = ("outside it the threshold LP's coefficients span more decades than Hi
 
 
 class NetworkError(ValueError):
-    """A contact network, or a parameter of a builder, is invalid."""
+    """A contact network, or a parameter of a builder, is invalid.
+
+    Examples
+    --------
+    >>> from polycone import NetworkError, yarn
+    >>> try:
+    ...     yarn(16, 6, 0)
+    ... except NetworkError as err:
+    ...     print(err)
+    r must be an integer >= 1, got 0
+    """
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,6 +107,23 @@ class ContactNetwork:
         If True, ``T_m`` is the mean of all four elements at a contact.
     meta : dict
         How the network was made (builder, parameters, seed), for records.
+
+    Examples
+    --------
+    The splice of the paper by hand: two fibres of two contact positions, each loaded at
+    one end, crossing twice (:func:`splice` builds it):
+
+    >>> import numpy as np
+    >>> from polycone import ContactNetwork, threshold
+    >>> net = ContactNetwork(
+    ...     N=np.array([2, 2]), free_start=np.array([False, True]),
+    ...     free_end=np.array([True, False]), fiber_a=np.array([0, 0]),
+    ...     k_a=np.array([1, 2]), fiber_b=np.array([1, 1]), k_b=np.array([1, 2]),
+    ...     over_a=np.array([True, False]), xi=np.array([1.0, 1.0]))
+    >>> net.n_fibers, net.n_contacts, net.n_elements
+    (2, 2, 6)
+    >>> round(threshold(net).lam, 12)  # 2/3 for xi1 = xi2 = 1
+    0.666666666667
     """
 
     N: np.ndarray
@@ -701,6 +728,19 @@ class FiberType:
     xi_scale : float
         Multiplies the friction factor ``xi`` of this type's contacts (> 0); a contact
         between types ``s`` and ``t`` gets ``xi * sqrt(xi_scale_s * xi_scale_t)``.
+
+    Examples
+    --------
+    A blend of short fixed-length fibres with long gamma-distributed ones (more in
+    :doc:`/howto/blends_failure`):
+
+    >>> from polycone import FiberType, yarn
+    >>> long = FiberType(32, length="gamma", cv=0.5, xi_scale=2.0)
+    >>> round(long.mean_length(), 3)  # the rounded lengths' exact mean, near N = 32
+    32.0
+    >>> net = yarn(16, 6, 2, seed=1, blend=long, phi=0.5)
+    >>> net.N.tolist()  # contacts per fibre: 16 each, and the long type's lengths
+    [16, 16, 16, 16, 30, 2, 16, 16, 29, 3, 16, 16]
     """
 
     N: int
@@ -757,6 +797,13 @@ def length_pmf(t: FiberType, tail: float = 1e-13) -> tuple[np.ndarray, np.ndarra
     ``mu = log N - s^2/2``; gamma: shape ``1/cv^2``, scale ``N cv^2``), so ``E x = N`` and
     ``std x = cv N``; rounding and the floor at 2 shift the moments slightly, which this
     exact law accounts for. Support cut where the upper tail is below ``tail``.
+
+    Examples
+    --------
+    >>> from polycone import FiberType, length_pmf
+    >>> k, p = length_pmf(FiberType(16, length="lognormal", cv=0.5))
+    >>> int(k[0]), round(float(p.sum()), 12), round(float(k @ p), 3)  # the exact mean, N = 16
+    (2, 1.0, 16.0)
     """
     if t.length == "fixed" or t.cv == 0:
         return np.array([float(t.N)]), np.array([1.0])
@@ -777,7 +824,16 @@ def length_pmf(t: FiberType, tail: float = 1e-13) -> tuple[np.ndarray, np.ndarra
 
 def draw_lengths(rng: np.random.Generator, t: FiberType, n: int) -> np.ndarray:
     """``n`` fibre lengths of type ``t``: ``max(2, floor(x + 1/2))`` of draws ``x`` with
-    mean ``t.N`` and coefficient of variation ``t.cv`` (see :func:`length_pmf`)."""
+    mean ``t.N`` and coefficient of variation ``t.cv`` (see :func:`length_pmf`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polycone import FiberType, draw_lengths
+    >>> k = draw_lengths(np.random.default_rng(0), FiberType(16, length="gamma", cv=0.5), 10000)
+    >>> int(k.min()) >= 2, round(float(k.mean()), 1), round(float(k.std() / k.mean()), 2)
+    (True, 16.1, 0.5)
+    """
     if t.length == "fixed" or t.cv == 0:
         return np.full(n, t.N, dtype=np.int64)
     if t.length == "gamma":

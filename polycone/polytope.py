@@ -71,7 +71,20 @@ DEAD_TOL = 1e-7
 
 
 class PolytopeError(ValueError):
-    """The tension polytope is empty, not full-dimensional, or too thin to sample."""
+    """The tension polytope is empty, not full-dimensional, or too thin to sample.
+
+    Examples
+    --------
+    Below the threshold the cone is {0} and the slice is empty:
+
+    >>> from polycone import PolytopeError, self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> try:
+    ...     tension_polytope(net, 0.5 * threshold(net).lam)
+    ... except PolytopeError as err:
+    ...     print(type(err).__name__)
+    PolytopeError
+    """
 
 
 # --------------------------------------------------------------------------- polytope
@@ -126,6 +139,16 @@ class TensionPolytope:
         centre, the zeros and the starts: :mod:`polycone.perron`).
     perron : PerronInterior or None
         The Perron interior the centre and the starts come from (``setup='perron'``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from polycone import self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> P = tension_polytope(net, 2 * threshold(net).lam)
+    >>> T = P.tensions(P.center)  # the centre's element tensions, mean 1
+    >>> T.shape, round(float(T.mean()), 6), bool(P.depth_of(P.center) > 0)
+    ((101,), 1.0, True)
     """
 
     cone: Cone

@@ -70,6 +70,20 @@ class SliceLP:
         off, dual simplex).
     time_limit : float, optional
         Seconds per solve; hitting it raises :class:`LPError`.
+
+    Examples
+    --------
+    One HiGHS model of the slice, re-solved warm at a new ``lam`` and objective:
+
+    >>> import numpy as np
+    >>> from polycone import SliceLP, tension_cone, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> cone = tension_cone(net)
+    >>> lp = SliceLP(cone)
+    >>> lp.set_lam(2 * threshold(net).lam, cost=np.arange(cone.n_elements, dtype=float))
+    >>> x, T, check, iterations, _ = lp.solve_checked()
+    >>> check.ok, round(float(T.mean()), 6)  # a vertex of the slice, at <T> = 1
+    (True, 1.0)
     """
 
     def __init__(self, cone: Cone, with_slack: bool = False, options: dict | None = None,

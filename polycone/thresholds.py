@@ -14,7 +14,19 @@ __all__ = ["LPError", "ThresholdResult"]
 
 
 class LPError(RuntimeError):
-    """HiGHS returned a status that is not optimal where an optimum must exist."""
+    """HiGHS returned a status that is not optimal where an optimum must exist.
+
+    Examples
+    --------
+    A solve cut short by its time limit is an error, never a threshold:
+
+    >>> from polycone import LPError, threshold, yarn
+    >>> try:
+    ...     threshold(yarn(16, 6, 2, seed=1), method="lp", time_limit=1e-9)
+    ... except LPError as err:
+    ...     print(type(err).__name__)
+    LPError
+    """
 
 
 @dataclass(frozen=True)
@@ -63,6 +75,16 @@ class ThresholdResult:
         ``'lp'`` (the LP search of this module), ``'perron'`` (the Perron root of
         :mod:`polycone.perron`, where every contact is on one fibre with free ends) or
         ``'ipm'`` (the interior-point route of :mod:`polycone.ipm`).
+
+    Examples
+    --------
+    >>> from polycone import threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> r = threshold(net)
+    >>> r.status, r.resolved, r.proof, r.T.shape
+    ('locked', True, ..., (204,))
+    >>> bool(r.lower <= r.lam <= r.lower * (1 + 1e-9)), round(net.N_mean * r.lam, 4)
+    (True, 8.0329)
     """
 
     lam: float

@@ -67,7 +67,19 @@ def relabel_fibers(net: ContactNetwork, perm: np.ndarray) -> tuple[ContactNetwor
 
 
 def shuffle_contacts(net: ContactNetwork, order: np.ndarray) -> ContactNetwork:
-    """The contact rows in the order ``order`` (a permutation of the contacts)."""
+    """The contact rows in the order ``order`` (a permutation of the contacts).
+
+    Examples
+    --------
+    The threshold does not depend on the order of the contact rows:
+
+    >>> import numpy as np
+    >>> from polycone import shuffle_contacts, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> order = np.random.default_rng(0).permutation(net.n_contacts)
+    >>> bool(abs(threshold(shuffle_contacts(net, order)).lam - threshold(net).lam) < 1e-12)
+    True
+    """
     order = np.asarray(order, dtype=np.int64)
     if sorted(order.tolist()) != list(range(net.n_contacts)):
         raise NetworkError(f"order must be a permutation of 0..{net.n_contacts - 1}")
@@ -77,7 +89,21 @@ def shuffle_contacts(net: ContactNetwork, order: np.ndarray) -> ContactNetwork:
 
 
 def swap_sides(net: ContactNetwork, which: np.ndarray | None = None) -> ContactNetwork:
-    """Contacts in ``which`` (bool mask or indices; default all) written b-first."""
+    """Contacts in ``which`` (bool mask or indices; default all) written b-first.
+
+    Examples
+    --------
+    Writing a contact b-first (its fibres swapped, the over-wrap flag with them) leaves
+    the physics unchanged:
+
+    >>> from polycone import swap_sides, threshold, yarn
+    >>> net = yarn(16, 6, 2, seed=1)
+    >>> swapped = swap_sides(net)
+    >>> bool((swapped.fiber_a == net.fiber_b).all())
+    True
+    >>> bool(abs(threshold(swapped).lam - threshold(net).lam) < 1e-12)
+    True
+    """
     sw = np.zeros(net.n_contacts, dtype=bool)
     sw[np.arange(net.n_contacts) if which is None else np.asarray(which)] = True
     return _like(net, "swap_sides",
