@@ -38,9 +38,11 @@ DOCTEST_MODULES = ("polycone.networks", "polycone.lp", "polycone.maxslack", "pol
                    "polycone.polytope", "polycone.failure", "polycone.cone", "polycone.naive",
                    "polycone.transforms", "polycone.thresholds", "polycone.ipm",
                    "polycone.slicelp", "polycone.extremality", "ensembles.chains.sampler",
-                   "ensembles.chains.diagnostics", "ensembles.disorder.runner",
+                   "ensembles.chains.diagnostics", "ensembles.chains.kernels",
+                   "ensembles.chains.polyhedra", "ensembles.chains.hitrun",
+                   "ensembles.chains.results", "ensembles.disorder.runner",
                    "ensembles.disorder.fitting", "ensembles.disorder.quenched",
-                   "ensembles.disorder.scaling")
+                   "ensembles.disorder.scaling", "ensembles.disorder.exponents")
 
 
 @pytest.mark.parametrize("name", DOCTEST_MODULES)
@@ -71,3 +73,18 @@ def test_public_examples_are_tested():
                     not in DOCTEST_MODULES):
                 untested.append(f"{pkg.__name__}.{n} ({obj.__module__})")
     assert not untested, untested
+
+
+def test_every_public_name_has_examples():
+    """Every public function and class of both packages has an Examples section (so
+    each API page shows it used)."""
+    import inspect
+
+    import ensembles
+    import polycone
+
+    missing = [f"{pkg.__name__}.{n}" for pkg in (polycone, ensembles) for n in pkg.__all__
+               if not n.startswith("__") and (inspect.isclass(getattr(pkg, n))
+                                              or inspect.isfunction(getattr(pkg, n)))
+               and "Examples\n--------" not in (inspect.getdoc(getattr(pkg, n)) or "")]
+    assert not missing, missing

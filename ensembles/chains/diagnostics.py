@@ -67,6 +67,15 @@ class ChainSummary:
     rhat_nested : float
         Nested R-hat (:func:`nested_rhat`) when the chains were summarized in
         superchains, NaN otherwise (and when failed).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import summarize
+    >>> x = np.random.default_rng(0).normal(loc=3.0, size=(4, 1000))
+    >>> s = summarize(x)
+    >>> round(s.mean, 1), round(s.sd, 1), bool(abs(s.mcse - 1 / np.sqrt(4000)) < 0.003), s.failed
+    (3.0, 1.0, True, False)
     """
 
     mean: float
@@ -213,7 +222,22 @@ def ess_bulk(x: np.ndarray) -> float:
 
 
 def ess_mean(x: np.ndarray) -> float:
-    """Effective sample size for the mean: ESS of the split chains as they are."""
+    """Effective sample size for the mean: ESS of the split chains as they are.
+
+    Examples
+    --------
+    An AR(1) chain ``x_t = phi x_(t-1) + noise`` has ``ESS = n (1 - phi) / (1 + phi)``,
+    a third of its draws for ``phi = 1/2``:
+
+    >>> import numpy as np
+    >>> from ensembles import ess_mean
+    >>> rng = np.random.default_rng(0)
+    >>> x = np.zeros((4, 20000))
+    >>> for t in range(1, 20000):
+    ...     x[:, t] = 0.5 * x[:, t - 1] + rng.normal(size=4)
+    >>> round(ess_mean(x) / x.size, 2)
+    0.32
+    """
     return _ess_raw(split_chains(x))
 
 
@@ -282,6 +306,20 @@ def nested_rhat(x: np.ndarray, n_superchains: int) -> float:
     -------
     float
         NaN when ``W_nu`` is 0 (no variance within superchains).
+
+    Examples
+    --------
+    Eight chains in four superchains: near 1 when the superchains agree, large when one
+    is stuck elsewhere:
+
+    >>> import numpy as np
+    >>> from ensembles import nested_rhat
+    >>> x = np.random.default_rng(0).normal(size=(8, 500))
+    >>> round(nested_rhat(x, n_superchains=4), 2)
+    1.0
+    >>> x[:2] += 3.0  # superchain 0 sits elsewhere
+    >>> bool(nested_rhat(x, n_superchains=4) > 1.5)
+    True
     """
     a = np.asarray(x, dtype=float)
     if a.ndim == 1:

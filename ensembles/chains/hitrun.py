@@ -178,6 +178,17 @@ class HitRunResult:
         Last state of each chain (to continue from).
     rounding : ndarray or None
         The map ``L`` of ``x = x_ref + L y``; ``x_ref`` alongside.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import sample_uniform
+    >>> G = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]])
+    >>> res = sample_uniform(G, np.array([1.0, 0, 1, 0]), n_draws=1000, n_chains=4, seed=0)
+    >>> res.draws.shape, res.n_chains, res.n_draws, res.target, res.method
+    ((4, 1000, 2), 4, 1000, 'uniform', 'coordinate')
+    >>> res.n_steps.tolist(), int(res.n_out_of_bounds.sum())
+    ([1000, 1000, 1000, 1000], 0)
     """
 
     draws: np.ndarray
@@ -415,6 +426,19 @@ def sample_uniform(G, h, x0=None, n_draws: int = 1000, n_chains: int = 4, *,
     Returns
     -------
     HitRunResult
+
+    Examples
+    --------
+    Uniform on the unit square: mean 1/2 and variance 1/12 per coordinate:
+
+    >>> import numpy as np
+    >>> from ensembles import sample_uniform
+    >>> G = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]])
+    >>> h = np.array([1.0, 0, 1, 0])
+    >>> res = sample_uniform(G, h, n_draws=20000, n_chains=4, seed=0)
+    >>> x = res.draws.reshape(-1, 2)
+    >>> x.mean(axis=0).round(2).tolist(), (x.var(axis=0) * 12).round(1).tolist()
+    ([0.5, 0.5], [1.0, 1.0])
     """
     return _sample(G, h, None, x0, n_draws, n_chains, method=method, thin=thin, burn=burn,
                    seed=seed, rounding=rounding, functional=functional, **options)
@@ -443,6 +467,18 @@ def sample_exponential(G, h, c, x0=None, n_draws: int = 1000, n_chains: int = 4,
     Returns
     -------
     HitRunResult
+
+    Examples
+    --------
+    Density ``exp(-x - 2y)`` on the quadrant ``x, y >= 0`` (a cone): independent
+    exponentials of means 1 and 1/2:
+
+    >>> import numpy as np
+    >>> from ensembles import sample_exponential
+    >>> res = sample_exponential(-np.eye(2), np.zeros(2), np.array([1.0, 2.0]),
+    ...                          x0=np.array([1.0, 1.0]), n_draws=20000, seed=0)
+    >>> res.draws.reshape(-1, 2).mean(axis=0).round(1).tolist()
+    [1.0, 0.5]
     """
     if c is None:
         raise ValueError("c must be an array of shape (d,)")

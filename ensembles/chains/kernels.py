@@ -85,7 +85,27 @@ __all__ = [
 class ChainState:
     """One chain: the kernel's working arrays (a NamedTuple, updated in place) and its
     own generator. ``arrays()`` and ``rng.bit_generator.state`` are all a chain file
-    needs to continue it bit for bit (:meth:`Kernel.restore`)."""
+    needs to continue it bit for bit (:meth:`Kernel.restore`).
+
+    Examples
+    --------
+    A chain's arrays and its generator's state continue it bit for bit:
+
+    >>> import copy
+    >>> import numpy as np
+    >>> from ensembles import make_kernel
+    >>> from polycone import self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> P = tension_polytope(net, 2 * threshold(net).lam)
+    >>> kernel = make_kernel(P, "scan", beta=P.dim / P.n_elements)
+    >>> st = kernel.start(P.center, np.random.default_rng(0))
+    >>> saved = {k: v.copy() for k, v in st.arrays().items()}
+    >>> rng = copy.deepcopy(st.rng)
+    >>> R1, _ = kernel.advance(st, 100, thin=P.dim)
+    >>> R2, _ = kernel.advance(kernel.restore(saved, rng), 100, thin=P.dim)
+    >>> bool((R1 == R2).all())
+    True
+    """
 
     work: Any
     rng: np.random.Generator
@@ -95,7 +115,20 @@ class ChainState:
 
 
 class Kernel:
-    """The protocol: ``start``, ``advance``, ``counters`` (and ``restore`` for files)."""
+    """The protocol: ``start``, ``advance``, ``counters`` (and ``restore`` for files).
+
+    Examples
+    --------
+    Every kernel that :func:`make_kernel` returns follows this protocol:
+
+    >>> from ensembles import Kernel, make_kernel
+    >>> from polycone import self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> P = tension_polytope(net, 2 * threshold(net).lam)
+    >>> names = ("scan", "blocks", "tree", "generic")
+    >>> all(isinstance(make_kernel(P, name, beta=1.0), Kernel) for name in names)
+    True
+    """
 
     name: str
 
@@ -175,6 +208,19 @@ class GibbsKernel(Kernel):
         a move cost ``O(leaf + log n_slots)`` per range instead of ``O(range)`` (scan) or
         ``O(block + range / block)`` (blocks). Same steps as the other layouts, to
         rounding.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import GibbsKernel
+    >>> from polycone import self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> P = tension_polytope(net, 2 * threshold(net).lam)
+    >>> k = GibbsKernel(P, beta=P.dim / P.n_elements, block=0)  # 'scan'
+    >>> st = k.start(P.center, np.random.default_rng(0))
+    >>> R, z = k.advance(st, 10, thin=P.dim, store_z=True)
+    >>> R.shape, z.shape, k.counters(st)["n_steps"]  # N<S>/<T> and the state of each draw
+    ((10,), (10, 50), 500)
     """
 
     _work_type = GibbsWork
@@ -226,7 +272,21 @@ class CoordinateKernel(Kernel):
     """``'generic'``: coordinate hit-and-run on ``{G w <= 0}`` (the polytope's
     :meth:`~polycone.polytope.TensionPolytope.inequalities`, rows unit norm), target
     ``exp(-beta sum T)``; works for symmetrized networks too. Each step is an exact
-    Gibbs step along one cycle coordinate, on the generic sparse rows."""
+    Gibbs step along one cycle coordinate, on the generic sparse rows.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import CoordinateKernel
+    >>> from polycone import self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> P = tension_polytope(net, 2 * threshold(net).lam)
+    >>> k = CoordinateKernel(P, beta=P.dim / P.n_elements)
+    >>> st = k.start(P.center, np.random.default_rng(0))
+    >>> R, z = k.advance(st, 10, thin=P.dim, store_z=True)
+    >>> R.shape, k.counters(st)["n_steps"]  # 10 draws of one sweep (50 steps) each
+    ((10,), 500)
+    """
 
     name = "generic"
     _work_type = HitRunWork
@@ -280,6 +340,24 @@ def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
     blocks (see :data:`TREE_MIN_SLOTS`; ``python -m studies.bench_tree``). ``moves`` (a
     :class:`polycone.moves.MoveSet`) sets the Gibbs kernels' step directions; ``block``
     is the block size of ``'blocks'`` or the leaf size of ``'tree'``.
+
+    Examples
+    --------
+    Two kernels on one polytope give the same max-entropy average, within their errors:
+
+    >>> import numpy as np
+    >>> from ensembles import make_kernel, summarize
+    >>> from polycone import self_coupled_fiber, tension_polytope, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> P = tension_polytope(net, 2 * threshold(net).lam)
+    >>> def chains(name):
+    ...     k = make_kernel(P, name, beta=P.dim / P.n_elements)
+    ...     runs = [k.advance(k.start(P.center, np.random.default_rng(c)), 1000, thin=P.dim)[0]
+    ...             for c in range(4)]
+    ...     return summarize(np.array(runs)[:, 200:])
+    >>> a, b = chains("scan"), chains("generic")
+    >>> bool(abs(a.mean - b.mean) < 4 * np.hypot(a.mcse, b.mcse))
+    True
     """
     if kernel not in KERNELS:
         raise ValueError(f"kernel must be 'auto', 'scan', 'blocks', 'tree' or 'generic', "

@@ -81,6 +81,16 @@ class ChebyshevCenter:
         Radius of the ball; capped at ``max_radius`` when P is unbounded.
     capped : bool
         True when the radius hit the cap (P contains arbitrarily large balls).
+
+    Examples
+    --------
+    On an unbounded set (the quadrant ``x >= 0``) the radius is capped:
+
+    >>> import numpy as np
+    >>> from ensembles import chebyshev_center
+    >>> c = chebyshev_center(-np.eye(2), np.zeros(2), max_radius=1.0)
+    >>> c.capped, round(c.radius, 9), c.center.round(9).tolist()
+    (True, 1.0, [1.0, 1.0])
     """
 
     center: np.ndarray
@@ -120,6 +130,18 @@ def chebyshev_center(
     ValueError
         Empty P (LP infeasible), implicit equalities (named rows), or a radius
         below ``min_radius``.
+
+    Examples
+    --------
+    The rectangle ``[0, 2] x [0, 1]``: the largest ball has radius 1/2 and its centre at
+    height 1/2:
+
+    >>> import numpy as np
+    >>> from ensembles import chebyshev_center
+    >>> G = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]])
+    >>> c = chebyshev_center(G, np.array([2.0, 0, 1, 0]))
+    >>> round(c.radius, 9), round(float(c.center[1]), 9), c.capped
+    (0.5, 0.5, False)
     """
     A = as_csr(G)
     m, d = A.shape

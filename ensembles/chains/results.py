@@ -68,6 +68,18 @@ class MaxEntropyResult:
         beyond the forced zeros that are zero on the whole cone, and the contacts that
         pass nothing because of them. Usually 0; the law sampled is the uniform one on
         the polytope in its affine hull, with those elements held at 0.
+
+    Examples
+    --------
+    >>> from ensembles import max_entropy_slack
+    >>> from polycone import self_coupled_fiber, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> res = max_entropy_slack(net, 2 * threshold(net).lam, target_rel_mcse=0.01,
+    ...                         max_seconds=10, seed=0)
+    >>> res.kernel, res.n_chains, res.dim, res.draws.shape == (res.n_chains, res.n_draws)
+    ('blocks', 4, 50, True)
+    >>> res.converged_rhat, res.converged_ess, res.converged_mcse, round(res.value, 1)
+    (True, True, True, 3.7)
     """
 
     value: float
@@ -141,6 +153,22 @@ class Observable:
     order parameter is recorded at every draw; observables of the tensions (the
     profile, distributions, functions of ``T``) use the stored draws, every
     ``keep_every``-th, so their ``n_draws`` is smaller by that factor.
+
+    Examples
+    --------
+    The mean tension profile along the fibre, with an error per element:
+
+    >>> from ensembles import MaxEntropySampler
+    >>> from polycone import self_coupled_fiber, threshold
+    >>> net = self_coupled_fiber(100, seed=1)
+    >>> s = MaxEntropySampler(net, 2 * threshold(net).lam, n_chains=4, seed=0)
+    >>> s.run(draws=500)
+    False
+    >>> prof = s.observable("profile")
+    >>> prof.mean.shape, prof.n_chains, prof.n_draws  # one value per element
+    ((101,), 4, 400)
+    >>> round(float(prof.mean.mean()), 6), float(prof.mean[0])  # <T> = 1; none on a free end
+    (1.0, 0.0)
     """
 
     name: str

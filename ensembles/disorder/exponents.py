@@ -50,6 +50,20 @@ def local_exponents(
     DataFrame with one row per window whose mean is positive: ``eps_lo``, ``eps_hi``,
     ``epsilon`` (geometric centre), ``beta`` (the local exponent), ``se`` (bootstrap
     over samples; NaN for one sample), ``se_mc`` (Monte Carlo part), ``n_samples``.
+
+    Examples
+    --------
+    On an exact power law every window's local exponent is the exponent:
+
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> from ensembles import local_exponents
+    >>> eps = np.geomspace(0.01, 1, 7)
+    >>> table = pd.DataFrame([{"sample": s, "epsilon": e, "value": (s + 1) * e ** 0.4}
+    ...                       for s in range(4) for e in eps])
+    >>> loc = local_exponents(table, points=3, n_boot=100)
+    >>> len(loc), loc["beta"].round(6).unique().tolist()
+    (5, [0.4])
     """
     cs, ce, cv, cse = columns
     if points < 2:
@@ -101,7 +115,19 @@ def _slope_weights(eps: np.ndarray) -> np.ndarray:
 def extrapolate_exponent(N: np.ndarray, beta: np.ndarray, se: np.ndarray,
                          omega: float | None = None) -> ExtrapolationResult:
     """``beta(N) = beta_inf + b N^-omega`` (``omega`` fixed, or fitted if None and at
-    least four sizes): ``result.a`` and ``result.a_se`` are ``beta_inf`` and its error."""
+    least four sizes): ``result.a`` and ``result.a_se`` are ``beta_inf`` and its error.
+
+    Examples
+    --------
+    Local exponents that approach 1/2 as ``N^-1``:
+
+    >>> import numpy as np
+    >>> from ensembles import extrapolate_exponent
+    >>> N = np.array([64.0, 128, 256, 512, 1024])
+    >>> fit = extrapolate_exponent(N, 0.5 + 3.0 / N, np.full(5, 1e-4), omega=1.0)
+    >>> round(fit.a, 6), round(fit.b, 6), fit.n_points
+    (0.5, 3.0, 5)
+    """
     N, beta, se = (np.asarray(u, dtype=float) for u in (N, beta, se))
     if omega is None and N.size < 4:
         raise ValueError(f"{N.size} sizes: fitting omega needs >= 4; pass omega")

@@ -57,6 +57,16 @@ class PowerLawFit:
     ``B, omega`` are NaN without corrections, ``omega_se`` is NaN when omega was
     fixed. ``p_value``: probability of a chi2 at least this large under the model
     (NaN when ``dof == 0``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import fit_power_law
+    >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
+    >>> y = 2.0 * eps ** 0.5
+    >>> fit = fit_power_law(eps, y, 0.01 * y, window=(0.01, 0.2))
+    >>> fit.params, fit.covariance.shape, fit.dof, round(fit.chi2, 9)
+    (('A', 'beta'), (2, 2), 3, 0.0)
     """
 
     beta: float
@@ -94,6 +104,21 @@ class BootstrapFit:
     ignore correlations between epsilon points); ``se`` and ``interval``: per
     parameter, the bootstrap standard deviation and percentile interval at
     ``level``; ``draws``: the successful replicates, columns as ``fit.params``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> from ensembles import bootstrap_power_law
+    >>> rng = np.random.default_rng(0)
+    >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
+    >>> table = pd.DataFrame([{"sample": s, "epsilon": e,
+    ...                        "value": 2 * e ** (0.5 + rng.normal(0, 0.05)), "se": 0.0}
+    ...                       for s in range(16) for e in eps])
+    >>> b = bootstrap_power_law(table, (0.01, 0.2), seed=0, n_boot=200)
+    >>> lo, hi = b.interval["beta"]
+    >>> b.n_boot, b.draws.shape[1] == len(b.fit.params), bool(lo < b.fit.beta < hi)
+    (200, True, True)
     """
 
     fit: PowerLawFit
@@ -410,6 +435,23 @@ def bootstrap_power_law(
     the full data (times multiplicity), so the spread measures the estimator, not
     noise in re-estimated weights. Replicates that cannot be fitted (a mean
     ``<= 0`` in the window, too few points) are dropped and counted.
+
+    Examples
+    --------
+    Sixteen disorder samples, each a power law with its own exponent (spread 0.05): the
+    bootstrap over samples gives the error of the mean exponent, about 0.05/4:
+
+    >>> import numpy as np
+    >>> import pandas as pd
+    >>> from ensembles import bootstrap_power_law
+    >>> rng = np.random.default_rng(0)
+    >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
+    >>> table = pd.DataFrame([{"sample": s, "epsilon": e, "value": 2 * e ** beta, "se": 0.0}
+    ...                       for s, beta in enumerate(rng.normal(0.5, 0.05, size=16))
+    ...                       for e in eps])
+    >>> b = bootstrap_power_law(table, (0.01, 0.2), seed=0, n_boot=200)
+    >>> round(b.fit.beta, 2), round(b.se["beta"], 3), b.n_failed
+    (0.48, 0.013, 0)
     """
     _check_bootstrap(table, omega, level, n_boot, pool, columns)
     rng = np.random.default_rng(seed)

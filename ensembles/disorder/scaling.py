@@ -60,7 +60,15 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Comparison:
-    """``estimate - reference`` in units of ``se``; ``p_value``: two-sided, normal."""
+    """``estimate - reference`` in units of ``se``; ``p_value``: two-sided, normal.
+
+    Examples
+    --------
+    >>> from ensembles import compare
+    >>> c = compare(0.52, 0.01, 0.5)  # an exponent 2 standard errors above 1/2
+    >>> round(c.difference, 6), round(c.z, 6), round(c.p_value, 3)
+    (0.02, 2.0, 0.046)
+    """
 
     estimate: float
     se: float
@@ -98,7 +106,17 @@ class ExtrapolationResult:
     exactly, the given error with ``omega=(value, se)``. ``a_se_stat``: the error of
     ``a`` at the omega used; ``a_se_omega``: the part from omega's error (0 for a
     fixed exact omega, NaN for a fitted one, whose ``a_se`` already holds it);
-    ``a_se``: both in quadrature."""
+    ``a_se``: both in quadrature.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import extrapolate
+    >>> N = np.array([100.0, 200.0, 400.0, 800.0])
+    >>> fit = extrapolate(N, 3.4 + 2.0 / N, np.full(4, 1e-3))
+    >>> fit.model, fit.params, fit.dof, round(fit.a, 6), bool(fit.a_se > 0)
+    ('power', ('a', 'b', 'omega'), 1, 3.4, True)
+    """
 
     a: float
     a_se: float
@@ -247,7 +265,17 @@ def _extrapolate_uncertain_omega(N, value, se, model, omega) -> ExtrapolationRes
 
 @dataclass(frozen=True, eq=False)
 class WidthFit:
-    """``width = A N^exponent``; ``nu = -1/exponent`` with its delta-method error."""
+    """``width = A N^exponent``; ``nu = -1/exponent`` with its delta-method error.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import fit_width
+    >>> N = np.array([100.0, 200, 400, 800])
+    >>> w = fit_width(N, 0.9 * N ** -0.5, 0.01 * 0.9 * N ** -0.5)
+    >>> round(w.fit.A, 6), bool(abs(w.nu_se - w.exponent_se / w.exponent ** 2) < 1e-12)
+    (0.9, True)
+    """
 
     fit: PowerLawFit
     exponent: float
@@ -318,7 +346,19 @@ def fit_width(
     omega: Omega = None,
 ) -> WidthFit:
     """Fit ``width = A N^exponent [1 + B N^omega]`` (``exponent = -1/nu``) on the
-    sizes in ``window`` (default: all)."""
+    sizes in ``window`` (default: all).
+
+    Examples
+    --------
+    Threshold widths falling as ``N^(-1/2)`` give ``nu = 2``:
+
+    >>> import numpy as np
+    >>> from ensembles import fit_width
+    >>> N = np.array([100.0, 200, 400, 800])
+    >>> w = fit_width(N, 0.9 * N ** -0.5, 0.01 * 0.9 * N ** -0.5)
+    >>> round(w.exponent, 6), round(w.nu, 6)
+    (-0.5, 2.0)
+    """
     f = fit_power_law(N, width, se, window, omega=omega, names=("N", "width", "se"))
     p, p_se = f.beta, f.beta_se
     return WidthFit(fit=f, exponent=p, exponent_se=p_se, nu=-1.0 / p, nu_se=p_se / p**2)
@@ -398,7 +438,20 @@ def collapse_quality(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray
                      a: float, b: float, bandwidth: float = 0.02) -> tuple[float, float]:
     """Houdayer-Hartmann ``S`` of ``y N^a`` against ``x N^b``, and the number of
     terms it averages (points covered by another size, fractional near the
-    ends of a size's range)."""
+    ends of a size's range).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import collapse_quality
+    >>> N = np.repeat([100.0, 200.0, 400.0], 20)
+    >>> x = np.tile(np.linspace(0.005, 0.05, 20), 3) * 100 / N * 2
+    >>> y = N ** -0.5 * np.exp(-x * N)
+    >>> S_true, n = collapse_quality(N, x, y, 0.01 * y, a=0.5, b=1.0)
+    >>> S_wrong, _ = collapse_quality(N, x, y, 0.01 * y, a=0.3, b=1.0)
+    >>> bool(S_true < 1 < S_wrong), n > 0
+    (True, True)
+    """
     t, c = _quality_terms(*_curves(N, x, y, se), a, b, bandwidth)
     n = float(c.sum())
     return (float(c @ t / n) if n > 0 else np.inf), n
@@ -407,7 +460,18 @@ def collapse_quality(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray
 def collapsed_frame(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
                     a: float, b: float) -> pd.DataFrame:
     """Data in collapse coordinates, for plotting: N, x, y, se, X = x N^b,
-    Y = y N^a, Y_se = se N^a."""
+    Y = y N^a, Y_se = se N^a.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import collapsed_frame
+    >>> N = np.repeat([100.0, 400.0], 3)
+    >>> x = np.tile([0.01, 0.02, 0.03], 2)
+    >>> df = collapsed_frame(N, x, N ** -0.5 * np.exp(-x * N), np.full(6, 1e-3), a=0.5, b=1.0)
+    >>> list(df.columns), df["Y"].round(4).tolist()[:3]  # exp(-X), the master curve
+    (['N', 'x', 'y', 'se', 'X', 'Y', 'Y_se'], [0.3679, 0.1353, 0.0498])
+    """
     Nv, xv, yv, sv, _ = _curves(N, x, y, se)
     return pd.DataFrame(dict(N=Nv, x=xv, y=yv, se=sv, X=xv * Nv**b, Y=yv * Nv**a,
                              Y_se=sv * Nv**a))
@@ -418,7 +482,19 @@ class CollapseResult:
     """Result of ``collapse``: exponents with curvature errors (NaN for fixed ones),
     ``S`` at the optimum and its (fractional) number of terms; ``covariance`` over
     the fitted exponents in ``params`` order; bootstrap errors and replicates
-    (columns a, b) when asked for."""
+    (columns a, b) when asked for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from ensembles import collapse
+    >>> N = np.repeat([100.0, 200.0, 400.0], 20)
+    >>> x = np.tile(np.linspace(0.005, 0.05, 20), 3) * 100 / N * 2
+    >>> y = N ** -0.5 * np.exp(-x * N)
+    >>> res = collapse(N, x, y, 0.01 * y, a0=0.5, b0=0.9, fit_a=False)  # a held at 1/2
+    >>> res.params, round(res.a, 6), round(res.b, 2), res.covariance.shape
+    (('b',), 0.5, 1.0, (1, 1))
+    """
 
     a: float
     a_se: float
@@ -474,6 +550,20 @@ def collapse(
     as data and through the master curve of the others, so the terms are
     correlated and these errors are optimistic (by about 1.5x on synthetic data);
     prefer the bootstrap ones.
+
+    Examples
+    --------
+    Data on the scaling form ``y = N^-a f(x N^b)`` with ``a = 1/2``, ``b = 1``: the
+    collapse finds both exponents:
+
+    >>> import numpy as np
+    >>> from ensembles import collapse
+    >>> N = np.repeat([100.0, 200.0, 400.0], 20)
+    >>> x = np.tile(np.linspace(0.005, 0.05, 20), 3) * 100 / N * 2
+    >>> y = N ** -0.5 * np.exp(-x * N)
+    >>> res = collapse(N, x, y, 0.01 * y, a0=0.4, b0=0.9)
+    >>> res.success, round(res.a, 2), round(res.b, 2)
+    (True, 0.5, 1.0)
     """
     data = _curves(N, x, y, se)
     free = [i for i, f in enumerate((fit_a, fit_b)) if f]
