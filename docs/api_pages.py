@@ -5,12 +5,19 @@ names left out) in autosummary tables, one table per task of :data:`GROUPS` and 
 stub page per name, so the reference documents ``polycone.threshold`` and
 ``ensembles.MaxEntropySampler`` wherever the code behind them lives. A public name that
 no group claims lands in "Other names" at the end, so a new name shows up at once and
-can then be given its group. Run by ``docs/conf.py``.
+can then be given its group.
+
+Each stub page ends with "Examples using X": the tutorials, how-tos, findings and
+gallery pages whose code (code cells, code blocks, inline code) calls or imports the
+name, found by scanning the sources (:func:`uses`); the autosummary templates include
+one generated snippet per name from ``docs/reference/_uses/``. A name no page uses
+links to its group's teaching pages instead. Run by ``docs/conf.py``.
 """
 
 from __future__ import annotations
 
 import inspect
+import re
 from pathlib import Path
 
 INTRO = """\
@@ -36,7 +43,8 @@ GROUPS: dict[str, tuple[str, list[str]]] = {
         "computed on ({doc}`/tutorials/01_first_threshold`, "
         "{doc}`/explanation/thresholds`).",
         ["threshold", "ThresholdResult", "tension_cone", "Cone", "ConeCheck",
-         "naive_threshold", "NaiveThresholdResult", "LPError"]),
+         "ContactResiduals", "ipm_threshold", "IPMUnresolved", "naive_threshold",
+         "NaiveThresholdResult", "LPError"]),
     "Supercritical states": (
         "Tension states above the threshold by linear programming: max slack and random "
         "extreme rays ({doc}`/tutorials/02_supercritical`).",
@@ -53,7 +61,8 @@ GROUPS: dict[str, tuple[str, list[str]]] = {
     "Diagnostics": (
         "Monte Carlo errors of chain averages: R-hat, effective sample size, MCSE "
         "({doc}`/tutorials/03_max_entropy`).",
-        ["summarize", "ChainSummary", "split_rhat", "ess_bulk", "ess_mean", "mcse_mean"]),
+        ["summarize", "ChainSummary", "split_rhat", "nested_rhat", "ess_bulk", "ess_mean",
+         "mcse_mean"]),
     "Ensembles": (
         "Many disorder samples, resumable, on local processes or a cluster, and "
         "threshold statistics over them ({doc}`/tutorials/04_ensembles`, "
@@ -135,9 +144,130 @@ def page() -> str:
     return "\n".join(out)
 
 
+#: Pages scanned for uses, relative to ``docs/``: the generated reference pages, the
+#: changelog and the notes on code layout name everything and teach nothing.
+SKIP = ("_build", "jupyter_execute", "reference/api.md", "reference/cli.md",
+        "reference/generated", "reference/_uses", "reference/layout.md", "changelog.md",
+        "bibliography.md", "developer.md")
+
+_FENCE = re.compile(r"^\s*(`{3,}|~{3,})\s*(\S*)")
+_INLINE = re.compile(r"``?([^`]+)``?")
+_IMPORT = re.compile(r"\b(?:from\s+(?:polycone|ensembles)[\w.]*\s+import|import\s+"
+                     r"(?:polycone|ensembles))\b(.*)")
+#: Info strings of the fenced blocks that hold Python (others hold tables, shells).
+_PYTHON = ("{code-cell}", "python", "py", "pycon", "ipython", "python3")
+
+
+def _code(text: str) -> tuple[list[str], list[str]]:
+    """The code of a Markdown page: the lines of its Python blocks (code cells
+    included), with an import's parenthesized names on one line, and its inline
+    code spans."""
+    block, inline, fence = [], [], None
+    for line in text.splitlines():
+        m = _FENCE.match(line)
+        if m and fence is None:
+            fence = m.group(2).lower() or "-"
+        elif m and not m.group(2):
+            fence = None
+        elif fence is not None:
+            if fence in _PYTHON:
+                block.append(line)
+        else:
+            inline += _INLINE.findall(line)
+    joined = re.sub(r"\(([^()]*)\)", lambda m: "(" + " ".join(m.group(1).split()) + ")",
+                    "\n".join(block))
+    return joined.splitlines(), inline
+
+
+def _used(name: str, code: tuple[list[str], list[str]]) -> bool:
+    """``name`` called or imported in a Python block (a class, a capitalized name:
+    named there), or called in inline code."""
+    word = rf"(?<![\w.]){re.escape(name)}\b"
+    call, named = re.compile(word + r"\s*\("), re.compile(word)
+    block, inline = code
+    for line in block:
+        imp = _IMPORT.search(line)
+        if (call.search(line) or (imp and named.search(imp.group(1)))
+                or (name[:1].isupper() and named.search(line))):
+            return True
+    return any(call.search(span) for span in inline)
+
+
+def uses(docs: str | Path, names: list[str] | None = None) -> dict[str, list[str]]:
+    """name -> the documents (``"tutorials/01_first_threshold"``, sorted) whose code
+    uses it, over every Markdown page under ``docs`` outside :data:`SKIP`."""
+    docs = Path(docs)
+    names = list(_public()) if names is None else names
+    pages = {}
+    for path in sorted(docs.rglob("*.md")):
+        rel = path.relative_to(docs).as_posix()
+        if not any(rel == s or rel.startswith(s + "/") for s in SKIP):
+            pages[rel[:-3]] = _code(path.read_text())
+    return {n: [doc for doc, code in pages.items() if _used(n, code)] for n in names}
+
+
+#: Page kinds in the order a reader wants them: teaching first, then results.
+_KINDS = ("tutorials/", "howto/", "explanation/", "gallery/", "findings/")
+
+
+def _reading_order(doc: str) -> tuple[int, str]:
+    return next((k for k, kind in enumerate(_KINDS) if doc.startswith(kind)), len(_KINDS)), doc
+
+
+def _returned_by(public: dict[str, str]) -> dict[str, list[str]]:
+    """class name -> the public functions annotated to return it (so a result class
+    is shown used wherever the function that makes it is)."""
+    import importlib
+
+    out: dict[str, list[str]] = {}
+    for name, pkg in public.items():
+        obj = getattr(importlib.import_module(pkg), name)
+        if inspect.isfunction(obj):
+            ret = str(inspect.signature(obj).return_annotation)
+            if ret in public and ret != name:
+                out.setdefault(ret, []).append(name)
+    return out
+
+
+def _snippet(name: str, docs: list[str], via: list[str], group: str | None) -> str:
+    """The reStructuredText that ends the stub page of ``name``."""
+    if docs:
+        by = (" (returned by " + ", ".join(f"``{f}``" for f in via) + ")") if via else ""
+        return (f".. rubric:: Examples using ``{name}``{by}\n\n"
+                + "".join(f"* :doc:`/{d}`\n" for d in docs))
+    if group is None:
+        return ""
+    pages = re.findall(r"\{doc\}`(/[^`]+)`", GROUPS[group][0])
+    return (f".. rubric:: Where ``{name}`` is taught\n\nNo page uses it in code yet; "
+            f"its group ({group}) is taught in:\n\n"
+            + "".join(f"* :doc:`{d}`\n" for d in pages))
+
+
+def write_uses(docs: str | Path) -> Path:
+    """One snippet per public name, ``docs/reference/_uses/<package>.<name>.rst``,
+    included by the stub templates (written only where changed, so an unchanged
+    build reads no new source)."""
+    docs = Path(docs)
+    out = docs / "reference" / "_uses"
+    out.mkdir(parents=True, exist_ok=True)
+    public = _public()
+    found = uses(docs, list(public))
+    returned = _returned_by(public)
+    group_of = {n: g for g, (_, names) in GROUPS.items() for n in names}
+    for name in public:
+        via = [f for f in returned.get(name, []) if found[f]] if not found[name] else []
+        docs_of = sorted(set(found[name]).union(*(found[f] for f in via)), key=_reading_order)
+        f = out / f"{public[name]}.{name}.rst"
+        text = _snippet(name, docs_of, via, group_of.get(name))
+        if not f.exists() or f.read_text() != text:
+            f.write_text(text)
+    return out
+
+
 def build(out: str | Path) -> Path:
     text = page()
     out = Path(out)
     if not out.exists() or out.read_text() != text:
         out.write_text(text)
+    write_uses(out.parent.parent)
     return out

@@ -6,8 +6,9 @@ Build (from the repository root)::
 
 Generated at build time (not committed): ``docs/gallery/`` (from ``studies/results/``,
 by ``docs/gallery.py``), ``docs/reference/cli.md`` (every study's ``--help``, by
-``docs/cli_pages.py``), ``docs/reference/api.md`` (by ``docs/api_pages.py``) and
-``docs/reference/generated/`` (autosummary stubs).
+``docs/cli_pages.py``), ``docs/reference/api.md`` and the "Examples using" snippets
+``docs/reference/_uses/`` (by ``docs/api_pages.py``) and ``docs/reference/generated/``
+(autosummary stubs).
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ extensions = [
 source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
 root_doc = "index"
 exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints",
-                    "_templates"]
+                    "_templates", "reference/_uses"]
 templates_path = ["_templates"]
 
 # --- MyST / myst-nb

@@ -88,3 +88,30 @@ def test_every_public_name_has_examples():
                                               or inspect.isfunction(getattr(pkg, n)))
                and "Examples\n--------" not in (inspect.getdoc(getattr(pkg, n)) or "")]
     assert not missing, missing
+
+
+def test_examples_using_backlinks(tmp_path):
+    """"Examples using X" counts code, not prose: a call or import in a Python block,
+    a class named there, a call in inline code; never a word in text or a table."""
+    sys.path.insert(0, str(ROOT / "docs"))
+    try:
+        import api_pages
+    finally:
+        sys.path.pop(0)
+    (tmp_path / "tutorials").mkdir()
+    (tmp_path / "reference").mkdir()
+    (tmp_path / "tutorials" / "a.md").write_text(
+        "# A\n\nThe threshold of a yarn.\n\n```{code-cell} python\nfrom polycone import (\n"
+        "    yarn,\n    tension_cone)\nr = threshold(yarn(8, 6, 2))\nc: Cone = None\n```\n")
+    (tmp_path / "tutorials" / "b.md").write_text(
+        "# B\n\nCall `max_slack(net, lam)`; the `Cone` and r.threshold(x).\n\n"
+        "```text\nCone  threshold(  yarn\n```\n")
+    (tmp_path / "reference" / "api.md").write_text("```python\nthreshold(net)\n```\n")
+    found = api_pages.uses(tmp_path, ["threshold", "yarn", "tension_cone", "Cone",
+                                      "max_slack", "splice"])
+    assert found == {"threshold": ["tutorials/a"], "yarn": ["tutorials/a"],
+                     "tension_cone": ["tutorials/a"], "Cone": ["tutorials/a"],
+                     "max_slack": ["tutorials/b"], "splice": []}
+    # a result class is shown used where the function returning it is
+    snippet = api_pages._snippet("ThresholdResult", ["tutorials/a"], ["threshold"], None)
+    assert "returned by ``threshold``" in snippet and ":doc:`/tutorials/a`" in snippet
