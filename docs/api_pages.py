@@ -232,13 +232,13 @@ def _returned_by(public: dict[str, str]) -> dict[str, list[str]]:
 def _snippet(name: str, docs: list[str], via: list[str], group: str | None) -> str:
     """The reStructuredText that ends the stub page of ``name``."""
     if docs:
-        by = (" (returned by " + ", ".join(f"``{f}``" for f in via) + ")") if via else ""
-        return (f".. rubric:: Examples using ``{name}``{by}\n\n"
+        by = (" (returned by " + ", ".join(via) + ")") if via else ""
+        return (f".. rubric:: Examples using {name}{by}\n\n"
                 + "".join(f"* :doc:`/{d}`\n" for d in docs))
     if group is None:
         return ""
     pages = re.findall(r"\{doc\}`(/[^`]+)`", GROUPS[group][0])
-    return (f".. rubric:: Where ``{name}`` is taught\n\nNo page uses it in code yet; "
+    return (f".. rubric:: Where {name} is taught\n\nNo page uses it in code yet; "
             f"its group ({group}) is taught in:\n\n"
             + "".join(f"* :doc:`{d}`\n" for d in pages))
 

@@ -114,4 +114,4 @@ def test_examples_using_backlinks(tmp_path):
                      "max_slack": ["tutorials/b"], "splice": []}
     # a result class is shown used where the function returning it is
     snippet = api_pages._snippet("ThresholdResult", ["tutorials/a"], ["threshold"], None)
-    assert "returned by ``threshold``" in snippet and ":doc:`/tutorials/a`" in snippet
+    assert "returned by threshold" in snippet and ":doc:`/tutorials/a`" in snippet
