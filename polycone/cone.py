@@ -98,9 +98,9 @@ class ContactResiduals:
     >>> res = tension_cone(net).residuals(r.T, r.lam)
     >>> res.cap.shape  # one residual per contact
     (96,)
-    >>> bool(res.cap.max() < 1e-9), int(res.failing(1e-9).sum())
+    >>> bool(res.cap.max() < 1e-9), int(res.failing(rtol=1e-9).sum())
     (True, 0)
-    >>> int(tension_cone(net).residuals(r.T, 0.9 * r.lam).failing(1e-9).sum()) > 0
+    >>> int(tension_cone(net).residuals(r.T, 0.9 * r.lam).failing(rtol=1e-9).sum()) > 0
     True
     """
 

@@ -830,7 +830,8 @@ def draw_lengths(rng: np.random.Generator, t: FiberType, n: int) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> from polycone import FiberType, draw_lengths
-    >>> k = draw_lengths(np.random.default_rng(0), FiberType(16, length="gamma", cv=0.5), 10000)
+    >>> rng = np.random.default_rng(0)
+    >>> k = draw_lengths(rng, FiberType(16, length="gamma", cv=0.5), n=10000)
     >>> int(k.min()) >= 2, round(float(k.mean()), 1), round(float(k.std() / k.mean()), 2)
     (True, 16.1, 0.5)
     """

@@ -97,12 +97,12 @@ class ChainState:
     >>> from polycone import self_coupled_fiber, tension_polytope, threshold
     >>> net = self_coupled_fiber(100, seed=1)
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
-    >>> kernel = make_kernel(P, "scan", beta=P.dim / P.n_elements)
+    >>> kernel = make_kernel(P, kernel="scan", beta=P.dim / P.n_elements)
     >>> st = kernel.start(P.center, np.random.default_rng(0))
     >>> saved = {k: v.copy() for k, v in st.arrays().items()}
     >>> rng = copy.deepcopy(st.rng)
-    >>> R1, _ = kernel.advance(st, 100, thin=P.dim)
-    >>> R2, _ = kernel.advance(kernel.restore(saved, rng), 100, thin=P.dim)
+    >>> R1, _ = kernel.advance(st, n_draws=100, thin=P.dim)
+    >>> R2, _ = kernel.advance(kernel.restore(saved, rng), n_draws=100, thin=P.dim)
     >>> bool((R1 == R2).all())
     True
     """
@@ -126,7 +126,7 @@ class Kernel:
     >>> net = self_coupled_fiber(100, seed=1)
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
     >>> names = ("scan", "blocks", "tree", "generic")
-    >>> all(isinstance(make_kernel(P, name, beta=1.0), Kernel) for name in names)
+    >>> all(isinstance(make_kernel(P, kernel=name, beta=1.0), Kernel) for name in names)
     True
     """
 
@@ -218,7 +218,7 @@ class GibbsKernel(Kernel):
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
     >>> k = GibbsKernel(P, beta=P.dim / P.n_elements, block=0)  # 'scan'
     >>> st = k.start(P.center, np.random.default_rng(0))
-    >>> R, z = k.advance(st, 10, thin=P.dim, store_z=True)
+    >>> R, z = k.advance(st, n_draws=10, thin=P.dim, store_z=True)
     >>> R.shape, z.shape, k.counters(st)["n_steps"]  # N<S>/<T> and the state of each draw
     ((10,), (10, 50), 500)
     """
@@ -283,7 +283,7 @@ class CoordinateKernel(Kernel):
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
     >>> k = CoordinateKernel(P, beta=P.dim / P.n_elements)
     >>> st = k.start(P.center, np.random.default_rng(0))
-    >>> R, z = k.advance(st, 10, thin=P.dim, store_z=True)
+    >>> R, z = k.advance(st, n_draws=10, thin=P.dim, store_z=True)
     >>> R.shape, k.counters(st)["n_steps"]  # 10 draws of one sweep (50 steps) each
     ((10,), 500)
     """
@@ -351,9 +351,9 @@ def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
     >>> net = self_coupled_fiber(100, seed=1)
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
     >>> def chains(name):
-    ...     k = make_kernel(P, name, beta=P.dim / P.n_elements)
-    ...     runs = [k.advance(k.start(P.center, np.random.default_rng(c)), 1000, thin=P.dim)[0]
-    ...             for c in range(4)]
+    ...     k = make_kernel(P, kernel=name, beta=P.dim / P.n_elements)
+    ...     starts = [k.start(P.center, np.random.default_rng(c)) for c in range(4)]
+    ...     runs = [k.advance(st, n_draws=1000, thin=P.dim)[0] for st in starts]
     ...     return summarize(np.array(runs)[:, 200:])
     >>> a, b = chains("scan"), chains("generic")
     >>> bool(abs(a.mean - b.mean) < 4 * np.hypot(a.mcse, b.mcse))

@@ -164,7 +164,7 @@ class Observable:
     >>> s = MaxEntropySampler(net, 2 * threshold(net).lam, n_chains=4, seed=0)
     >>> s.run(draws=500)
     False
-    >>> prof = s.observable("profile")
+    >>> prof = s.observable(what="profile")
     >>> prof.mean.shape, prof.n_chains, prof.n_draws  # one value per element
     ((101,), 4, 400)
     >>> round(float(prof.mean.mean()), 6), float(prof.mean[0])  # <T> = 1; none on a free end

@@ -115,7 +115,7 @@ class BootstrapFit:
     >>> table = pd.DataFrame([{"sample": s, "epsilon": e,
     ...                        "value": 2 * e ** (0.5 + rng.normal(0, 0.05)), "se": 0.0}
     ...                       for s in range(16) for e in eps])
-    >>> b = bootstrap_power_law(table, (0.01, 0.2), seed=0, n_boot=200)
+    >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
     >>> lo, hi = b.interval["beta"]
     >>> b.n_boot, b.draws.shape[1] == len(b.fit.params), bool(lo < b.fit.beta < hi)
     (200, True, True)
@@ -449,7 +449,7 @@ def bootstrap_power_law(
     >>> table = pd.DataFrame([{"sample": s, "epsilon": e, "value": 2 * e ** beta, "se": 0.0}
     ...                       for s, beta in enumerate(rng.normal(0.5, 0.05, size=16))
     ...                       for e in eps])
-    >>> b = bootstrap_power_law(table, (0.01, 0.2), seed=0, n_boot=200)
+    >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
     >>> round(b.fit.beta, 2), round(b.se["beta"], 3), b.n_failed
     (0.48, 0.013, 0)
     """
