@@ -26,8 +26,9 @@ INTRO = """\
 Everything public is importable from the two packages: `from polycone import ...` and
 `from ensembles import ...`; these are the names documented here (their `__all__`), and
 the paths that stay valid when modules are split or moved. The names are grouped by
-what they are for; where each lives today is in {doc}`layout`. Generated from the
-docstrings (`docs/api_pages.py`).
+what they are for; where each lives today is in {doc}`layout`. Every page shows the
+name used (its Examples, run as doctests) and ends with the tutorials, how-tos and
+findings whose code uses it. Generated from the docstrings (`docs/api_pages.py`).
 """
 
 #: task -> (what it is for, with the page that teaches it; names, in reading order).
