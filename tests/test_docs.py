@@ -115,3 +115,31 @@ def test_examples_using_backlinks(tmp_path):
     # a result class is shown used where the function returning it is
     snippet = api_pages._snippet("ThresholdResult", ["tutorials/a"], ["threshold"], None)
     assert "returned by threshold" in snippet and ":doc:`/tutorials/a`" in snippet
+
+
+def test_benchmark_figures_match_their_tables():
+    """Each benchmark figure is drawn from a table of the page: every section the
+    drawing script reads has its table and columns, and every figure the page shows
+    exists."""
+    import importlib.util
+    import re
+
+    spec = importlib.util.spec_from_file_location(
+        "bench_tables", ROOT / "docs" / "figures" / "bench_tables.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    assert bench.num("**3.6x**") == 3.6 and bench.num("10^4") == 1e4
+    assert bench.num("1.40e6 (0.43)") == 1.4e6 and bench.paren("1.40e6 (0.43)") == 0.43
+    assert bench.num("32 (159)") == 32 and bench.num("") != bench.num("")  # NaN
+    for section, column in [("Thresholds against the naive LP", "naive median s"),
+                            ("Yarn thresholds", "HiGHS route s"), ("Random edges", "rays/s"),
+                            ("Yarn move sets", "ESS / sweep"),
+                            ("Yarn convergence times", "converged in 60 s"),
+                            ("Long self-coupled fibres", "spread"),
+                            ("Chains at their speed limit", "steps per s (spread)"),
+                            ("The main job", "wall seconds")]:
+        rows = bench.tables(section)[0]
+        assert rows and column in rows[0], section
+    page = (ROOT / "docs" / "benchmarks.md").read_text()
+    for fig in re.findall(r"```\{figure\} (\S+)", page):
+        assert (ROOT / "docs" / fig).exists(), fig
