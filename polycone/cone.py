@@ -100,7 +100,8 @@ class ContactResiduals:
     (96,)
     >>> bool(res.cap.max() < 1e-9), int(res.failing(rtol=1e-9).sum())
     (True, 0)
-    >>> int(tension_cone(net).residuals(r.T, 0.9 * r.lam).failing(rtol=1e-9).sum()) > 0
+    >>> below = tension_cone(net).residuals(r.T, 0.9 * r.lam)
+    >>> int(below.failing(rtol=1e-9).sum()) > 0
     True
     """
 
@@ -153,7 +154,7 @@ class Cone:
     >>> r = threshold(net)
     >>> bool(cone.slack(r.T, r.lam).min() > -1e-9), cone.check(r.T, r.lam).ok
     (True, True)
-    >>> round(float(cone.order_parameter(r.T, 2 * r.lam)), 3)  # N<S>/<T> of it at 2 lam_c
+    >>> round(float(cone.order_parameter(r.T, 2 * r.lam)), 3)  # N<S>/<T>
     4.511
     """
 

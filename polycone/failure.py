@@ -172,7 +172,7 @@ class StrengthLP:
     >>> net = yarn(16, 6, 2, seed=1)
     >>> lp = StrengthLP(net, 1.5 * threshold(net).lam)
     >>> s0 = lp.solve()
-    >>> broken = lp.fix_zero([int(s0.T.argmax())])  # break the most loaded element
+    >>> broken = lp.fix_zero([int(s0.T.argmax())])  # the most loaded element
     >>> s1 = lp.solve()
     >>> round(s0.strength, 4), round(s1.strength, 4)
     (0.4706, 0.3137)
@@ -429,7 +429,7 @@ class FailureResult:
     >>> from polycone import progressive_failure, threshold, yarn
     >>> net = yarn(16, 6, 2, seed=1)
     >>> f = progressive_failure(net, 1.5 * threshold(net).lam, seed=0)
-    >>> f.n_breaks, round(f.strength, 4), f.collapsed  # two breaks and it slides apart
+    >>> f.n_breaks, round(f.strength, 4), f.collapsed  # slides apart after 2
     (2, 0.4706, True)
     >>> list(f.breaks.columns)[:4]  # one row per break
     ['step', 'element', 'fiber', 'e']

@@ -683,7 +683,8 @@ def ipm_threshold(net, rtol: float = 1e-9, cert_rtol: float | None = None,
     >>> from polycone import ipm_threshold, threshold, yarn
     >>> net = yarn(16, 6, 2, seed=1)
     >>> r = ipm_threshold(net)
-    >>> r.method, r.resolved, bool(abs(r.lam - threshold(net, method="lp").lam) < 1e-9 * r.lam)
+    >>> lam_lp = threshold(net, method="lp").lam
+    >>> r.method, r.resolved, bool(abs(r.lam - lam_lp) < 1e-9 * r.lam)
     ('ipm', True, True)
     """
     from .cone import CERT_RTOL

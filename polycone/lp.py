@@ -969,7 +969,7 @@ def threshold(
     >>> r = threshold(yarn(16, 6, 2, seed=1))
     >>> r.status, r.method, r.resolved, r.check.ok
     ('locked', 'lp', True, True)
-    >>> q = threshold(yarn(16, 6, 2, seed=1), method="ipm")  # the interior-point route
+    >>> q = threshold(yarn(16, 6, 2, seed=1), method="ipm")
     >>> q.method, bool(abs(q.lam - r.lam) <= 1e-9 * r.lam)
     ('ipm', True)
     >>> net = self_coupled_fiber(1000, seed=1)

@@ -68,7 +68,7 @@ class MaxSlackResult:
     >>> from polycone import max_slack, threshold, yarn
     >>> net = yarn(16, 6, 2, seed=1)
     >>> ms = max_slack(net, 2 * threshold(net).lam)
-    >>> ms.status, ms.check.ok, ms.T.shape, ms.S.shape  # tensions per element, slack per contact
+    >>> ms.status, ms.check.ok, ms.T.shape, ms.S.shape  # per element, per contact
     ('Optimal', True, (204,), (96,))
     """
 
@@ -151,7 +151,8 @@ class MaxSlackLP:
     >>> net = yarn(16, 6, 2, seed=1)
     >>> lam_c = threshold(net).lam
     >>> lp = MaxSlackLP(net)
-    >>> [round(float(r.slack), 3) for r in lp.sweep([1.5 * lam_c, 2 * lam_c, 3 * lam_c])]
+    >>> results = lp.sweep([1.5 * lam_c, 2 * lam_c, 3 * lam_c])
+    >>> [round(float(r.slack), 3) for r in results]
     [5.125, 8.272, 14.709]
     """
 

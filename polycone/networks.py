@@ -736,7 +736,7 @@ class FiberType:
 
     >>> from polycone import FiberType, yarn
     >>> long = FiberType(32, length="gamma", cv=0.5, xi_scale=2.0)
-    >>> round(long.mean_length(), 3)  # the rounded lengths' exact mean, near N = 32
+    >>> round(long.mean_length(), 3)  # exact mean of the rounded lengths
     32.0
     >>> net = yarn(16, 6, 2, seed=1, blend=long, phi=0.5)
     >>> net.N.tolist()  # contacts per fibre: 16 each, and the long type's lengths
@@ -802,7 +802,7 @@ def length_pmf(t: FiberType, tail: float = 1e-13) -> tuple[np.ndarray, np.ndarra
     --------
     >>> from polycone import FiberType, length_pmf
     >>> k, p = length_pmf(FiberType(16, length="lognormal", cv=0.5))
-    >>> int(k[0]), round(float(p.sum()), 12), round(float(k @ p), 3)  # the exact mean, N = 16
+    >>> int(k[0]), round(float(p.sum()), 12), round(float(k @ p), 3)  # mean N = 16
     (2, 1.0, 16.0)
     """
     if t.length == "fixed" or t.cv == 0:

@@ -77,7 +77,8 @@ class PolytopeError(ValueError):
     --------
     Below the threshold the cone is {0} and the slice is empty:
 
-    >>> from polycone import PolytopeError, self_coupled_fiber, tension_polytope, threshold
+    >>> from polycone import PolytopeError, self_coupled_fiber, tension_polytope
+    >>> from polycone import threshold
     >>> net = self_coupled_fiber(100, seed=1)
     >>> try:
     ...     tension_polytope(net, 0.5 * threshold(net).lam)

@@ -80,7 +80,8 @@ class SliceLP:
     >>> net = yarn(16, 6, 2, seed=1)
     >>> cone = tension_cone(net)
     >>> lp = SliceLP(cone)
-    >>> lp.set_lam(2 * threshold(net).lam, cost=np.arange(cone.n_elements, dtype=float))
+    >>> cost = np.arange(cone.n_elements, dtype=float)
+    >>> lp.set_lam(2 * threshold(net).lam, cost=cost)
     >>> x, T, check, iterations, _ = lp.solve_checked()
     >>> check.ok, round(float(T.mean()), 6)  # a vertex of the slice, at <T> = 1
     (True, 1.0)

@@ -77,7 +77,8 @@ def shuffle_contacts(net: ContactNetwork, order: np.ndarray) -> ContactNetwork:
     >>> from polycone import shuffle_contacts, threshold, yarn
     >>> net = yarn(16, 6, 2, seed=1)
     >>> order = np.random.default_rng(0).permutation(net.n_contacts)
-    >>> bool(abs(threshold(shuffle_contacts(net, order)).lam - threshold(net).lam) < 1e-12)
+    >>> shuffled = shuffle_contacts(net, order)
+    >>> bool(abs(threshold(shuffled).lam - threshold(net).lam) < 1e-12)
     True
     """
     order = np.asarray(order, dtype=np.int64)

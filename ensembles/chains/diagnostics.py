@@ -74,8 +74,10 @@ class ChainSummary:
     >>> from ensembles import summarize
     >>> x = np.random.default_rng(0).normal(loc=3.0, size=(4, 1000))
     >>> s = summarize(x)
-    >>> round(s.mean, 1), round(s.sd, 1), bool(abs(s.mcse - 1 / np.sqrt(4000)) < 0.003), s.failed
-    (3.0, 1.0, True, False)
+    >>> round(s.mean, 1), round(s.sd, 1), s.failed
+    (3.0, 1.0, False)
+    >>> bool(abs(s.mcse - 1 / np.sqrt(4000)) < 0.003)  # sd / sqrt(ESS)
+    True
     """
 
     mean: float

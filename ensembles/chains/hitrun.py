@@ -184,7 +184,8 @@ class HitRunResult:
     >>> import numpy as np
     >>> from ensembles import sample_uniform
     >>> G = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]])
-    >>> res = sample_uniform(G, np.array([1.0, 0, 1, 0]), n_draws=1000, n_chains=4, seed=0)
+    >>> h = np.array([1.0, 0, 1, 0])
+    >>> res = sample_uniform(G, h, n_draws=1000, n_chains=4, seed=0)
     >>> res.draws.shape, res.n_chains, res.n_draws, res.target, res.method
     ((4, 1000, 2), 4, 1000, 'uniform', 'coordinate')
     >>> res.n_steps.tolist(), int(res.n_out_of_bounds.sum())

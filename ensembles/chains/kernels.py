@@ -102,7 +102,8 @@ class ChainState:
     >>> saved = {k: v.copy() for k, v in st.arrays().items()}
     >>> rng = copy.deepcopy(st.rng)
     >>> R1, _ = kernel.advance(st, n_draws=100, thin=P.dim)
-    >>> R2, _ = kernel.advance(kernel.restore(saved, rng), n_draws=100, thin=P.dim)
+    >>> again = kernel.restore(saved, rng)
+    >>> R2, _ = kernel.advance(again, n_draws=100, thin=P.dim)
     >>> bool((R1 == R2).all())
     True
     """
@@ -126,7 +127,8 @@ class Kernel:
     >>> net = self_coupled_fiber(100, seed=1)
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
     >>> names = ("scan", "blocks", "tree", "generic")
-    >>> all(isinstance(make_kernel(P, kernel=name, beta=1.0), Kernel) for name in names)
+    >>> kernels = [make_kernel(P, kernel=name, beta=1.0) for name in names]
+    >>> all(isinstance(k, Kernel) for k in kernels)
     True
     """
 
@@ -219,7 +221,7 @@ class GibbsKernel(Kernel):
     >>> k = GibbsKernel(P, beta=P.dim / P.n_elements, block=0)  # 'scan'
     >>> st = k.start(P.center, np.random.default_rng(0))
     >>> R, z = k.advance(st, n_draws=10, thin=P.dim, store_z=True)
-    >>> R.shape, z.shape, k.counters(st)["n_steps"]  # N<S>/<T> and the state of each draw
+    >>> R.shape, z.shape, k.counters(st)["n_steps"]  # N<S>/<T> and z per draw
     ((10,), (10, 50), 500)
     """
 
@@ -284,7 +286,7 @@ class CoordinateKernel(Kernel):
     >>> k = CoordinateKernel(P, beta=P.dim / P.n_elements)
     >>> st = k.start(P.center, np.random.default_rng(0))
     >>> R, z = k.advance(st, n_draws=10, thin=P.dim, store_z=True)
-    >>> R.shape, k.counters(st)["n_steps"]  # 10 draws of one sweep (50 steps) each
+    >>> R.shape, k.counters(st)["n_steps"]  # 10 draws of one sweep each
     ((10,), 500)
     """
 
@@ -352,7 +354,8 @@ def make_kernel(poly, kernel: str, beta: float, block: int | None = None,
     >>> P = tension_polytope(net, 2 * threshold(net).lam)
     >>> def chains(name):
     ...     k = make_kernel(P, kernel=name, beta=P.dim / P.n_elements)
-    ...     starts = [k.start(P.center, np.random.default_rng(c)) for c in range(4)]
+    ...     rngs = [np.random.default_rng(c) for c in range(4)]
+    ...     starts = [k.start(P.center, rng) for rng in rngs]
     ...     runs = [k.advance(st, n_draws=1000, thin=P.dim)[0] for st in starts]
     ...     return summarize(np.array(runs)[:, 200:])
     >>> a, b = chains("scan"), chains("generic")

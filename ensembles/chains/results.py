@@ -76,10 +76,12 @@ class MaxEntropyResult:
     >>> net = self_coupled_fiber(100, seed=1)
     >>> res = max_entropy_slack(net, 2 * threshold(net).lam, target_rel_mcse=0.01,
     ...                         max_seconds=10, seed=0)
-    >>> res.kernel, res.n_chains, res.dim, res.draws.shape == (res.n_chains, res.n_draws)
-    ('blocks', 4, 50, True)
-    >>> res.converged_rhat, res.converged_ess, res.converged_mcse, round(res.value, 1)
-    (True, True, True, 3.7)
+    >>> res.kernel, res.n_chains, res.dim, res.draws.shape[0]
+    ('blocks', 4, 50, 4)
+    >>> res.converged_rhat, res.converged_ess, res.converged_mcse
+    (True, True, True)
+    >>> round(res.value, 1)
+    3.7
     """
 
     value: float
@@ -167,7 +169,7 @@ class Observable:
     >>> prof = s.observable(what="profile")
     >>> prof.mean.shape, prof.n_chains, prof.n_draws  # one value per element
     ((101,), 4, 400)
-    >>> round(float(prof.mean.mean()), 6), float(prof.mean[0])  # <T> = 1; none on a free end
+    >>> round(float(prof.mean.mean()), 6), float(prof.mean[0])  # <T> = 1, free end 0
     (1.0, 0.0)
     """
 

@@ -59,8 +59,9 @@ def local_exponents(
     >>> import pandas as pd
     >>> from ensembles import local_exponents
     >>> eps = np.geomspace(0.01, 1, 7)
-    >>> table = pd.DataFrame([{"sample": s, "epsilon": e, "value": (s + 1) * e ** 0.4}
-    ...                       for s in range(4) for e in eps])
+    >>> rows = [{"sample": s, "epsilon": e, "value": (s + 1) * e ** 0.4}
+    ...         for s in range(4) for e in eps]
+    >>> table = pd.DataFrame(rows)
     >>> loc = local_exponents(table, points=3, n_boot=100)
     >>> len(loc), loc["beta"].round(6).unique().tolist()
     (5, [0.4])

@@ -117,8 +117,8 @@ class BootstrapFit:
     ...                       for s in range(16) for e in eps])
     >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
     >>> lo, hi = b.interval["beta"]
-    >>> b.n_boot, b.draws.shape[1] == len(b.fit.params), bool(lo < b.fit.beta < hi)
-    (200, True, True)
+    >>> b.n_boot, b.draws.shape[1], bool(lo < b.fit.beta < hi)
+    (200, 2, True)
     """
 
     fit: PowerLawFit

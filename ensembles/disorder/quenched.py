@@ -48,8 +48,10 @@ class ThresholdSummary:
     >>> from ensembles import summarize_thresholds
     >>> N_lam = np.random.default_rng(0).normal(7.5, 0.3, size=200)
     >>> s = summarize_thresholds(N_lam, seed=0)
-    >>> round(s.mean, 1), round(s.median, 1), bool(s.crossing_lo < 7.5 < s.crossing_hi)
-    (7.5, 7.5, True)
+    >>> round(s.mean, 1), round(s.median, 1)
+    (7.5, 7.5)
+    >>> bool(s.crossing_lo < 7.5 < s.crossing_hi)  # the median's 95% interval
+    True
     >>> s.never, round(s.q10, 1), round(s.q90, 1)  # 7.5 -+ 1.28 x 0.3
     (0.0, 7.1, 7.9)
     """

@@ -273,8 +273,8 @@ class WidthFit:
     >>> from ensembles import fit_width
     >>> N = np.array([100.0, 200, 400, 800])
     >>> w = fit_width(N, 0.9 * N ** -0.5, 0.01 * 0.9 * N ** -0.5)
-    >>> round(w.fit.A, 6), bool(abs(w.nu_se - w.exponent_se / w.exponent ** 2) < 1e-12)
-    (0.9, True)
+    >>> round(w.fit.A, 6), round(w.nu_se * w.exponent ** 2 / w.exponent_se, 9)
+    (0.9, 1.0)
     """
 
     fit: PowerLawFit
@@ -468,8 +468,9 @@ def collapsed_frame(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
     >>> from ensembles import collapsed_frame
     >>> N = np.repeat([100.0, 400.0], 3)
     >>> x = np.tile([0.01, 0.02, 0.03], 2)
-    >>> df = collapsed_frame(N, x, N ** -0.5 * np.exp(-x * N), np.full(6, 1e-3), a=0.5, b=1.0)
-    >>> list(df.columns), df["Y"].round(4).tolist()[:3]  # exp(-X), the master curve
+    >>> y = N ** -0.5 * np.exp(-x * N)
+    >>> df = collapsed_frame(N, x, y, np.full(6, 1e-3), a=0.5, b=1.0)
+    >>> list(df.columns), df["Y"].round(4).tolist()[:3]  # Y = exp(-X)
     (['N', 'x', 'y', 'se', 'X', 'Y', 'Y_se'], [0.3679, 0.1353, 0.0498])
     """
     Nv, xv, yv, sv, _ = _curves(N, x, y, se)
@@ -491,7 +492,7 @@ class CollapseResult:
     >>> N = np.repeat([100.0, 200.0, 400.0], 20)
     >>> x = np.tile(np.linspace(0.005, 0.05, 20), 3) * 100 / N * 2
     >>> y = N ** -0.5 * np.exp(-x * N)
-    >>> res = collapse(N, x, y, 0.01 * y, a0=0.5, b0=0.9, fit_a=False)  # a held at 1/2
+    >>> res = collapse(N, x, y, 0.01 * y, a0=0.5, b0=0.9, fit_a=False)
     >>> res.params, round(res.a, 6), round(res.b, 2), res.covariance.shape
     (('b',), 0.5, 1.0, (1, 1))
     """
