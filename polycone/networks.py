@@ -832,8 +832,8 @@ def draw_lengths(rng: np.random.Generator, t: FiberType, n: int) -> np.ndarray:
     >>> from polycone import FiberType, draw_lengths
     >>> rng = np.random.default_rng(0)
     >>> k = draw_lengths(rng, FiberType(16, length="gamma", cv=0.5), n=10000)
-    >>> int(k.min()) >= 2, round(float(k.mean()), 1), round(float(k.std() / k.mean()), 2)
-    (True, 16.1, 0.5)
+    >>> int(k.min()), round(float(k.mean()), 1), round(float(k.std() / k.mean()), 2)
+    (2, 16.1, 0.5)
     """
     if t.length == "fixed" or t.cv == 0:
         return np.full(n, t.N, dtype=np.int64)

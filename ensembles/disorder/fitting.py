@@ -112,9 +112,10 @@ class BootstrapFit:
     >>> from ensembles import bootstrap_power_law
     >>> rng = np.random.default_rng(0)
     >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
-    >>> table = pd.DataFrame([{"sample": s, "epsilon": e,
-    ...                        "value": 2 * e ** (0.5 + rng.normal(0, 0.05)), "se": 0.0}
-    ...                       for s in range(16) for e in eps])
+    >>> rows = [{"sample": s, "epsilon": e, "se": 0.0,
+    ...          "value": 2 * e ** (0.5 + rng.normal(0, 0.05))}
+    ...         for s in range(16) for e in eps]
+    >>> table = pd.DataFrame(rows)
     >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
     >>> lo, hi = b.interval["beta"]
     >>> b.n_boot, b.draws.shape[1], bool(lo < b.fit.beta < hi)
@@ -446,9 +447,10 @@ def bootstrap_power_law(
     >>> from ensembles import bootstrap_power_law
     >>> rng = np.random.default_rng(0)
     >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
-    >>> table = pd.DataFrame([{"sample": s, "epsilon": e, "value": 2 * e ** beta, "se": 0.0}
-    ...                       for s, beta in enumerate(rng.normal(0.5, 0.05, size=16))
-    ...                       for e in eps])
+    >>> betas = rng.normal(0.5, 0.05, size=16)
+    >>> rows = [{"sample": s, "epsilon": e, "value": 2 * e ** beta, "se": 0.0}
+    ...         for s, beta in enumerate(betas) for e in eps]
+    >>> table = pd.DataFrame(rows)
     >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
     >>> round(b.fit.beta, 2), round(b.se["beta"], 3), b.n_failed
     (0.48, 0.013, 0)
