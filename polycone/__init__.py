@@ -43,6 +43,7 @@ from .networks import (
     yarn,
 )
 from .polytope import PolytopeError, TensionPolytope, tension_polytope
+from .results import Result
 from .slicelp import SliceLP
 from .transforms import (
     disjoint_union,
@@ -69,6 +70,7 @@ __all__ = [
     "NaiveThresholdResult",
     "NetworkError",
     "PolytopeError",
+    "Result",
     "SliceLP",
     "StrengthLP",
     "StrengthResult",

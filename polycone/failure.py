@@ -46,6 +46,7 @@ from ._highs import new_highs, set_options
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .lp import LPError, ViolationLP
 from .networks import ContactNetwork
+from .results import Result
 from .seeds import as_generator
 
 __all__ = [
@@ -99,8 +100,10 @@ def _check_lam(lam: float) -> float:
 
 
 @dataclass(frozen=True)
-class StrengthResult:
-    """Outcome of one strength LP (:func:`strength`, :meth:`StrengthLP.solve`).
+class StrengthResult(Result):
+    """Outcome of one strength LP (:func:`strength`, :meth:`StrengthLP.solve`), a
+    :class:`~polycone.results.Result` (``status`` ``'locked'``: strength > 0, or
+    ``'unlocked'``: the cone is {0}; ``n_solves`` 1).
 
     Attributes
     ----------
@@ -137,16 +140,24 @@ class StrengthResult:
     seconds: float
     network: str = ""
 
+    MESSAGES = {"locked": "the network holds a load (strength > 0)",
+                "unlocked": "the cone is {0}: no load is held"}
+    SUCCESS = frozenset(MESSAGES)
+    n_solves = 1
+
     @property
     def locked(self) -> bool:
         return self.strength > 0
 
-    def record(self) -> dict:
-        """Scalars in the shared record vocabulary (docs/reference/layout.md)."""
+    @property
+    def status(self) -> str:
+        return "locked" if self.locked else "unlocked"
+
+    def _fields(self) -> dict:
         return {"lam": self.lam, "strength": self.strength, "load_per_row": self.load_per_row,
                 "n_critical": int(self.critical.size),
                 "max_residual": self.check.max_residual if self.check else 0.0,
-                "n_solves": 1, "iterations": self.iterations, "seconds": self.seconds}
+                "iterations": self.iterations, "network": self.network}
 
 
 class StrengthLP:
@@ -370,8 +381,9 @@ def break_element(net: ContactNetwork, element: int) -> ContactNetwork:
 
 
 @dataclass(frozen=True)
-class FailureResult:
-    """Outcome of :func:`progressive_failure`.
+class FailureResult(Result):
+    """Outcome of :func:`progressive_failure`, a :class:`~polycone.results.Result`
+    (``status`` ``'collapsed'`` or ``'stopped'``).
 
     Attributes
     ----------
@@ -432,9 +444,15 @@ class FailureResult:
         """Strength of the unbroken network."""
         return float(self.strengths[0])
 
-    def record(self) -> dict:
-        """Scalars in the shared record vocabulary (docs/reference/layout.md) plus the
-        failure summary."""
+    MESSAGES = {"collapsed": "broken until the cone was {0}",
+                "stopped": "stopped before the cone was {0}"}
+    SUCCESS = frozenset(MESSAGES)
+
+    @property
+    def status(self) -> str:
+        return "collapsed" if self.collapsed else "stopped"
+
+    def _fields(self) -> dict:
         s = self.strengths
         return {
             "lam": self.lam, "rule": self.rule, "tie_break": self.tie_break,
@@ -445,7 +463,7 @@ class FailureResult:
             "mean_position": float(self.breaks.position.mean()) if self.n_breaks else math.nan,
             "n_elements": self.n_elements, "n_fibers": self.n_fibers,
             "max_residual": self.max_residual, "n_unchecked": self.n_unchecked,
-            "n_solves": self.n_solves, "iterations": self.iterations, "seconds": self.seconds,
+            "iterations": self.iterations, "network": self.network,
         }
 
 

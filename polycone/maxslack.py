@@ -17,6 +17,7 @@ from above.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -25,14 +26,15 @@ import numpy as np
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .lp import LPError
 from .networks import ContactNetwork
+from .results import Result
 from .slicelp import POLISH_RTOL, ZERO_RTOL, SliceLP, as_net
 
 __all__ = ["MaxSlackLP", "MaxSlackResult", "max_slack", "slack_bound"]
 
 
 @dataclass(frozen=True)
-class MaxSlackResult:
-    """Outcome of :func:`max_slack`.
+class MaxSlackResult(Result):
+    """Outcome of :func:`max_slack` (a :class:`~polycone.results.Result`).
 
     Attributes
     ----------
@@ -42,14 +44,16 @@ class MaxSlackResult:
         The max-slack tensions, normalized to ``<T> = 1``.
     S : ndarray
         Per-contact slack ``S_c`` of ``T`` (recomputed from ``T``, not the LP's columns).
-    slack : float
-        ``N<S>/<T>`` of ``T`` (:meth:`Cone.order_parameter`).
-    lp_slack : float
-        The same from the LP objective; ``|lp_slack - slack|`` measures solver error.
+    order_parameter : float
+        ``N<S>/<T>`` of ``T`` (:meth:`Cone.order_parameter`). Formerly ``slack``
+        (deprecated alias).
+    lp_order_parameter : float
+        The same from the LP objective; ``|lp_order_parameter - order_parameter|``
+        measures solver error. Formerly ``lp_slack`` (deprecated alias).
     bound : float
-        :func:`slack_bound` at ``lam``, an upper bound on ``slack``.
+        :func:`slack_bound` at ``lam``, an upper bound on ``order_parameter``.
     status : str
-        HiGHS model status (always ``'Optimal'``: anything else raises).
+        ``'optimal'`` (anything else raises).
     check : ConeCheck
         Independent residuals of ``T`` against the cone at ``lam``.
     mean_error : float
@@ -64,11 +68,14 @@ class MaxSlackResult:
         ``net.identity()``.
     """
 
+    MESSAGES = {"optimal": "the max-slack LP is optimal and its tensions pass the check"}
+    SUCCESS = frozenset({"optimal"})
+
     lam: float
     T: np.ndarray
     S: np.ndarray
-    slack: float
-    lp_slack: float
+    order_parameter: float
+    lp_order_parameter: float
     bound: float
     status: str
     check: ConeCheck
@@ -82,14 +89,33 @@ class MaxSlackResult:
     def max_residual(self) -> float:
         return self.check.max_residual
 
-    def record(self) -> dict:
-        """A flat record in the shared vocabulary: ``order_parameter`` (``N<S>/<T>``, an LP
-        value, so ``order_parameter_se`` is 0), ``lam``, ``seconds``, plus own fields."""
-        return {"order_parameter": self.slack, "order_parameter_se": 0.0, "lam": self.lam,
-                "lp_order_parameter": self.lp_slack, "bound": self.bound,
-                "max_residual": self.max_residual, "mean_error": self.mean_error,
-                "iterations": self.iterations, "polish_rounds": self.polish_rounds,
-                "seconds": self.seconds, "network": self.network}
+    @property
+    def n_solves(self) -> int:
+        """The solve and its polishing re-solves."""
+        return 1 + self.polish_rounds
+
+    @property
+    def slack(self) -> float:
+        """Deprecated alias of :attr:`order_parameter` (``slack`` is the per-contact
+        ``S_c``)."""
+        warnings.warn("MaxSlackResult.slack is deprecated: use .order_parameter",
+                      DeprecationWarning, stacklevel=2)
+        return self.order_parameter
+
+    @property
+    def lp_slack(self) -> float:
+        """Deprecated alias of :attr:`lp_order_parameter`."""
+        warnings.warn("MaxSlackResult.lp_slack is deprecated: use .lp_order_parameter",
+                      DeprecationWarning, stacklevel=2)
+        return self.lp_order_parameter
+
+    def _fields(self) -> dict:
+        # an LP value: its standard error is 0
+        return {"order_parameter": self.order_parameter, "order_parameter_se": 0.0,
+                "lam": self.lam, "lp_order_parameter": self.lp_order_parameter,
+                "bound": self.bound, "max_residual": self.max_residual,
+                "mean_error": self.mean_error, "iterations": self.iterations,
+                "polish_rounds": self.polish_rounds, "network": self.network}
 
 
 def slack_bound(cone: Cone, lam: float) -> float:
@@ -106,7 +132,7 @@ def slack_bound(cone: Cone, lam: float) -> float:
     >>> from polycone import max_slack, slack_bound, tension_cone, threshold, yarn
     >>> net = yarn(16, 6, 2, seed=1)
     >>> lam = 2 * threshold(net).lam
-    >>> bool(max_slack(net, lam).slack <= slack_bound(tension_cone(net), lam))
+    >>> bool(max_slack(net, lam).order_parameter <= slack_bound(tension_cone(net), lam))
     True
     """
     free = ~cone.forced_zeros(lam)
@@ -178,9 +204,10 @@ class MaxSlackLP:
                 f"(rtol {self.cert_rtol:g}): {chk.worst}; network: {cone.net.identity()}")
         S_lp = float(np.sum(x[ne:] * scale))
         return MaxSlackResult(
-            lam=float(lam), T=T, S=cone.slack(T, lam), slack=cone.order_parameter(T, lam),
-            lp_slack=cone.net.N_mean * S_lp / (2 * nc), bound=slack_bound(cone, lam),
-            status="Optimal", check=chk, mean_error=mean_err, iterations=iters,
+            lam=float(lam), T=T, S=cone.slack(T, lam),
+            order_parameter=cone.order_parameter(T, lam),
+            lp_order_parameter=cone.net.N_mean * S_lp / (2 * nc), bound=slack_bound(cone, lam),
+            status="optimal", check=chk, mean_error=mean_err, iterations=iters,
             polish_rounds=rounds, seconds=time.perf_counter() - t0, network=cone.net.identity(),
         )
 
@@ -224,7 +251,7 @@ def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
     >>> net = yarn(32, 6, 2, seed=1)
     >>> lam_c = threshold(net).lam
     >>> ms = max_slack(net, 2 * lam_c)  # eps = 1 above the sample's own threshold
-    >>> round(float(ms.slack), 3), ms.check.ok, bool(ms.slack <= ms.bound)
+    >>> round(float(ms.order_parameter), 3), ms.check.ok, bool(ms.order_parameter <= ms.bound)
     (7.684, True, True)
     """
     return MaxSlackLP(net, cert_rtol, zero_rtol, polish_rtol, max_polish, options,

@@ -9,12 +9,14 @@ tables, and every trial is a fresh feasibility LP (``sum T = n_elements``,
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
 from .networks import ContactNetwork
+from .results import Result
 
 __all__ = ["NaiveThresholdResult", "naive_threshold"]
 
@@ -61,8 +63,9 @@ def _constraints(net: ContactNetwork):
 
 
 @dataclass(frozen=True)
-class NaiveThresholdResult:
-    """Outcome of :func:`naive_threshold`.
+class NaiveThresholdResult(Result):
+    """Outcome of :func:`naive_threshold`, a :class:`~polycone.results.Result`
+    (``status`` ``'locked'`` or ``'never_locks'``, as :class:`~polycone.ThresholdResult`).
 
     Attributes
     ----------
@@ -84,10 +87,17 @@ class NaiveThresholdResult:
     seconds: float
     network: str = ""
 
-    def record(self) -> dict:
-        """A flat record in the shared vocabulary (``lam_c``, ``n_solves``, ``seconds``)."""
-        return {"lam_c": self.lam, "lower": self.lower, "n_solves": self.n_solves,
-                "seconds": self.seconds, "network": self.network, "method": "naive"}
+    MESSAGES = {"locked": "bisected to rtol (the solver's word, no proof)",
+                "never_locks": "the cone is {0} at 2 / min(xi)"}
+    SUCCESS = frozenset(MESSAGES)
+
+    @property
+    def status(self) -> str:
+        return "locked" if math.isfinite(self.lam) else "never_locks"
+
+    def _fields(self) -> dict:
+        return {"lam_c": self.lam, "lower": self.lower, "network": self.network,
+                "method": "naive"}
 
 
 def naive_threshold(net: ContactNetwork, rtol: float = 1e-9) -> NaiveThresholdResult:

@@ -828,16 +828,18 @@ def scenario_table(scenario: str, epsilon: np.ndarray | float) -> dict[str, np.n
     Returns
     -------
     dict
-        ``epsilon``, ``Lambda``, ``w`` (band or core half-width), ``slack`` (``N<S>/<T>``),
-        ``slack_err`` (error estimate; max slack: solver difference ``p`` vs ``p - 4``;
-        stretch and slip: ``0``, closed form to rounding) and ``local_exponent``.
+        ``eps``, ``Lambda``, ``w`` (band or core half-width), ``order_parameter``
+        (``N<S>/<T>``), ``order_parameter_error`` (error estimate; max slack: solver
+        difference ``p`` vs ``p - 4``; stretch and slip: ``0``, closed form to rounding)
+        and ``local_exponent``.
     """
     eps = _check_epsilon(epsilon)
     flat = eps.ravel()
     if scenario == "stretch_slip":
         d = _stretch_slip_from_delta(_delta_of_epsilon(flat))
-        cols = dict(epsilon=flat, Lambda=d["Lambda"], w=d["w"], slack=d["slack"],
-                    slack_err=np.zeros_like(flat), local_exponent=d["local_exponent"])
+        cols = dict(eps=flat, Lambda=d["Lambda"], w=d["w"], order_parameter=d["slack"],
+                    order_parameter_error=np.zeros_like(flat),
+                    local_exponent=d["local_exponent"])
     elif scenario == "max_slack":
         rows = []
         for e in flat:
@@ -845,7 +847,8 @@ def scenario_table(scenario: str, epsilon: np.ndarray | float) -> dict[str, np.n
             sol = max_slack_point(w)
             rows.append((e, sol.Lambda, w, sol.slack, sol.slack_err, _max_slack_exponent(w)))
         arr = np.array(rows, float).reshape(-1, 6)
-        cols = dict(zip(("epsilon", "Lambda", "w", "slack", "slack_err", "local_exponent"),
+        cols = dict(zip(("eps", "Lambda", "w", "order_parameter", "order_parameter_error",
+                         "local_exponent"),
                         arr.T, strict=True))
     else:
         raise ValueError(f"scenario must be one of {SCENARIOS}, got {scenario!r}")

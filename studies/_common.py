@@ -18,7 +18,8 @@ from pathlib import Path
 PROG = "python -m studies"
 
 __all__ = ["PROG", "parser", "integer", "real", "existing_dir", "check_builder", "point_key",
-           "Modes", "by_mode", "mode_values", "mode_help", "gives_up", "figure", "save"]
+           "Modes", "by_mode", "mode_values", "mode_help", "gives_up", "figure", "save",
+           "save_table"]
 
 #: A study's settings that differ between its modes: ``name -> (quick, full, what)``,
 #: where ``name`` is the flag's ``dest`` (or a setting without a flag) and ``what`` says
@@ -156,6 +157,21 @@ def point_key(params: dict) -> str:
     """The file stem of one parameter point's resumable samples (``N32_m6_r2...``): the
     same point always maps to the same file, whatever the order of ``params``."""
     return "_".join(f"{k}{v}" for k, v in sorted(params.items()))
+
+
+def save_table(df, path: Path, *, check: bool = True) -> Path:
+    """Write ``df`` to the parquet file ``path``; returns ``path``.
+
+    Every column must be a :mod:`polycone.vocabulary` name (``check``), so that tables of
+    different studies join without renaming; a column outside it raises ``ValueError``
+    naming it (and its new name, where it was renamed) before anything is written.
+    """
+    from polycone.vocabulary import check_columns
+
+    if check:
+        check_columns(df.columns, where=str(path))
+    df.to_parquet(path, index=False)
+    return path
 
 
 def figure(ncols: int = 1, figsize: tuple[float, float] = (7.5, 5), *,

@@ -67,7 +67,7 @@ def offset_correlations(samples: pd.DataFrame, rng: np.random.Generator) -> list
             continue
         row = {"cell": cell, "N": int(N), "n": len(sub)}
         for gap in ("min_gap", "max_gap"):
-            rho, se = rank_correlation(sub[gap].to_numpy(), sub.N_lam.to_numpy(), rng)
+            rho, se = rank_correlation(sub[gap].to_numpy(), sub.N_lam_c.to_numpy(), rng)
             row.update({f"rho_{gap}": rho, f"rho_{gap}_se": se})
         rows.append(row)
     return rows
@@ -169,7 +169,7 @@ def analyse(samples: pd.DataFrame, summary: pd.DataFrame, profile_N: int, seed: 
 def _largest(samples: pd.DataFrame, summary: pd.DataFrame, cell: str) -> dict:
     """(b) Quantiles of ``N lam_c`` at the largest N of a cell."""
     N = int(summary.N[summary.cell == cell].max())
-    x = samples.N_lam[(samples.cell == cell) & (samples.N == N)].to_numpy(float)
+    x = samples.N_lam_c[(samples.cell == cell) & (samples.N == N)].to_numpy(float)
     q = np.quantile(x, [0.1, 0.25, 0.5, 0.75, 0.9])
     return {"N": N, "n": int(x.size), **{f"q{int(100 * p)}": float(v) for p, v in
                                          zip((0.1, 0.25, 0.5, 0.75, 0.9), q, strict=True)},
@@ -265,9 +265,9 @@ def _fig_b(samples, res, path):
     big = pd.concat([samples[(samples.cell == c) & (samples.N == d["N"])]
                      for c, d in res["largest"].items()])
     big = big.assign(label=[f"{c} N={n}" for c, n in zip(big.cell, big.N, strict=True)])
-    fin = big[np.isfinite(big.N_lam)]
-    sns.ecdfplot(data=fin, x="N_lam", hue="label", ax=axes[0])
-    sns.histplot(data=fin, x="N_lam", hue="label", element="step", fill=False,
+    fin = big[np.isfinite(big.N_lam_c)]
+    sns.ecdfplot(data=fin, x="N_lam_c", hue="label", ax=axes[0])
+    sns.histplot(data=fin, x="N_lam_c", hue="label", element="step", fill=False,
                  stat="density", common_norm=False, ax=axes[1])
     for ax in axes:
         ax.axvline(res["mean_field_N_lambda_c"], color="k", ls="--", lw=1)
@@ -280,7 +280,7 @@ def _fig_c(samples, res, path):
     fig, axes = figure(2, (13, 5))
     for cell, d in res["largest"].items():
         sub = samples[(samples.cell == cell) & (samples.N == d["N"])]
-        axes[0].scatter(sub.max_gap * sub.m, sub.N_lam, s=8, alpha=0.6,
+        axes[0].scatter(sub.max_gap * sub.m, sub.N_lam_c, s=8, alpha=0.6,
                         label=f"{cell} N={d['N']}")
     axes[0].set(xlabel=r"$m \times$ largest circular gap of $o_i/N$", yscale="log",
                 ylabel=r"$N\lambda_c$", title="(c) threshold against the row offsets")

@@ -30,7 +30,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from studies._common import integer, parser, real
+from studies._common import integer, parser, real, save_table
 
 __all__ = ["chord_limits", "main"]
 
@@ -124,7 +124,7 @@ def main(argv: list[str] | None = None) -> None:
     df["ess_per_s_vs_basis"] = df.ess_per_s / df.N.map(base.ess_per_s)
     with pd.option_context("display.width", 200, "display.precision", 4):
         print("\n" + df.drop(columns=["value", "mcse"]).to_string(index=False))
-    df.to_parquet(args.out / "bench_moves.parquet", index=False)
+    save_table(df, args.out / "bench_moves.parquet", check=False)
     print(f"wrote {args.out / 'bench_moves.parquet'}; {time.process_time():.0f} CPU s")
 
 

@@ -38,7 +38,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from studies._common import integer, parser, real
+from studies._common import integer, parser, real, save_table
 
 __all__ = ["main", "run_hopsy", "run_hopsy_limited"]
 
@@ -373,9 +373,9 @@ def main(argv: list[str] | None = None) -> None:
     for t in targets:
         print({k: t[k] for k in ("target", "value", "rel_mcse", "ess", "rhat", "converged",
                                  "seconds_total", "seconds_setup", "seconds_sampling")})
-    df.to_parquet(args.out / "bench.parquet", index=False)
+    save_table(df, args.out / "bench.parquet", check=False)
     if targets:
-        pd.DataFrame(targets).to_parquet(args.out / "targets.parquet", index=False)
+        save_table(pd.DataFrame(targets), args.out / "targets.parquet", check=False)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,18 @@ from ensembles.disorder.exponents import extrapolate_exponent, local_exponents
 from ensembles.disorder.fitting import fit_power_law_fixed_effects
 from ensembles.disorder.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
 from polycone import theory
-from studies._common import Modes, by_mode, figure, integer, mode_help, parser, real, save
+from polycone.vocabulary import FIT_COLUMNS
+from studies._common import (
+    Modes,
+    by_mode,
+    figure,
+    integer,
+    mode_help,
+    parser,
+    real,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "main"]
 
@@ -58,7 +69,7 @@ MODES: Modes = {
 
 WINDOWS = ((1e-3, 1e-2), (1e-2, 1e-1), (1e-1, 1.0))
 #: the curve tables' columns, as local_exponents reads them
-COLUMNS = ("sample", "epsilon", "order_parameter", "order_parameter_se")
+COLUMNS = FIT_COLUMNS
 THEORY = {"max_slack": 0.5, "max_entropy": 0.75}  # the paper's values
 
 
@@ -74,7 +85,7 @@ def _max_slack(args, Ns, grid) -> pd.DataFrame:
         cols = [f"order_parameter_{k}" for k in range(grid.size)]
         long = df.melt(id_vars=["sample", "Lambda_c"], value_vars=cols,
                        var_name="k", value_name="order_parameter")
-        long["epsilon"] = grid[long.k.str.rsplit("_", n=1).str[1].astype(int)]
+        long["eps"] = grid[long.k.str.rsplit("_", n=1).str[1].astype(int)]
         frames.append(long.drop(columns="k").assign(N=N, order_parameter_se=0.0))
     return pd.concat(frames, ignore_index=True).assign(scenario="max_slack")
 
@@ -90,21 +101,21 @@ def _max_entropy(args, Ns, grid) -> pd.DataFrame:
                               path=args.out / "samples" / f"max_entropy_N{N}_eps{e:.4g}.jsonl",
                               workers=args.workers, scheduler=args.scheduler,
                               desc=f"max entropy N={N} eps={e:.3g}")
-            frames.append(df.assign(epsilon=float(e)))
+            frames.append(df)  # eps: a parameter column
     return pd.concat(frames, ignore_index=True).assign(scenario="max_entropy")
 
 
 def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
     """Disorder-mean curves collapsed as ``N^a y`` against ``eps N^b`` (a = beta/nu,
     b = 1/nu, both fitted); a grid too short to overlap gives a note instead."""
-    g = curves.groupby(["N", "epsilon"]).order_parameter
+    g = curves.groupby(["N", "eps"]).order_parameter
     m = g.mean().reset_index()
     n = g.count().to_numpy()
     sd = g.std(ddof=1).fillna(0.0).to_numpy()
     # error of the sample mean, floored at 1% so that one lucky sample cannot dominate
     se = np.maximum(sd / np.sqrt(n), 1e-2 * m.order_parameter.to_numpy())
     ok = np.isfinite(m.order_parameter.to_numpy()) & (m.order_parameter.to_numpy() > 0)
-    N, x, y, s = (u[ok] for u in (m.N.to_numpy(float), m.epsilon.to_numpy(float),
+    N, x, y, s = (u[ok] for u in (m.N.to_numpy(float), m.eps.to_numpy(float),
                                   m.order_parameter.to_numpy(float), se))
     try:
         res = collapse(N, x, y, s, a0=beta0 * 0.7, b0=0.7)
@@ -142,12 +153,12 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
     with an MCSE), the fixed-effects slope with its statistical and model errors."""
     rows, limits = [], []
     for lo, hi in WINDOWS:
-        sub = curves[(curves.epsilon >= lo * 0.999) & (curves.epsilon <= hi * 1.001)]
-        if sub.epsilon.nunique() < 2:
+        sub = curves[(curves.eps >= lo * 0.999) & (curves.eps <= hi * 1.001)]
+        if sub.eps.nunique() < 2:
             continue
-        mf = _mean_field_slope(np.unique(sub.epsilon))
+        mf = _mean_field_slope(np.unique(sub.eps))
         for N, g in sub.groupby("N"):
-            loc = local_exponents(g, points=g.epsilon.nunique(), seed=seed, columns=COLUMNS)
+            loc = local_exponents(g, points=g.eps.nunique(), seed=seed, columns=COLUMNS)
             if len(loc):
                 fe = _fixed_effects(curves[curves.N == N], lo, hi, seed)
                 rows.append({"window": f"{lo:g}..{hi:g}", "N": N, **loc.iloc[0].to_dict(),
@@ -180,7 +191,7 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
 @functools.lru_cache(maxsize=64)
 def _mean_field_slope_of(eps: tuple[float, ...]) -> float:
     # the same slope local_exponents takes of the data, on the exact curve
-    curve = pd.DataFrame({"sample": 0, "epsilon": eps,
+    curve = pd.DataFrame({"sample": 0, "eps": eps,
                           "order_parameter": theory.max_slack_curve(np.asarray(eps))})
     return float(local_exponents(curve, points=len(eps), columns=COLUMNS).beta.iloc[0])
 
@@ -202,7 +213,7 @@ def _figure(local: pd.DataFrame, summary: dict, windows: pd.DataFrame, path: Pat
             continue
         for N, g in local[local.scenario == sc].groupby("N"):
             err = np.where(np.isfinite(g.se), g.se, g.se_mc)
-            ax.errorbar(g.epsilon, g.beta, yerr=err, fmt="o-", ms=3, label=f"N={int(N)}")
+            ax.errorbar(g.eps, g.beta, yerr=err, fmt="o-", ms=3, label=f"N={int(N)}")
         ax.axhline(THEORY[sc], color="k", ls=":", label=f"paper {THEORY[sc]}")
         if sc == "max_slack":
             ax.plot(eps, theory.local_exponent("max_slack", eps), "k--", label="mean field")
@@ -271,7 +282,7 @@ def main(argv: list[str] | None = None) -> None:
     if "max_entropy" in args.scenarios:
         parts.append(_max_entropy(args, Ns, grid))
     curves = pd.concat(parts, ignore_index=True)
-    curves.to_parquet(args.out / "curves.parquet", index=False)
+    save_table(curves, args.out / "curves.parquet")
     summary, local, windows, colls = {}, [], [], []
     for sc, g in curves.groupby("scenario"):
         g = g[np.isfinite(g.order_parameter)]
@@ -286,9 +297,9 @@ def main(argv: list[str] | None = None) -> None:
                        "samples_per_N": g.groupby("N")["sample"].nunique().to_dict()}
     local_t = pd.concat(local, ignore_index=True)
     win_t = pd.concat(windows, ignore_index=True)
-    local_t.to_parquet(args.out / "local.parquet", index=False)
-    win_t.to_parquet(args.out / "windows.parquet", index=False)
-    pd.concat(colls, ignore_index=True).to_parquet(args.out / "collapse.parquet", index=False)
+    save_table(local_t, args.out / "local.parquet")
+    save_table(win_t, args.out / "windows.parquet")
+    save_table(pd.concat(colls, ignore_index=True), args.out / "collapse.parquet")
     summary["settings"] = {"reference": args.reference, "eps": grid.tolist(), "sizes": Ns,
                            "seconds": time.perf_counter() - t0}
     (args.out / "beta.json").write_text(json.dumps(summary, indent=2, default=float))

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
-from studies._common import figure, integer, parser, point_key, real, save
+from studies._common import figure, integer, parser, point_key, real, save, save_table
 
 __all__ = ["blend_threshold", "main", "points"]
 
@@ -53,7 +53,7 @@ def blend_threshold(params: dict, seed: np.random.SeedSequence) -> dict:
                seed=network_seed(seed),
                length=params["length"], cv=params["cv"], blend=blend, phi=params["phi"])
     res = threshold(net)
-    return {"lam": res.lam, "N_lam": net.N_mean * res.lam, "N1_lam": params["N"] * res.lam,
+    return {"lam_c": res.lam, "N_lam_c": net.N_mean * res.lam, "N1_lam_c": params["N"] * res.lam,
             "N_mean": net.N_mean, "n_fibers": net.n_fibers, "xi_mean": float(net.xi.mean()),
             "length_fraction": net.meta.get("length_fraction", 0.0), "status": res.status,
             "resolved": res.resolved, "lower": res.lower, "n_solves": res.n_solves}
@@ -84,8 +84,8 @@ def summarize(df: pd.DataFrame, seed: int) -> dict:
     """Threshold statistics of one point, in both normalizations."""
     row = {"n": len(df), "length_fraction": float(df.length_fraction.mean()),
            "N_mean": float(df.N_mean.mean()), "xi_mean": float(df.xi_mean.mean()),
-           "unresolved": int((~df.resolved).sum()), "cpu_seconds": float(df.seconds.sum())}
-    for col in ("N_lam", "N1_lam"):
+           "unresolved": int((~df.resolved).sum()), "task_seconds": float(df.seconds.sum())}
+    for col in ("N_lam_c", "N1_lam_c"):
         s = summarize_thresholds(df[col].to_numpy(), seed=seed)
         row.update({f"{col}_median": s.median, f"{col}_median_se": s.median_se,
                     f"{col}_lo95": s.crossing_lo, f"{col}_hi95": s.crossing_hi,
@@ -101,32 +101,32 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     for law in ("lognormal", "gamma"):
         sub = pd.concat([cv[cv.cv == 0], cv[cv.length == law]]).sort_values("cv")
         if len(sub) > 1:
-            ax.errorbar(sub.cv, sub.N_lam_median, yerr=sub.N_lam_median_se, marker="o",
+            ax.errorbar(sub.cv, sub.N_lam_c_median, yerr=sub.N_lam_c_median_se, marker="o",
                         capsize=3, label=f"{law}: median")
-            ax.fill_between(sub.cv, sub.N_lam_lo95, sub.N_lam_hi95, alpha=0.15)
+            ax.fill_between(sub.cv, sub.N_lam_c_lo95, sub.N_lam_c_hi95, alpha=0.15)
     ax.set(xlabel="CV of fibre length (mean N fixed)", ylabel=r"$N_{mean}\langle\lambda_c\rangle$",
            title="length distribution")
     ax.legend(fontsize=8)
     for ax, scan, what in ((axes[1], "length", "long fibres"),
                            (axes[2], "friction", "low-friction fibres")):
         sub = summary[summary.scan == scan].sort_values("phi")
-        ax.errorbar(sub.phi, sub.N1_lam_median, yerr=sub.N1_lam_median_se, marker="o",
+        ax.errorbar(sub.phi, sub.N1_lam_c_median, yerr=sub.N1_lam_c_median_se, marker="o",
                     capsize=3, label=r"$N\langle\lambda_c\rangle$ (median, N short length)")
-        ax.fill_between(sub.phi, sub.N1_lam_lo95, sub.N1_lam_hi95, alpha=0.15)
+        ax.fill_between(sub.phi, sub.N1_lam_c_lo95, sub.N1_lam_c_hi95, alpha=0.15)
         ends = sub.iloc[[0, -1]]
-        ax.plot(ends.phi, ends.N1_lam_median, "k:", label="linear between pure yarns")
+        ax.plot(ends.phi, ends.N1_lam_c_median, "k:", label="linear between pure yarns")
         if scan == "length":
-            ax.errorbar(sub.phi, sub.N_lam_median, yerr=sub.N_lam_median_se, marker="s",
+            ax.errorbar(sub.phi, sub.N_lam_c_median, yerr=sub.N_lam_c_median_se, marker="s",
                         capsize=3, label=r"$N_{mean}\langle\lambda_c\rangle$ (median)")
         else:
-            ref = sub.N1_lam_median.iloc[0] * sub.xi_mean.iloc[0] / sub.xi_mean
+            ref = sub.N1_lam_c_median.iloc[0] * sub.xi_mean.iloc[0] / sub.xi_mean
             ax.plot(sub.phi, ref, "g--", label=r"$\propto 1/\langle\xi\rangle$")
         ax.set(xlabel=r"blend length fraction $\phi$", title=f"blend with {what}")
         ax.legend(fontsize=7)
     grid = np.linspace(0, 40, 801)
     for (scan, phi), sub in samples[samples.scan != "cv"].groupby(["scan", "phi"]):
-        lc = locking_curve(sub.N1_lam.to_numpy(), grid)
-        axes[3].plot(lc.N_lam, lc.P, ls="-" if scan == "length" else "--",
+        lc = locking_curve(sub.N1_lam_c.to_numpy(), grid)
+        axes[3].plot(lc.N_lam_c, lc.P, ls="-" if scan == "length" else "--",
                      label=f"{scan} phi={phi:g}")
     axes[3].axhline(0.5, color="k", lw=0.8)
     axes[3].set(xlabel=r"$N\langle\lambda\rangle$", ylabel="P(locked)", xlim=(0, 30),
@@ -182,13 +182,13 @@ def main(argv: list[str] | None = None) -> None:
         rows.append({**p, **summarize(df, args.seed)})
     samples = pd.concat(tables, ignore_index=True)
     summary = pd.DataFrame(rows)
-    samples.to_parquet(args.out / "samples.parquet", index=False)
-    summary.to_parquet(args.out / "summary.parquet", index=False)
+    save_table(samples, args.out / "samples.parquet")
+    save_table(summary, args.out / "summary.parquet")
     _figure(summary, samples, args.out / "blends.png")
     cols = ["scan", "length", "cv", "blend_N", "blend_xi_scale", "phi", "length_fraction",
-            "N_lam_median", "N_lam_median_se", "N1_lam_median", "N1_lam_median_se",
-            "N1_lam_lo95", "N1_lam_hi95", "N1_lam_mean", "N1_lam_se", "never", "n",
-            "cpu_seconds"]
+            "N_lam_c_median", "N_lam_c_median_se", "N1_lam_c_median", "N1_lam_c_median_se",
+            "N1_lam_c_lo95", "N1_lam_c_hi95", "N1_lam_c_mean", "N1_lam_c_se", "never", "n",
+            "task_seconds"]
     with pd.option_context("display.width", 250, "display.precision", 4,
                            "display.max_columns", 30):
         print(summary[cols].to_string(index=False))

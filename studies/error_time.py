@@ -25,7 +25,16 @@ import pandas as pd
 from ensembles import run_ensemble
 from ensembles.disorder.tasks import yarn_threshold
 from polycone import max_slack, random_edges, self_coupled_fiber, theory, threshold, yarn
-from studies._common import Modes, existing_dir, figure, integer, mode_values, parser, save
+from studies._common import (
+    Modes,
+    existing_dir,
+    figure,
+    integer,
+    mode_values,
+    parser,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "main", "running_se"]
 
@@ -64,7 +73,7 @@ def main(argv: list[str] | None = None) -> None:
          "distribution": "uniform"}
     df = run_ensemble(yarn_threshold, p, n_thr, args.seed, path=args.out / "thresholds.jsonl",
                       workers=1, desc="thresholds")
-    frames.append(running_se(df.N_lam.to_numpy(), df.seconds.to_numpy())
+    frames.append(running_se(df.N_lam_c.to_numpy(), df.seconds.to_numpy())
                   .assign(estimator="threshold mean (yarn N=32)"))
     net = yarn(32, 6, 2, seed=args.seed)
     lam = 2 * threshold(net).lam
@@ -78,7 +87,7 @@ def main(argv: list[str] | None = None) -> None:
     for rep in range(3):
         r = max_slack(fib, 2 * lam_c)
         rows.append({"seconds": r.seconds, "error": max(r.max_residual, 1e-16), "n": rep + 1,
-                     "value": r.slack})
+                     "value": r.order_parameter})
     frames.append(pd.DataFrame(rows).assign(estimator="max-slack LP residual (self-coupled)"))
     exact = theory.Lambda_c()
     rows = []
@@ -94,12 +103,12 @@ def main(argv: list[str] | None = None) -> None:
     if args.max_entropy is not None and (args.max_entropy / "trace.parquet").is_file():
         me = pd.read_parquet(args.max_entropy / "trace.parquet")
         if len(me):  # one run: the first sample's smallest epsilon
-            one = me[(me["sample"] == me["sample"].min()) & (me.epsilon == me.epsilon.min())]
-            frames.append(pd.DataFrame({"seconds": one.seconds, "error": one.mcse,
-                                        "n": one.n_draws, "value": one.value})
+            one = me[(me["sample"] == me["sample"].min()) & (me.eps == me.eps.min())]
+            frames.append(pd.DataFrame({"seconds": one.seconds, "error": one.order_parameter_se,
+                                        "n": one.n_draws, "value": one.order_parameter})
                           .assign(estimator="hit-and-run mean slack (max entropy)"))
     table = pd.concat(frames, ignore_index=True)
-    table.to_parquet(args.out / "error_time.parquet", index=False)
+    save_table(table, args.out / "error_time.parquet")
     _figure(table, args.out / "error_time.png")
     last = table.groupby("estimator").tail(1)
     with pd.option_context("display.width", 160, "display.precision", 4):

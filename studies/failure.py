@@ -40,7 +40,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import run_ensemble
-from studies._common import figure, integer, parser, point_key, real, save
+from studies._common import figure, integer, parser, point_key, real, save, save_table
 
 __all__ = ["els_curve", "main", "points", "weibull_fit", "yarn_failure"]
 
@@ -123,8 +123,8 @@ def summarize(df: pd.DataFrame, seed: int) -> dict:
            "strength_mean": s.mean(), "strength_se": s.std(ddof=1) / math.sqrt(s.size),
            "strength_cv": s.std(ddof=1) / s.mean(), "load_per_row": ok.load_per_row.mean(),
            **weibull_fit(s, seed=seed),
-           "breaks_mean": nb.mean(), "breaks_se": nb.std(ddof=1) / math.sqrt(nb.size),
-           "breaks_median": float(np.median(nb)),
+           "n_breaks_mean": nb.mean(), "n_breaks_se": nb.std(ddof=1) / math.sqrt(nb.size),
+           "n_breaks_median": float(np.median(nb)),
            "breaks_per_fiber": float(ok.breaks_per_fiber.mean()),
            "n_elements": float(ok.n_elements.mean()), "n_fibers": float(ok.n_fibers.mean()),
            "first_break_drop": float(drop1.mean()),
@@ -133,7 +133,7 @@ def summarize(df: pd.DataFrame, seed: int) -> dict:
                [json.loads(p) for p in ok.positions]))),
            "all_proven": bool(ok.proof.isin(["forced_zeros", "farkas", "solver"]).all()),
            "n_unchecked": int(ok.n_unchecked.sum()), "max_residual": float(ok.max_residual.max()),
-           "cpu_seconds": float(df.seconds.sum())}
+           "task_seconds": float(df.seconds.sum())}
     return row
 
 
@@ -176,7 +176,7 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     ax.legend(fontsize=6)
     ax = axes[2]
     for f, sub in summary.groupby("factor"):
-        ax.errorbar(sub.N, sub.breaks_mean, yerr=sub.breaks_se, marker="o", capsize=3,
+        ax.errorbar(sub.N, sub.n_breaks_mean, yerr=sub.n_breaks_se, marker="o", capsize=3,
                     label=f"yarn, {f:g} lam_c")
     ax.plot(summary.N, summary.n_fibers, "k:", label="number of fibres m r")
     ax.set(xscale="log", yscale="log", xlabel="N", ylabel="breaks to collapse",
@@ -231,17 +231,17 @@ def main(argv: list[str] | None = None) -> None:
                           desc=f"N={p['N']} lam={p['factor']:g} lam_c",
                           scheduler=args.scheduler)
         tables.append(df)
-        rows.append({**p, **summarize(df, args.seed), "wall_seconds": time.perf_counter() - t1})
+        rows.append({**p, **summarize(df, args.seed), "seconds": time.perf_counter() - t1})
     samples = pd.concat(tables, ignore_index=True)
     summary = pd.DataFrame(rows)
-    samples.to_parquet(args.out / "samples.parquet", index=False)
-    summary.to_parquet(args.out / "summary.parquet", index=False)
+    save_table(samples, args.out / "samples.parquet")
+    save_table(summary, args.out / "summary.parquet")
     _figure(summary, samples, args.out / "failure.png")
     cols = ["N", "factor", "n", "strength_mean", "strength_se", "strength_cv",
-            "load_per_row", "shape", "shape_se", "scale", "breaks_mean", "breaks_se",
-            "breaks_median", "breaks_per_fiber", "first_break_drop", "first_break_collapse",
+            "load_per_row", "shape", "shape_se", "scale", "n_breaks_mean", "n_breaks_se",
+            "n_breaks_median", "breaks_per_fiber", "first_break_drop", "first_break_collapse",
             "mean_position", "n_elements", "all_proven", "n_unchecked", "max_residual",
-            "cpu_seconds"]
+            "task_seconds"]
     with pd.option_context("display.width", 250, "display.precision", 4,
                            "display.max_columns", 30):
         print(summary[cols].to_string(index=False))

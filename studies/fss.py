@@ -40,7 +40,18 @@ from ensembles import (
 from ensembles.disorder.tasks import self_coupled_threshold
 from polycone import MaxSlackLP, self_coupled_fiber, theory, threshold
 from polycone.seeds import network_seed, sample_seed
-from studies._common import Modes, by_mode, existing_dir, figure, integer, mode_values, parser, save
+from polycone.vocabulary import FIT_COLUMNS
+from studies._common import (
+    Modes,
+    by_mode,
+    existing_dir,
+    figure,
+    integer,
+    mode_values,
+    parser,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "main"]
 
@@ -65,7 +76,7 @@ def _self_coupled(out: Path, Ns: list[int], samples: int, seed: int, workers,
         s = summarize_thresholds(df.Lambda_c.to_numpy(), seed=seed)
         rows.append({"model": "self_coupled", "N": N, "n": s.n, "never": s.never,
                      "median": s.median, "median_se": s.median_se, "mean": s.mean,
-                     "se": s.se, "cpu_seconds": float(df.seconds.sum())})
+                     "mean_se": s.se, "task_seconds": float(df.seconds.sum())})
     per_n = pd.DataFrame(rows)
     allv = pd.concat(tables)
     # robust width (IQR/1.349): a few samples far out (local locks) do not set it
@@ -84,15 +95,18 @@ def _slack_collapse(Ns: list[int], samples: int, eps: np.ndarray, seed: int
             net = self_coupled_fiber(N, seed=network_seed(sample_seed(seed, k)))
             lam_c = threshold(net).lam
             for e, r in zip(eps, MaxSlackLP(net).sweep(lam_c * (1 + eps)), strict=True):
-                rows.append({"N": N, "sample": k, "epsilon": e, "slack": r.slack})
+                rows.append({"N": N, "sample": k, "eps": e,
+                             "order_parameter": r.order_parameter})
     raw = pd.DataFrame(rows)
-    g = raw.groupby(["N", "epsilon"]).slack
+    g = raw.groupby(["N", "eps"]).order_parameter
     mean = g.mean().reset_index()
     # error of the sample mean, floored at 1% so that one lucky sample cannot dominate
-    mean["se"] = np.maximum(g.std(ddof=1).to_numpy() / np.sqrt(samples), 1e-2 * mean.slack)
-    res = collapse(mean.N.to_numpy(), mean.epsilon.to_numpy(), mean.slack.to_numpy(),
+    mean["se"] = np.maximum(g.std(ddof=1).to_numpy() / np.sqrt(samples),
+                            1e-2 * mean.order_parameter)
+    res = collapse(mean.N.to_numpy(), mean.eps.to_numpy(), mean.order_parameter.to_numpy(),
                    mean.se.to_numpy(), a0=0.25, b0=0.5)
-    frame = collapsed_frame(mean.N.to_numpy(), mean.epsilon.to_numpy(), mean.slack.to_numpy(),
+    frame = collapsed_frame(mean.N.to_numpy(), mean.eps.to_numpy(),
+                            mean.order_parameter.to_numpy(),
                             mean.se.to_numpy(), res.a, res.b)
     fit = {"a": res.a, "a_se": res.a_se, "b": res.b, "b_se": res.b_se, "S": res.S,
            "beta_from_collapse": res.a / res.b if res.b else float("nan"), "sizes": Ns,
@@ -148,26 +162,25 @@ def _beta_rows(slack_dir: Path | None, me_dir: Path | None, seed: int) -> list[d
                  "source": "exact curve: the window's own bias"})
     if slack_dir is not None and (slack_dir / "slack.parquet").is_file():
         d = pd.read_parquet(slack_dir / "slack.parquet")
-        ms = d[d.scenario == "max_slack"].rename(columns={"eps": "epsilon", "slack": "value"})
+        ms = d[d.scenario == "max_slack"]
         for lo, hi in ((1e-3, 1e-1), (1e-2, 1.0), (1e-4, 1.0)):
-            sub = ms[(ms.epsilon >= lo) & (ms.epsilon <= hi)]
-            if sub.epsilon.nunique() < 3 or sub["sample"].nunique() < 2:
+            sub = ms[(ms.eps >= lo) & (ms.eps <= hi)]
+            if sub.eps.nunique() < 3 or sub["sample"].nunique() < 2:
                 continue
-            b = bootstrap_power_law(sub[["sample", "epsilon", "value"]], window=(lo, hi),
+            b = bootstrap_power_law(sub[["sample", "eps", "order_parameter"]], window=(lo, hi),
                                     seed=seed, n_boot=500, pool="mean")
             rows.append({"scenario": "max_slack (LP)", "window": f"{lo:g}..{hi:g}",
                          "beta": b.fit.beta, "beta_se": b.beta_se, "paper": "1/2",
                          "source": f"{sub['sample'].nunique()} samples, N={int(ms.N.iloc[0])}"})
     if me_dir is not None and (me_dir / "points.parquet").is_file():
         d = pd.read_parquet(me_dir / "points.parquet")
-        d = d[d.status == "ok"].rename(columns={"order_parameter": "value",
-                                                 "order_parameter_se": "se"})
+        d = d[d.status == "ok"]
         for lo, hi in ((1e-3, 1e-1), (1e-2, 1.0)):
-            sub = d[(d.epsilon >= lo) & (d.epsilon <= hi)]
-            if sub.epsilon.nunique() < 3:
+            sub = d[(d.eps >= lo) & (d.eps <= hi)]
+            if sub.eps.nunique() < 3:
                 continue
-            b = bootstrap_power_law(sub[["sample", "epsilon", "value", "se"]], window=(lo, hi),
-                                    seed=seed, n_boot=500, pool="points")
+            b = bootstrap_power_law(sub[list(FIT_COLUMNS)], window=(lo, hi), seed=seed,
+                                    n_boot=500, pool="points")
             rows.append({"scenario": "max_entropy (Gibbs hit-and-run)",
                          "window": f"{lo:g}..{hi:g}", "beta": b.fit.beta,
                          "beta_se": b.beta_se, "paper": "0.75 +- 0.05",
@@ -246,14 +259,14 @@ def main(argv: list[str] | None = None) -> None:
         yarn = pd.DataFrame({"N": med.N, "median": med.value, "median_se": med.error})
         ext["yarn"] = {**_fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega),
                        "omega_from": "self-coupled width" if omega is not None else "fitted"}
-    per_n.to_parquet(args.out / "fss.parquet", index=False)
+    save_table(per_n, args.out / "fss.parquet")
     eps = np.logspace(-4, 0, mode["collapse_eps_points"])
     coll, ext["max_slack_collapse"] = _slack_collapse(mode["collapse_N"],
                                                       mode["collapse_samples"], eps, args.seed)
-    coll.to_parquet(args.out / "collapse.parquet", index=False)
+    save_table(coll, args.out / "collapse.parquet")
     (args.out / "extrapolation.json").write_text(json.dumps(ext, indent=2, default=float))
     betas = pd.DataFrame(_beta_rows(args.slack, args.max_entropy, args.seed))
-    betas.to_parquet(args.out / "exponents.parquet", index=False)
+    save_table(betas, args.out / "exponents.parquet")
     _figure(per_n, ext["self_coupled"], coll, ext["max_slack_collapse"],
             args.out / "fss.png")
     with pd.option_context("display.width", 160, "display.precision", 4):

@@ -37,7 +37,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import Modes, by_mode, figure, integer, parser, point_key, real, save
+from studies._common import (
+    Modes,
+    by_mode,
+    figure,
+    integer,
+    parser,
+    point_key,
+    real,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "main", "perron_sample", "profile_distance"]
 
@@ -67,7 +77,7 @@ def perron_sample(params: dict, seed: np.random.SeedSequence) -> dict:
     s = (np.arange(N + 1) + 0.5) / (N + 1)
     k = np.minimum((s * bins).astype(int), bins - 1)
     prof = np.bincount(k, weights=T, minlength=bins) / np.bincount(k, minlength=bins)
-    rec = {"Lambda_c": N * r.lam / 2, "Lambda_lower": N * r.lower / 2,
+    rec = {"Lambda_c": N * r.lam / 2, "Lambda_c_lower": N * r.lower / 2,
            "rel_bracket": (r.lam - r.lower) / r.lam, "resolved": bool(r.resolved),
            "seconds": seconds,
            "block_size": r.meta["perron"]["block_size"], "n_products": r.meta["perron"][
@@ -112,8 +122,8 @@ def _summary(df: pd.DataFrame, rng: np.random.Generator, n_boot: int = 400) -> d
             "median_hi95": s.crossing_hi, "sd": float(np.std(x, ddof=1)),
             "sd_se": float(np.std(np.std(boot, axis=1, ddof=1), ddof=1)),
             "width": float(iqr(x)), "width_se": float(np.std(iqr(boot), ddof=1)),
-            "max_rel_bracket": float(df.rel_bracket.max()),
-            "seconds_median": float(df.seconds.median()), "cpu_seconds": float(df.seconds.sum())}
+            "rel_bracket_max": float(df.rel_bracket.max()),
+            "seconds_median": float(df.seconds.median()), "task_seconds": float(df.seconds.sum())}
 
 
 def _extrapolations(summary: pd.DataFrame) -> dict:
@@ -236,7 +246,7 @@ def run(out: Path, Ns: list[int], counts: list[int], sigma: float, bins: int, se
                           path=out / "samples" / f"{point_key(p)}.jsonl")
         wall = time.perf_counter() - t1
         tables.append(df)
-        rows.append({"N": N, **_summary(df, rng), "wall_seconds": wall})
+        rows.append({"N": N, **_summary(df, rng), "seconds": wall})
         P = df[[f"profile_{i}" for i in range(bins)]].to_numpy()
         se = P.std(axis=0, ddof=1) / math.sqrt(P.shape[0])
         s_mid = (np.arange(bins) + 0.5) / bins
@@ -254,14 +264,14 @@ def run(out: Path, Ns: list[int], counts: list[int], sigma: float, bins: int, se
         fits["profile_rms_exponent"], fits["profile_rms_exponent_se"] = d.beta, d.beta_se
     fits["answer"] = _answer(fits, dist) if len(Ns) >= 3 else ""
     samples = pd.concat(tables, ignore_index=True)
-    samples.to_parquet(out / "samples.parquet", index=False)
-    summary.merge(dist, on="N").to_parquet(out / "summary.parquet", index=False)
-    prof.to_parquet(out / "profile.parquet", index=False)
+    save_table(samples, out / "samples.parquet")
+    save_table(summary.merge(dist, on="N"), out / "summary.parquet")
+    save_table(prof, out / "profile.parquet")
     (out / "long_fibre.json").write_text(json.dumps(fits, indent=2, default=float))
     if len(Ns) >= 3:
         _figure(summary, prof, dist, fits, out / "long_fibre.png")
     cols = ["N", "n", "mean", "mean_se", "median", "median_se", "width", "width_se",
-            "max_rel_bracket", "seconds_median"]
+            "rel_bracket_max", "seconds_median"]
     with pd.option_context("display.width", 200, "display.precision", 6):
         print(summary[cols].to_string(index=False))
         print(dist.to_string(index=False))

@@ -35,7 +35,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import Modes, by_mode, figure, integer, parser, real, save
+from studies._common import Modes, by_mode, figure, integer, parser, real, save, save_table
+
+#: the sampler trace's names -> the vocabulary's (polycone.vocabulary)
+TRACE_NAMES = {"value": "order_parameter", "mcse": "order_parameter_se"}
 
 __all__ = ["MODES", "fit_beta", "main"]
 
@@ -73,8 +76,8 @@ def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray,
         return {"beta": f.beta, "beta_se": f.beta_se, "beta_model_se": float("nan"),
                 "A": f.A, "chi2_red": f.chi2_dof, "n_points": f.n_points,
                 "method": "single sample"}
-    table = pd.DataFrame({"sample": np.asarray(sample), "epsilon": eps, "value": value,
-                          "se": mcse})
+    table = pd.DataFrame({"sample": np.asarray(sample), "eps": eps, "order_parameter": value,
+                          "order_parameter_se": mcse})
     f = fit_power_law_fixed_effects(table, (window[0] * 0.999, window[1] * 1.001),
                                     scale_errors=True)
     amps = np.fromiter(f.amplitudes.values(), float)
@@ -91,11 +94,11 @@ def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: P
     ax = axes[0]
     ok = points[points.status == "ok"]
     for s, sub in ok.groupby("sample"):
-        sub = sub.sort_values("epsilon")
-        ax.errorbar(sub.epsilon, sub.order_parameter, yerr=sub.order_parameter_se, marker="o",
+        sub = sub.sort_values("eps")
+        ax.errorbar(sub.eps, sub.order_parameter, yerr=sub.order_parameter_se, marker="o",
                     ls="none", capsize=3,
                     label=f"max entropy, sample {s} (N={int(sub.N.iloc[0])})")
-    grid = np.logspace(np.log10(points.epsilon.min()) - 0.3, np.log10(points.epsilon.max()) + 0.3,
+    grid = np.logspace(np.log10(points.eps.min()) - 0.3, np.log10(points.eps.max()) + 0.3,
                        12)
     from polycone.theory import Lambda_c
 
@@ -112,7 +115,7 @@ def _figure(points: pd.DataFrame, trace: pd.DataFrame, fit: dict | None, path: P
            title=f"max entropy (paper: beta = {PAPER_BETA[0]} +- {PAPER_BETA[1]})")
     ax.legend(fontsize=7)
     ax = axes[1]
-    for (s, e), sub in trace.groupby(["sample", "epsilon"]):
+    for (s, e), sub in trace.groupby(["sample", "eps"]):
         ax.plot(sub.seconds, sub.rel_mcse, marker=".", lw=0.8, alpha=0.8,
                 label=f"s{s} eps={e:.3g}")
     ax.set(xscale="log", yscale="log", xlabel="wall seconds (setup included)",
@@ -153,34 +156,35 @@ def main(argv: list[str] | None = None) -> None:
         tables.append(run_ensemble(self_coupled_max_entropy, params, args.samples, args.seed,
                                    path=args.out / f"runs/eps={eps:.6g}.jsonl", workers=1,
                                    progress=True, desc=f"max entropy eps={eps:.3g}"))
-    table = pd.concat(tables, ignore_index=True).rename(columns={"eps": "epsilon"})
+    table = pd.concat(tables, ignore_index=True)
     for r in table[table.status == "ok"].itertuples():
-        print(f"sample {r.sample} eps={r.epsilon:.3g}: N<S>/<T> = {r.order_parameter:.5g} +- "
+        print(f"sample {r.sample} eps={r.eps:.3g}: N<S>/<T> = {r.order_parameter:.5g} +- "
               f"{r.order_parameter_se:.2g} (ESS {r.ess:.0f}, R-hat {r.rhat:.4f}, "
               f"{r.seconds:.1f} s, {'converged' if r.converged else 'budget'})")
-    traces = [pd.read_json(io.StringIO(r.trace), orient="records").assign(
-        sample=r.sample, epsilon=r.epsilon) for r in table.itertuples()
-        if isinstance(r.trace, str)]
+    # the sampler trace's value, mcse in the vocabulary's names
+    traces = [pd.read_json(io.StringIO(r.trace), orient="records").rename(columns=TRACE_NAMES)
+              .assign(sample=r.sample, eps=r.eps) for r in table.itertuples()
+              if isinstance(r.trace, str)]
     rows = table.drop(columns="trace", errors="ignore").to_dict("records")
     points = pd.DataFrame(rows)
     trace = pd.concat(traces, ignore_index=True) if traces else pd.DataFrame()
     good = points[points.status == "ok"]
-    ok = good[good.epsilon <= args.fit_max]
+    ok = good[good.eps <= args.fit_max]
     fit = None
-    if len(ok) >= 2 and ok.epsilon.nunique() >= 2:
+    if len(ok) >= 2 and ok.eps.nunique() >= 2:
         # all good points go in: the window picks the fitted ones, and the adjacent
         # windows of the model error may reach beyond it
-        fit = {**fit_beta(good.epsilon.to_numpy(), good.order_parameter.to_numpy(),
+        fit = {**fit_beta(good.eps.to_numpy(), good.order_parameter.to_numpy(),
                           good.order_parameter_se.to_numpy(), good["sample"].to_numpy(),
-                          window=(float(ok.epsilon.min()), float(args.fit_max))),
+                          window=(float(ok.eps.min()), float(args.fit_max))),
                "fit_max": args.fit_max, "N": N, "samples": args.samples}
-        pd.DataFrame([fit]).to_parquet(args.out / "fit.parquet", index=False)
+        save_table(pd.DataFrame([fit]), args.out / "fit.parquet")
         print(f"power-law fit ({fit['method']}) on eps <= {args.fit_max}: beta = "
               f"{fit['beta']:.3f} +- {fit['beta_se']:.3f} (stat) +- "
               f"{fit['beta_model_se']:.3f} (window) (chi2/dof {fit['chi2_red']:.2f}; paper "
               f"{PAPER_BETA[0]} +- {PAPER_BETA[1]})")
-    points.to_parquet(args.out / "points.parquet", index=False)
-    trace.to_parquet(args.out / "trace.parquet", index=False)
+    save_table(points, args.out / "points.parquet")
+    save_table(trace, args.out / "trace.parquet")
     _figure(points, trace, fit, args.out / "max_entropy.png")
     print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
 

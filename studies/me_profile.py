@@ -59,7 +59,17 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import Modes, by_mode, check_builder, figure, integer, parser, real, save
+from studies._common import (
+    Modes,
+    by_mode,
+    check_builder,
+    figure,
+    integer,
+    parser,
+    real,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "SCENARIOS", "case_task", "closest", "main", "rms_distance", "unit_mean"]
 
@@ -129,7 +139,7 @@ def case_task(params: dict, seed: np.random.SeedSequence) -> dict:
     nf, ne = net.n_fibers, N + 1
     if params.get("max_slack", True):
         ms = max_slack(net, lam)
-        T_ms, ms_slack = ms.T / ms.T.mean(), float(ms.slack)
+        T_ms, ms_slack = ms.T / ms.T.mean(), float(ms.order_parameter)
     else:  # past the LP's reach (long fibres): the curve is left out
         T_ms, ms_slack = np.full(net.n_elements, np.nan), float("nan")
     smp = MaxEntropySampler(net, lam, params["n_chains"], seed=child_seed(seed, 1),
@@ -218,12 +228,12 @@ def _case(rows: pd.DataFrame, params: dict) -> tuple[dict, pd.DataFrame, pd.Data
            "profile_ess": float(ok.profile_ess.min()), "ess": float(ok.ess.min()),
            "rhat": float(ok.rhat.max()), "n_draws": int(ok.n_draws.min()),
            "seconds": float(ok.seconds.sum())}
-    prof = pd.DataFrame({**label, "e": e, "s": s, "T_mean": me, "T_mcse": mcse,
+    prof = pd.DataFrame({**label, "e": e, "s": s, "T_mean": me, "T_se": mcse,
                          **{f"T_{k}": c for k, c in curves.items()}})
     width = np.diff(EDGES)
     hist = pd.DataFrame({**label, "lo": EDGES[:-1], "hi": EDGES[1:],
                          "density": _arr(ok.hist_me).mean(axis=0) / width,
-                         "density_mcse": np.sqrt((_arr(ok.hist_mcse) ** 2).sum(axis=0))
+                         "density_se": np.sqrt((_arr(ok.hist_mcse) ** 2).sum(axis=0))
                          / n / width,
                          "density_max_slack": _arr(ok.hist_max_slack).mean(axis=0) / width,
                          "max_slack_zero": float(ok.max_slack_zero.mean()),
@@ -237,7 +247,7 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
     fig, axes = figure(len(cases) + 1, (4.2 * (len(cases) + 1), 4.2))
     for ax, r in zip(axes, cases.itertuples(), strict=False):
         p = prof[(prof.model == model) & (prof.eps == r.eps)]
-        ax.fill_between(p.s, p.T_mean - 2 * p.T_mcse, p.T_mean + 2 * p.T_mcse, color="C0",
+        ax.fill_between(p.s, p.T_mean - 2 * p.T_se, p.T_mean + 2 * p.T_se, color="C0",
                         alpha=0.3, lw=0)
         ax.plot(p.s, p.T_mean, "C0-", lw=1, label="max entropy (band: 2 MCSE)")
         for k, style in zip(SCENARIOS, ("k-", "C2-.", "k--", "C3-"), strict=True):
@@ -251,7 +261,7 @@ def _figure(model: str, dist: pd.DataFrame, prof: pd.DataFrame, hist: pd.DataFra
     for i, r in enumerate(cases.itertuples()):
         h = hist[(hist.model == model) & (hist.eps == r.eps)]
         x = 0.5 * (h.lo + h.hi)
-        ax.errorbar(x, h.density, yerr=h.density_mcse, color=f"C{i}", lw=1,
+        ax.errorbar(x, h.density, yerr=h.density_se, color=f"C{i}", lw=1,
                     label=f"max entropy, eps={r.eps:g}")
         ax.step(x, h.density_max_slack.where(h.density_max_slack > 0), where="mid",
                 color=f"C{i}", ls="--", lw=1,
@@ -331,10 +341,10 @@ def main(argv: list[str] | None = None) -> None:
                   f" -> {row['closest']}", flush=True)
     dist = pd.DataFrame(rows)
     prof, hist = pd.concat(profs, ignore_index=True), pd.concat(hists, ignore_index=True)
-    dist.to_parquet(args.out / "distances.parquet", index=False)
+    save_table(dist, args.out / "distances.parquet")
     (args.out / "distances.json").write_text(dist.to_json(orient="records", indent=1))
-    prof.to_parquet(args.out / "profile.parquet", index=False)
-    hist.to_parquet(args.out / "element_tension.parquet", index=False)
+    save_table(prof, args.out / "profile.parquet")
+    save_table(hist, args.out / "element_tension.parquet")
     for model in args.models:
         _figure(model, dist, prof, hist, args.out / f"me_profile_{model}.png")
     cols = ["model", "N", "eps", "rms_critical", "rms_own_critical", "rms_stretch_slip",

@@ -67,11 +67,12 @@ def _threshold_lines(out: Path) -> list[str]:
     lines = ["| N | statistic | N⟨lambda⟩_c | error | samples | never lock | paper |",
              "|---|---|---|---|---|---|---|"]
     for r in base.itertuples():
-        lines.append(f"| {r.N} | {r.statistic} | {r.value:.3f} | {r.error:.3f} | {r.n} | "
+        lines.append(f"| {r.N} | {r.statistic} | {r.N_lam_c:.3f} | {r.N_lam_c_se:.3f} | {r.n} | "
                      f"{r.never:.3f} | 7.3 +- 0.2 |")
         if r.statistic == "median":  # the locking probability's 1/2 crossing is the median
-            lines.append(f"| {r.N} | 1/2 crossing of P(N lam) | {r.value:.3f} | 95% "
-                         f"[{r.lo95:.3f}, {r.hi95:.3f}] | {r.n} | {r.never:.3f} | 7.3 +- 0.2 |")
+            lines.append(f"| {r.N} | 1/2 crossing of P(N lam) | {r.N_lam_c:.3f} | 95% "
+                         f"[{r.N_lam_c_lo95:.3f}, {r.N_lam_c_hi95:.3f}] | {r.n} | "
+                         f"{r.never:.3f} | 7.3 +- 0.2 |")
     return lines
 
 
@@ -159,7 +160,7 @@ def _max_entropy_lines(out: Path) -> list[str]:
     ok = p[p.status == "ok"]
     lines = ["| sample | epsilon | N⟨S⟩/⟨T⟩ | MCSE | ESS | R-hat | seconds |",
              "|---|---|---|---|---|---|---|"]
-    lines += [f"| {r.sample} | {r.epsilon:.3g} | {r.order_parameter:.5g} | "
+    lines += [f"| {r.sample} | {r.eps:.3g} | {r.order_parameter:.5g} | "
               f"{r.order_parameter_se:.2g} | {r.ess:.0f} | {r.rhat:.4f} | {r.seconds:.1f} |"
               for r in ok.itertuples()]
     if len(ok) < len(p):
@@ -262,7 +263,7 @@ def _reached_threshold(out: Path, modes) -> str:
     s = pd.read_parquet(out / "summary.parquet")
     med = s[(s.label == s.label.iloc[0]) & (s.statistic == "median")].sort_values("N").iloc[-1]
     full = modes["samples" if med.N <= 64 else "samples_large"][1]
-    return _scaled(f"median N⟨lambda⟩_c at N = {med.N}", med.error, med.n, full)
+    return _scaled(f"median N⟨lambda⟩_c at N = {med.N}", med.N_lam_c_se, med.n, full)
 
 
 def _reached_profile(out: Path, modes) -> str:

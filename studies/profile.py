@@ -33,7 +33,17 @@ import pandas as pd
 
 from polycone import self_coupled_fiber, yarn
 from polycone.seeds import sample_seed
-from studies._common import Modes, by_mode, check_builder, figure, integer, parser, real, save
+from studies._common import (
+    Modes,
+    by_mode,
+    check_builder,
+    figure,
+    integer,
+    parser,
+    real,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "main", "sample_tensions"]
 
@@ -142,8 +152,8 @@ def main(argv: list[str] | None = None) -> None:
         "mean_field": mf / mf.mean(), "mean_field_norm": mf.mean(),
         "n_samples": len(prof_s), "n_never": n - len(prof_s)})
     elems = pd.concat(elem_rows, ignore_index=True)
-    prof.to_parquet(args.out / "profile.parquet", index=False)
-    elems.to_parquet(args.out / "elements.parquet", index=False)
+    save_table(prof, args.out / "profile.parquet")
+    save_table(elems, args.out / "elements.parquet")
     title = (f"{args.model} N={N}, {len(prof_s)} samples, {args.state} at "
              f"lam = (1+{args.eps:g}) lam_c")
     _figure(prof, elems, title, args.out / "profile.png")

@@ -63,6 +63,7 @@ from studies._common import (
     point_key,
     real,
     save,
+    save_table,
 )
 
 __all__ = ["MODES", "edge_task", "main", "mean_field_table", "self_coupled_sweep"]
@@ -99,7 +100,8 @@ def self_coupled_sweep(N: int, sigma: float, eps: np.ndarray,
         rows.append({
             "scenario": "max_slack", "model": "self_coupled", "N": N, "sigma": sigma,
             "sample": sample, "eps": float(e), "Lambda_c": Lc, "Lambda": Lc * (1 + e),
-            "slack": r.slack, "se": np.nan, "n_edges": 1, "n_failed": 0, "n_distinct": 1,
+            "order_parameter": r.order_parameter, "order_parameter_se": np.nan, "n_edges": 1,
+            "n_failed": 0, "n_distinct": 1,
             "max_residual": r.max_residual, "mean_error": r.mean_error, "bound": r.bound,
             "iterations": r.iterations, "seconds": r.seconds, "network": r.network,
         })
@@ -118,15 +120,17 @@ def edge_task(params: dict, seed: np.random.SeedSequence) -> dict:
     net = yarn(**{k: params[k] for k in keys}, seed=ss_net)
     th = threshold(net)
     if th.status != "locked":
-        return {"Lambda_c": np.inf, "slack": np.nan, "se": np.nan, "n_ok": 0,
+        return {"Lambda_c": np.inf, "order_parameter": np.nan, "order_parameter_se": np.nan,
+                "n_edges": 0,
                 "n_failed": 0, "n_distinct": 0, "max_residual": np.nan, "mean_error": np.nan,
                 "bound": np.nan}
     lam = (1 + params["eps"]) * th.lam
     r = random_edges(net, lam, params["n_edges"], seed=ss_obj, keep_tensions=False)
     ok = r.extreme
-    return {"Lambda_c": net.N_mean * th.lam / 2, "slack": r.mean, "se": r.se,
-            "slack_sd": float(np.std(r.slack[ok], ddof=1)) if ok.sum() > 1 else np.nan,
-            "n_ok": int(ok.sum()), "n_failed": r.n_failed, "n_distinct": r.n_distinct,
+    return {"Lambda_c": net.N_mean * th.lam / 2, "order_parameter": r.mean,
+            "order_parameter_se": r.se,
+            "order_parameter_sd": float(np.std(r.slack[ok], ddof=1)) if ok.sum() > 1 else np.nan,
+            "n_edges": int(ok.sum()), "n_failed": r.n_failed, "n_distinct": r.n_distinct,
             "max_residual": float(r.residual.max()),
             "mean_error": float(r.mean_error.max()),
             "bound": slack_bound(tension_cone(net), lam), "rays_per_second": r.rays_per_second}
@@ -165,11 +169,11 @@ def _annotate(df: pd.DataFrame, mf: pd.DataFrame) -> pd.DataFrame:
     df["mf"] = _interp_loglog(df.eps.to_numpy(), mf.eps.to_numpy(), mf.mf.to_numpy())
     df["mf_3416"] = _interp_loglog(df.eps_mf.to_numpy(), mf.eps.to_numpy(), mf.mf.to_numpy())
     df["eq3"] = eq3_max_slack(df.eps.to_numpy())
-    df["ratio_mf"] = df.slack / df.mf
-    df["ratio_mf_3416"] = df.slack / df.mf_3416
-    df["slack_over_Lambda"] = df.slack / df.Lambda
+    df["ratio_mf"] = df.order_parameter / df.mf
+    df["ratio_mf_3416"] = df.order_parameter / df.mf_3416
+    df["ratio_Lambda"] = df.order_parameter / df.Lambda
     df["bound_over_Lambda"] = df.bound / df.Lambda
-    df["slack_over_bound"] = df.slack / df.bound
+    df["ratio_bound"] = df.order_parameter / df.bound
     return df
 
 
@@ -182,7 +186,7 @@ def _figure(df: pd.DataFrame, mf: pd.DataFrame, path: Path) -> None:
             label=r"asymptote $\Lambda$")
     ms = df[df.scenario == "max_slack"]
     for s, sub in ms.groupby("sample"):
-        ax.plot(sub.eps, sub.slack, "o", ms=4, alpha=0.8,
+        ax.plot(sub.eps, sub.order_parameter, "o", ms=4, alpha=0.8,
                 label=f"LP max slack, N={sub.N.iloc[0]}, sample {s}")
     if len(ms):
         b = ms.groupby("eps").bound.mean()
@@ -190,10 +194,11 @@ def _figure(df: pd.DataFrame, mf: pd.DataFrame, path: Path) -> None:
                 label=r"bound $2\Lambda(N+1)/N$ (self-coupled)")
     ed = df[df.scenario == "random_edges"]
     if len(ed):
-        g = ed.groupby(["N", "eps"]).agg(slack=("slack", "mean"), se=("slack", "sem"))
+        g = ed.groupby(["N", "eps"]).agg(op=("order_parameter", "mean"),
+                                         se=("order_parameter", "sem"))
         for N, sub in g.groupby(level=0):
             sub = sub.droplevel(0)
-            ax.errorbar(sub.index, sub.slack, yerr=sub.se, marker="s", ms=3, capsize=2,
+            ax.errorbar(sub.index, sub.op, yerr=sub.se, marker="s", ms=3, capsize=2,
                         ls="-", lw=0.8, label=f"yarn random edges, N={N}")
     ax.set(xscale="log", yscale="log", xlabel=r"$\epsilon = (\Lambda-\Lambda_c)/\Lambda_c$"
            " (own $\\Lambda_c$)", ylabel=r"$N\langle S\rangle/\langle T\rangle$",
@@ -258,28 +263,31 @@ def main(argv: list[str] | None = None) -> None:
                 rows.append({
                     "scenario": "random_edges", "model": "yarn m=6 r=2 baseline", "N": Ny,
                     "sigma": args.sigma, "sample": j, "eps": e, "Lambda_c": rec["Lambda_c"],
-                    "Lambda": rec["Lambda_c"] * (1 + e), "n_edges": rec["n_ok"],
-                    **{k: rec[k] for k in ("slack", "se", "n_failed", "n_distinct",
-                                           "max_residual", "mean_error", "bound")},
+                    "Lambda": rec["Lambda_c"] * (1 + e), "n_edges": rec["n_edges"],
+                    **{k: rec[k] for k in ("order_parameter", "order_parameter_se", "n_failed",
+                                           "n_distinct", "max_residual", "mean_error",
+                                           "bound")},
                     "seconds": rec["seconds"],
                 })
         print(f"random edges: yarn N={Ny} done ({time.perf_counter() - t0:.1f} s)", flush=True)
     # the grid reaches 1e7 so that eps_mf (a few percent above eps) stays inside it
     mf = mean_field_table(1e-6, 1e7, mode["mf_per_decade"])
     table = _annotate(pd.DataFrame(rows), mf)
-    table.to_parquet(args.out / "slack.parquet", index=False)
+    save_table(table, args.out / "slack.parquet")
     ms = table[table.scenario == "max_slack"]
-    cols = ["eps", "Lambda_c", "slack", "mf", "eq3", "ratio_mf", "ratio_mf_3416",
-            "slack_over_Lambda", "bound_over_Lambda", "slack_over_bound", "max_residual",
+    cols = ["eps", "Lambda_c", "order_parameter", "mf", "eq3", "ratio_mf", "ratio_mf_3416",
+            "ratio_Lambda", "bound_over_Lambda", "ratio_bound", "max_residual",
             "mean_error"]
     ed = table[table.scenario == "random_edges"]
     summ = ed.groupby(["N", "eps"]).agg(
-        slack=("slack", "mean"), se_samples=("slack", "sem"),
-        se_edges=("se", lambda s: float(np.sqrt(np.nansum(s**2))) / max(len(s), 1)),
-        n_samples=("slack", "size"), n_edges=("n_edges", "sum"),
+        order_parameter=("order_parameter", "mean"),
+        order_parameter_se=("order_parameter", "sem"),
+        edge_se=("order_parameter_se",
+                 lambda s: float(np.sqrt(np.nansum(s**2))) / max(len(s), 1)),
+        n_samples=("order_parameter", "size"), n_edges=("n_edges", "sum"),
         n_failed=("n_failed", "sum"), n_distinct=("n_distinct", "sum"),
         max_residual=("max_residual", "max")).reset_index()
-    summ.to_parquet(args.out / "summary.parquet", index=False)
+    save_table(summ, args.out / "summary.parquet")
     _figure(table, mf, args.out / "slack.png")
     with pd.option_context("display.width", 200, "display.precision", 4,
                            "display.max_columns", 30):

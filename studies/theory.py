@@ -2,9 +2,10 @@
 
 Writes to ``--out`` (default ``results/theory``):
 
-* ``curves.parquet``: tidy table, one row per (scenario, epsilon), columns ``scenario``
-  (``max_slack``, ``stretch_slip``, ``eq3``, ``asymptote``), ``epsilon``, ``Lambda``, ``w``,
-  ``slack`` (``N<S>/<T>``), ``slack_err`` and ``local_exponent`` (``d log S/d log epsilon``);
+* ``curves.parquet``: tidy table, one row per (scenario, eps), columns ``scenario``
+  (``max_slack``, ``stretch_slip``, ``eq3``, ``asymptote``), ``eps``, ``Lambda``, ``w``,
+  ``order_parameter`` (``N<S>/<T>``), ``order_parameter_error`` and ``local_exponent``
+  (``d log S/d log epsilon``);
 * ``profiles.parquet``: ``s``, ``T`` (``<T> = 1``) and ``profile`` label;
 * ``summary.json``: constants and where eq. (3) departs from the exact max-slack curve;
 * ``theory.png``: log-log slack versus epsilon, and the critical profile.
@@ -23,7 +24,7 @@ import pandas as pd
 from scipy import optimize
 
 from polycone import theory as th
-from studies._common import Modes, figure, mode_values, parser, save
+from studies._common import Modes, figure, mode_values, parser, save, save_table
 
 __all__ = ["MODES", "eq3_departure", "main"]
 
@@ -63,13 +64,14 @@ def _curves(n_stretch: int, n_max: int) -> pd.DataFrame:
     Lam = th.Lambda_c() * (1 + eps)
     nan = np.full_like(eps, np.nan)
     frames.append(pd.DataFrame(dict(
-        epsilon=eps, Lambda=Lam, w=np.sqrt(eps / Lam),  # paper: 1/Lambda + w^2 = 1/Lambda_c
-        slack=th.eq3_max_slack(eps), slack_err=nan,
+        eps=eps, Lambda=Lam, w=np.sqrt(eps / Lam),  # paper: 1/Lambda + w^2 = 1/Lambda_c
+        order_parameter=th.eq3_max_slack(eps), order_parameter_error=nan,
         local_exponent=0.5 + 0.5 * eps / (1 + eps), scenario="eq3")))
     frames.append(pd.DataFrame(dict(
-        epsilon=eps, Lambda=Lam, w=nan, slack=Lam, slack_err=nan,
+        eps=eps, Lambda=Lam, w=nan, order_parameter=Lam, order_parameter_error=nan,
         local_exponent=eps / (1 + eps), scenario="asymptote")))
-    cols = ["scenario", "epsilon", "Lambda", "w", "slack", "slack_err", "local_exponent"]
+    cols = ["scenario", "eps", "Lambda", "w", "order_parameter", "order_parameter_error",
+            "local_exponent"]
     return pd.concat(frames, ignore_index=True)[cols]
 
 
@@ -90,7 +92,7 @@ def _figure(curves: pd.DataFrame, profiles: pd.DataFrame, path: Path) -> None:
               "eq3": ("--", "paper eq. (3)"), "asymptote": (":", r"asymptote $\Lambda$")}
     for name, (ls, label) in styles.items():
         d = curves[curves.scenario == name]
-        ax.loglog(d.epsilon, d.slack, ls, label=label, lw=1.6)
+        ax.loglog(d.eps, d.order_parameter, ls, label=label, lw=1.6)
     ax.set_xlabel(r"$\epsilon = (\Lambda - \Lambda_c)/\Lambda_c$")
     ax.set_ylabel(r"$N\langle S\rangle / \langle T\rangle$")
     ax.legend(frameon=False)
@@ -114,8 +116,8 @@ def main(argv: list[str] | None = None) -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     curves = _curves(**mode_values(MODES, args.quick))
     profiles = _profiles()
-    curves.to_parquet(args.out / "curves.parquet", index=False)
-    profiles.to_parquet(args.out / "profiles.parquet", index=False)
+    save_table(curves, args.out / "curves.parquet")
+    save_table(profiles, args.out / "profiles.parquet")
     dep = {f"{lv:g}": eq3_departure(lv) for lv in (0.01, 0.10)}
     summary = dict(
         x0=th.x0(), Lambda_c=th.Lambda_c(), N_lambda_c=th.N_lambda_c(),

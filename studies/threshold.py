@@ -5,10 +5,11 @@ per-sample thresholds through :func:`ensembles.run_ensemble` (resumable: samples
 are kept in ``--out/samples/*.jsonl`` as they finish) and writes to ``--out``
 (default ``results/threshold``):
 
-* ``samples.parquet``: one row per sample (parameters, seed, ``N_lam``, LP solves, seconds);
+* ``samples.parquet``: one row per sample (parameters, seed, ``N_lam_c``, LP solves, seconds);
 * ``summary.parquet``: per point, the mean over locked samples with its standard error,
   the median with the SE of its distribution-free (order-statistic) 95% interval
-  ``lo95``, ``hi95`` (also the interval of the 1/2 crossing of the locking probability),
+  ``N_lam_c_lo95``, ``N_lam_c_hi95`` (also the interval of the 1/2 crossing of the locking
+  probability),
   the fraction that never lock, sample count and wall seconds;
 * ``threshold.png``: the statistics against N with the paper's 7.3 +- 0.2 and the
   mean-field ``N lambda_c = 2 Lambda_c`` (``polycone.theory.N_lambda_c()``, about
@@ -39,6 +40,7 @@ from studies._common import (
     point_key,
     real,
     save,
+    save_table,
 )
 
 __all__ = ["MODES", "main", "points"]
@@ -88,7 +90,7 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     ax = axes[0]
     for (lab, stat), sub in summary.groupby(["label", "statistic"]):
         sub = sub.sort_values("N")
-        ax.errorbar(sub.N, sub.value, yerr=sub.error, marker="o", capsize=3, ls="-" if
+        ax.errorbar(sub.N, sub.N_lam_c, yerr=sub.N_lam_c_se, marker="o", capsize=3, ls="-" if
                     stat == "median" else ":", label=f"{lab}: {stat}", alpha=0.85)
     ax.axhspan(PAPER[0] - PAPER[1], PAPER[0] + PAPER[1], color="grey", alpha=0.25,
                label="paper 7.3 +- 0.2")
@@ -98,14 +100,14 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
     ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(0.0, -0.14), ncol=2)
     base = samples[(samples.variant == "baseline") & ~samples.symmetrized
                    & (samples.sigma == samples.sigma.min()) & (samples.m == samples.m.min())]
-    fin = base[np.isfinite(base.N_lam)]
-    sns.histplot(data=fin, x="N_lam", hue="N", log_scale=True, element="step", fill=False,
+    fin = base[np.isfinite(base.N_lam_c)]
+    sns.histplot(data=fin, x="N_lam_c", hue="N", log_scale=True, element="step", fill=False,
                  stat="density", common_norm=False, ax=axes[1], palette="viridis")
     axes[1].set(title="per-sample thresholds (baseline)", xlabel=r"$N\lambda_c$ per sample")
     grid = np.linspace(0, 20, 401)
     for N, sub in base.groupby("N"):
-        lc = locking_curve(sub.N_lam.to_numpy(), grid)
-        axes[2].plot(lc.N_lam, lc.P, label=f"N={N}")
+        lc = locking_curve(sub.N_lam_c.to_numpy(), grid)
+        axes[2].plot(lc.N_lam_c, lc.P, label=f"N={N}")
     axes[2].axhline(0.5, color="k", lw=0.8)
     axes[2].set(xlabel=r"$N\langle\lambda\rangle$", ylabel="P(locked)",
                 title="locking probability (baseline)")
@@ -147,18 +149,19 @@ def main(argv: list[str] | None = None) -> None:
                           scheduler=args.scheduler)
         wall = time.perf_counter() - t1
         tables.append(df)
-        s = summarize_thresholds(df.N_lam.to_numpy(), seed=args.seed)
+        s = summarize_thresholds(df.N_lam_c.to_numpy(), seed=args.seed)
         common = {**p, "label": _label(p), "n": s.n, "never": s.never,
-                  "cpu_seconds": float(df.seconds.sum()), "wall_seconds": wall}
-        rows.append({**common, "statistic": "mean", "value": s.mean, "error": s.se})
-        rows.append({**common, "statistic": "median", "value": s.median, "error": s.median_se,
-                     "lo95": s.crossing_lo, "hi95": s.crossing_hi})
+                  "task_seconds": float(df.seconds.sum()), "seconds": wall}
+        rows.append({**common, "statistic": "mean", "N_lam_c": s.mean, "N_lam_c_se": s.se})
+        rows.append({**common, "statistic": "median", "N_lam_c": s.median,
+                     "N_lam_c_se": s.median_se,
+                     "N_lam_c_lo95": s.crossing_lo, "N_lam_c_hi95": s.crossing_hi})
     samples = pd.concat(tables, ignore_index=True)
     summary = pd.DataFrame(rows)
-    samples.to_parquet(args.out / "samples.parquet", index=False)
-    summary.to_parquet(args.out / "summary.parquet", index=False)
+    save_table(samples, args.out / "samples.parquet")
+    save_table(summary, args.out / "summary.parquet")
     _figure(summary, samples, args.out / "threshold.png")
-    cols = ["N", "label", "statistic", "value", "error", "n", "never", "cpu_seconds"]
+    cols = ["N", "label", "statistic", "N_lam_c", "N_lam_c_se", "n", "never", "task_seconds"]
     with pd.option_context("display.width", 160, "display.precision", 4):
         print(summary[cols].to_string(index=False))
     print(f"paper: N<lambda_c> = {PAPER[0]} +- {PAPER[1]} for N >~ 30; mean field "

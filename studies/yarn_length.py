@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import check_builder, integer, parser, point_key
+from studies._common import check_builder, integer, parser, point_key, save_table
 from studies._yarn_length_analysis import PROFILE_BINS
 
 __all__ = ["CELLS", "cell_summary", "grid", "main", "offset_gaps", "run", "yarn_sample"]
@@ -140,13 +140,13 @@ def yarn_sample(params: dict, seed: np.random.SeedSequence) -> dict:
            "error": error}
     rec.update({f"offset_{i}": float(o) for i, o in enumerate(offsets)})
     if res is None:  # counted apart, never averaged
-        return rec | {"N_lam": math.nan, "N_lam_lower": math.nan, "local_lock": False,
+        return rec | {"N_lam_c": math.nan, "N_lam_c_lower": math.nan, "local_lock": False,
                       "never": False, "proof": "none", "route": "none", "n_solves": 0,
                       "seconds": seconds}
     never = res.status == "never_locks"
     # pinned at a local lock: lam_c is a breakpoint 2 / xi_c (placed exactly there)
     local = bool(not never and np.any(np.abs(2.0 / net.xi - res.lam) <= 1e-12 * res.lam))
-    rec |= {"N_lam": N * res.lam, "N_lam_lower": N * res.lower, "local_lock": local,
+    rec |= {"N_lam_c": N * res.lam, "N_lam_c_lower": N * res.lower, "local_lock": local,
             "never": never, "proof": res.proof, "route": res.method,
             "n_solves": res.n_solves}
     prof = np.full(PROFILE_BINS, np.nan) if never else _profile(net, res.T, PROFILE_BINS)
@@ -192,7 +192,7 @@ def _binomial(k: int, n: int) -> tuple[float, float, float]:
 
 
 def cell_summary(df: pd.DataFrame, seed: int = 0) -> dict:
-    """Statistics of one (cell, N) sample table (columns ``N_lam``, ``local_lock``,
+    """Statistics of one (cell, N) sample table (columns ``N_lam_c``, ``local_lock``,
     ``never``, ``failed``, ``resolved``; failed samples are counted apart): median with
     its order-statistic interval and SE, mean with SE over
     locked samples, width IQR/1.349 with a bootstrap SE (None below 3 locked samples),
@@ -202,7 +202,7 @@ def cell_summary(df: pd.DataFrame, seed: int = 0) -> dict:
     failed = df.failed.astype(bool).to_numpy()
     unresolved = int(np.sum(~df.resolved.astype(bool).to_numpy() & ~failed))
     df = df[~failed]
-    x = df.N_lam.to_numpy(float)
+    x = df.N_lam_c.to_numpy(float)
     s = summarize_thresholds(x, seed=seed)
     out = {"n": s.n, "n_failed": int(failed.sum()), "n_unresolved": unresolved,
            "median": s.median, "median_se": s.median_se, "median_lo95": s.median_lo,
@@ -214,7 +214,7 @@ def cell_summary(df: pd.DataFrame, seed: int = 0) -> dict:
     for name in ("local_lock", "never"):
         p, se, hi = _binomial(int(df[name].sum()), len(df))
         out.update({f"{name}_frac": p, f"{name}_se": se, f"{name}_hi95": hi})
-    out.update({"cpu_seconds": float(df.seconds.sum()),
+    out.update({"task_seconds": float(df.seconds.sum()),
                 "seconds_median": float(df.seconds.median()),
                 "routes": ",".join(sorted(set(df.route))),
                 "proofs": ",".join(sorted(set(df.proof)))})
@@ -223,7 +223,7 @@ def cell_summary(df: pd.DataFrame, seed: int = 0) -> dict:
 
 def _summary_row(cell: str, p: dict, df: pd.DataFrame, root: int, wall: float,
                  new: int) -> dict:
-    return {"cell": cell, **p, **cell_summary(df, seed=root % 2**31), "wall_seconds": wall,
+    return {"cell": cell, **p, **cell_summary(df, seed=root % 2**31), "seconds": wall,
             "new_samples": new}
 
 
@@ -365,15 +365,15 @@ def run(out: Path, points: list[dict], seed: int, method: str, common: bool,
     t0 = time.perf_counter()
     samples, summary = (run_points(out, points, seed, method, common, workers, progress)
                         if points else collect(out))
-    samples.to_parquet(out / "samples.parquet", index=False)
-    summary.to_parquet(out / "summary.parquet", index=False)
+    save_table(samples, out / "samples.parquet")
+    save_table(summary, out / "summary.parquet")
     res = an.analyse(samples, summary, profile_N, seed)
     public = {k: v for k, v in res.items() if not k.startswith("_")}
     (out / "yarn_length.json").write_text(json.dumps(public, indent=1, default=float))
     if figures:
         an.figures(samples, summary, res, out)
     cols = ["cell", "N", "n", "median", "median_se", "mean", "mean_se", "width", "width_se",
-            "local_lock_frac", "never_frac", "seconds_median", "wall_seconds"]
+            "local_lock_frac", "never_frac", "seconds_median", "seconds"]
     with pd.option_context("display.width", 200, "display.precision", 4):
         print(summary[cols].to_string(index=False))
     for line in res["answers"].values():

@@ -30,7 +30,7 @@ sys.path.insert(0, str(TESTS))  # for `_dask_tasks` here, whatever pytest's impo
 
 from _dask_tasks import read_log, toy  # noqa: E402
 
-COLUMNS = ["sample", "root_seed", "x", "n"]  # what must agree whatever the executor
+COLUMNS = ["sample", "seed", "x", "n"]  # what must agree whatever the executor
 WAIT = 120  # seconds: generous, the test machine may be heavily loaded
 
 

@@ -12,10 +12,10 @@ GRID = np.logspace(-3, 1, 13)  # 3 points a decade
 
 def _table(values: np.ndarray, se: np.ndarray | None = None) -> pd.DataFrame:
     n_s, n_e = values.shape
-    d = {"sample": np.repeat(np.arange(n_s), n_e), "epsilon": np.tile(GRID, n_s),
-         "value": values.ravel()}
+    d = {"sample": np.repeat(np.arange(n_s), n_e), "eps": np.tile(GRID, n_s),
+         "order_parameter": values.ravel()}
     if se is not None:
-        d["se"] = se.ravel()
+        d["order_parameter_se"] = se.ravel()
     return pd.DataFrame(d)
 
 
@@ -36,7 +36,7 @@ def test_closed_form_curve_three_point_window():
     q = np.log(GRID[1] / GRID[0])
     exact = 0.5 + 0.5 * (np.log1p(GRID[2:]) - np.log1p(GRID[:-2])) / (2 * q)
     np.testing.assert_allclose(loc.beta, exact, rtol=1e-12)
-    np.testing.assert_allclose(loc.epsilon, GRID[1:-1], rtol=1e-12)
+    np.testing.assert_allclose(loc.eps, GRID[1:-1], rtol=1e-12)
     assert loc.se.isna().all()  # one sample: no disorder error
     # the local exponent tends to 1/2 as eps -> 0 and to 1 far above
     assert abs(loc.beta.iloc[0] - 0.5) < 2e-3 and loc.beta.iloc[-1] > 0.9
@@ -79,7 +79,7 @@ def test_bad_input_is_named():
     with pytest.raises(ValueError, match="repeats"):
         local_exponents(pd.concat([t, t]))
     with pytest.raises(ValueError, match="lacks"):
-        local_exponents(t.drop(columns="value"))
+        local_exponents(t.drop(columns="order_parameter"))
 
 
 def test_extrapolation_recovers_the_limit():

@@ -28,8 +28,8 @@ def per_sample_table(rng: np.random.Generator, n_samples: int = 40) -> pd.DataFr
     v = AMP * EPS**BETA * (1 + c) * (1 + tilt * lev)
     v = v * (1 + 0.05 * rng.standard_normal(v.shape))
     return pd.DataFrame(dict(sample=np.repeat(np.arange(n_samples), EPS.size),
-                             epsilon=np.tile(EPS, n_samples), value=v.ravel(),
-                             se=0.05 * v.ravel()))
+                             eps=np.tile(EPS, n_samples), order_parameter=v.ravel(),
+                             order_parameter_se=0.05 * v.ravel()))
 
 
 def test_pure_fit_recovers_exponent():
@@ -159,7 +159,7 @@ def test_bad_input_names_the_parameter(eps, y, se, window, kw, match):
 def test_bootstrap_bad_input():
     tab = per_sample_table(np.random.default_rng(18), n_samples=5)
     with pytest.raises(ValueError, match="lacks column"):
-        bootstrap_power_law(tab.drop(columns="se"), WINDOW, seed=0, pool="points")
+        bootstrap_power_law(tab.drop(columns="order_parameter_se"), WINDOW, seed=0, pool="points")
     with pytest.raises(ValueError, match="repeats"):
         bootstrap_power_law(pd.concat([tab, tab]), WINDOW, seed=0)
     with pytest.raises(ValueError, match="need >= 2"):

@@ -24,16 +24,17 @@ def samples(rng, n_samples=8, rel=1e-3, points=7):
         eps = GRID[start:start + points]
         amp = np.exp(0.5 * rng.standard_normal() + 0.4 * start)  # differ, and with coverage
         y = amp * eps**BETA
-        rows.append(pd.DataFrame({"sample": s, "epsilon": eps,
-                                  "value": y * (1 + rel * rng.standard_normal(eps.size)),
-                                  "se": rel * y}))
+        rows.append(pd.DataFrame({"sample": s, "eps": eps,
+                                  "order_parameter": y * (1 + rel * rng.standard_normal(eps.size)),
+                                  "order_parameter_se": rel * y}))
     return pd.concat(rows, ignore_index=True)
 
 
 def test_fixed_effects_recovers_beta_where_the_pooled_fit_cannot():
     t = samples(np.random.default_rng(1))
     fe = fit_power_law_fixed_effects(t, WINDOW)
-    pooled = fit_power_law(t.epsilon, t.value, t.se, WINDOW, scale_errors=True)
+    pooled = fit_power_law(t.eps, t.order_parameter, t.order_parameter_se, WINDOW,
+                           scale_errors=True)
     print(f"fixed effects {fe.beta:.5f} +- {fe.beta_se:.5f} (chi2/dof {fe.chi2_dof:.2f}); "
           f"pooled {pooled.beta:.4f} +- {pooled.beta_se:.4f} (chi2/dof {pooled.chi2_dof:.3g})")
     assert abs(fe.beta - BETA) < 3 * fe.beta_se
@@ -69,7 +70,8 @@ def test_model_error_from_adjacent_windows():
     rows = []
     for s, amp in enumerate((1.0, 2.0, 0.5)):
         y = amp * eps**BETA * (1 + 2.0 * eps**0.5)
-        rows.append(pd.DataFrame({"sample": s, "epsilon": eps, "value": y, "se": 1e-6 * y}))
+        rows.append(pd.DataFrame({"sample": s, "eps": eps, "order_parameter": y,
+                                  "order_parameter_se": 1e-6 * y}))
     t = pd.concat(rows, ignore_index=True)
     win = (GRID[3] * 0.999, GRID[8] * 1.001)
     f = fit_power_law_fixed_effects(t, win)
@@ -78,14 +80,15 @@ def test_model_error_from_adjacent_windows():
     assert f.beta_model_se == pytest.approx((max(slopes) - min(slopes)) / 2)
     assert f.beta_model_se > 100 * f.beta_se
     assert f.beta_total_se == pytest.approx(np.hypot(f.beta_se, f.beta_model_se))
-    pure = t.assign(value=t.value / (1 + 2.0 * t.epsilon**0.5))
+    pure = t.assign(order_parameter=t.order_parameter / (1 + 2.0 * t.eps**0.5))
     g = fit_power_law_fixed_effects(pure, win)
     assert g.beta == pytest.approx(BETA, abs=1e-9) and g.beta_model_se < 1e-9
 
 
 def test_bootstrap_and_dropped_samples():
     t = samples(np.random.default_rng(3), n_samples=12)
-    one = pd.DataFrame({"sample": [99], "epsilon": [0.01], "value": [1.0], "se": [1e-3]})
+    one = pd.DataFrame({"sample": [99], "eps": [0.01], "order_parameter": [1.0],
+                        "order_parameter_se": [1e-3]})
     f = fit_power_law_fixed_effects(pd.concat([t, one]), WINDOW, n_boot=300, seed=4)
     assert f.samples_dropped == [99] and f.n_samples == 12
     assert 0.3 < f.beta_se_boot / f.beta_se < 3
@@ -99,13 +102,14 @@ def test_max_entropy_study_fits_fixed_effects():
     from studies.max_entropy import fit_beta
 
     t = samples(np.random.default_rng(5))
-    f = fit_beta(t.epsilon, t.value, t.se, t["sample"], window=(1e-3, 0.1))
+    f = fit_beta(t.eps, t.order_parameter, t.order_parameter_se, t["sample"], window=(1e-3, 0.1))
     assert f["method"] == "fixed effects"
     assert abs(f["beta"] - BETA) < 3 * f["beta_se"] and f["chi2_red"] < 3
     assert np.isfinite(f["beta_model_se"])  # the window one grid point up exists
-    assert np.isnan(fit_beta(t.epsilon, t.value, t.se, t["sample"])["beta_model_se"])
+    f = fit_beta(t.eps, t.order_parameter, t.order_parameter_se, t["sample"])
+    assert np.isnan(f["beta_model_se"])
     one = t[t["sample"] == 0]
-    g = fit_beta(one.epsilon, one.value, one.se)  # the old call, one sample
+    g = fit_beta(one.eps, one.order_parameter, one.order_parameter_se)  # the old call, one sample
     assert g["method"] == "single sample" and abs(g["beta"] - BETA) < 3 * g["beta_se"]
 
 
@@ -122,7 +126,7 @@ def test_beta_study_windows_carry_fixed_effects(monkeypatch):
     for N in (500, 1000, 2000):
         for s in range(4):
             y = np.exp(0.5 * rng.standard_normal()) * grid**BETA * (1 + 0.5 * grid**0.5)
-            rows.append(pd.DataFrame({"N": N, "sample": s, "epsilon": grid,
+            rows.append(pd.DataFrame({"N": N, "sample": s, "eps": grid,
                                       "order_parameter": y * (1 + 1e-3 * rng.standard_normal(7)),
                                       "order_parameter_se": 1e-3 * y}))
     table, limits = _windows(pd.concat(rows, ignore_index=True), 0.5, seed=1)
@@ -142,11 +146,11 @@ def test_fixed_effects_match_dummy_variable_least_squares():
 
     rng = np.random.default_rng(5)
     t = samples(rng, n_samples=5, rel=1e-3, points=4)
-    t["se"] /= 3  # errors understated threefold, so that scale_errors applies
+    t["order_parameter_se"] /= 3  # errors understated threefold, so that scale_errors applies
     fe = fit_power_law_fixed_effects(t, WINDOW, scale_errors=True, model_error=False)
     ids = pd.factorize(t["sample"])[0]
-    X = np.column_stack([np.log(t.epsilon), np.eye(ids.max() + 1)[ids]])
-    y, sw = np.log(t.value), t.value / t.se
+    X = np.column_stack([np.log(t.eps), np.eye(ids.max() + 1)[ids]])
+    y, sw = np.log(t.order_parameter), t.order_parameter / t.order_parameter_se
     coef, rss, rank, _ = np.linalg.lstsq(X * sw.to_numpy()[:, None], y * sw, rcond=None)
     dof = len(t) - rank
     cov = np.linalg.inv((X * sw.to_numpy()[:, None] ** 2).T @ X)
@@ -184,7 +188,7 @@ def test_samples_with_two_points_enter_and_one_point_is_dropped():
 def test_errors_are_scaled_from_one_degree_of_freedom():
     rng = np.random.default_rng(8)
     t = samples(rng, n_samples=2, points=2, rel=1e-2)  # 4 points, 2 samples: dof = 1
-    t["se"] /= 100  # understated a hundredfold: chi2 >> 1
+    t["order_parameter_se"] /= 100  # understated a hundredfold: chi2 >> 1
     fe = fit_power_law_fixed_effects(t, WINDOW, scale_errors=True, model_error=False)
     assert fe.dof == 1 and fe.chi2 > 1
     assert fe.beta_se == pytest.approx(fe.beta_se_stated * np.sqrt(fe.chi2), rel=1e-12)

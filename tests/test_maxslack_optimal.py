@@ -107,7 +107,7 @@ def test_max_slack_optimum_matches_an_independent_lp(name, make):
         assert own_order_parameter(net, T_ref, lam) == pytest.approx(want, rel=1e-7)
         # ... and max_slack's tensions reach it, by the definitions and by its record
         assert own_order_parameter(net, got.T, lam) == pytest.approx(want, rel=1e-6), name
-        assert got.slack == pytest.approx(want, rel=1e-6), (name, eps)
+        assert got.order_parameter == pytest.approx(want, rel=1e-6), (name, eps)
 
 
 @pytest.mark.parametrize("name,make", NETWORKS[::3], ids=[n for n, _ in NETWORKS[::3]])
@@ -117,7 +117,7 @@ def test_slack_bound_bounds_the_optimum_and_the_record_is_timed(name, make):
     net = make()
     lam = 2 * threshold(net).lam
     got = max_slack(net, lam)
-    assert got.slack <= got.bound == slack_bound(tension_cone(net), lam)
+    assert got.order_parameter <= got.bound == slack_bound(tension_cone(net), lam)
     assert 0 < got.seconds < 60
 
 

@@ -67,13 +67,13 @@ def test_threshold_and_max_slack_invariant(name):
     root = ref.method == "perron" and ref.meta["perron"]["local_lock"] < 0
     assert ref.status == "locked" and ref.resolved and ref.exact != root, (name, ref.proof)
     lam = 1.5 * ref.lam
-    ms = max_slack(net, lam).slack
+    ms = max_slack(net, lam).order_parameter
     rng = np.random.default_rng(zlib.crc32(name.encode()))
     for how, other, c in rewritten(net, rng):
         r = threshold(other)
         assert r.resolved and r.exact == ref.exact, (name, how, r.proof)
         assert _rel(r.lam * c, ref.lam) <= RTOL, (name, how, r.lam * c, ref.lam)
-        assert _rel(max_slack(other, lam / c).slack, ms) <= RTOL, (name, how)
+        assert _rel(max_slack(other, lam / c).order_parameter, ms) <= RTOL, (name, how)
 
 
 @pytest.mark.parametrize("seed", range(8))

@@ -52,7 +52,7 @@ def test_max_slack_far_above_threshold():
     net = self_coupled_fiber(200, seed=6)
     lam_c = threshold(net).lam
     r = max_slack(net, lam_c * (1 + 1e6))
-    assert r.check.ok and r.slack <= r.bound * (1 + 1e-9)
+    assert r.check.ok and r.order_parameter <= r.bound * (1 + 1e-9)
 
 
 def test_time_limit_hit_is_an_error_naming_the_sample():

@@ -49,9 +49,9 @@ def values(table: pd.DataFrame) -> pd.DataFrame:
 
 def test_table_layout_and_timing():
     table = run_ensemble(toy, {"scale": 2.0, "label": "a"}, 5, seed=3, workers=1, progress=False)
-    assert list(table.columns) == ["scale", "label", "sample", "root_seed", "x", "n", "seconds"]
+    assert list(table.columns) == ["scale", "label", "sample", "seed", "x", "n", "seconds"]
     assert table["sample"].tolist() == list(range(5))
-    assert (table["root_seed"] == 3).all() and (table["scale"] == 2.0).all()
+    assert (table["seed"] == 3).all() and (table["scale"] == 2.0).all()
     assert (table["seconds"] >= 0).all()
     rng = np.random.default_rng(np.random.SeedSequence(3).spawn(5)[2])
     assert table["x"][2] == 2.0 * rng.normal()
@@ -63,7 +63,7 @@ def test_fn_seconds_is_kept():
 
     table = run_ensemble(timed, {}, 2, seed=0, workers=1, progress=False)
     assert table["seconds"].tolist() == [42.0, 42.0]
-    assert list(table.columns) == ["sample", "root_seed", "y", "seconds"]
+    assert list(table.columns) == ["sample", "seed", "y", "seconds"]
 
 
 def test_same_seed_same_table_for_any_worker_count():

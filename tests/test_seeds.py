@@ -98,4 +98,4 @@ def test_tables_of_two_tasks_join_on_the_same_networks():
                      progress=False)
     assert list(a.network_fingerprint) == list(b.network_fingerprint)
     assert a.network_fingerprint.nunique() == 3
-    np.testing.assert_allclose(a.lam, b.lam_c, rtol=1e-12)
+    np.testing.assert_allclose(a.lam_c, b.lam_c, rtol=1e-12)

@@ -163,13 +163,13 @@ def test_max_entropy_study_seeds_do_not_change_on_resume(tmp_path, monkeypatch):
     me.main([*base, "--eps", "1", "3", "--out", str(tmp_path / "resumed")])
     fresh = pd.read_parquet(tmp_path / "fresh" / "points.parquet")
     resumed = pd.read_parquet(tmp_path / "resumed" / "points.parquet")
-    key = ["sample", "epsilon"]
+    key = ["sample", "eps"]
     fresh, resumed = fresh.sort_values(key), resumed.sort_values(key)
     assert len(fresh) == 4 and (fresh.status == "ok").all()
     assert fresh.chain_seed.tolist() == resumed.chain_seed.tolist()
     assert fresh.chain_seed.nunique() == 2  # one stream per sample, never a spawn count
     # the point finished before the interruption is read back, not recomputed
-    kept = resumed[resumed.epsilon == 1].order_parameter.to_numpy()
+    kept = resumed[resumed.eps == 1].order_parameter.to_numpy()
     np.testing.assert_array_equal(kept, first.sort_values(key).order_parameter.to_numpy())
 
 

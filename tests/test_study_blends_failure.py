@@ -49,7 +49,7 @@ def test_blends_tiny_run(tmp_path, capsys):
     # resumed: the second run reads every sample from disk and gives the same table
     main(argv)
     again = pd.read_parquet(out / "samples.parquet")
-    pd.testing.assert_series_equal(again.N_lam, samples.N_lam)
+    pd.testing.assert_series_equal(again.N_lam_c, samples.N_lam_c)
 
 
 def test_failure_tiny_run(tmp_path):

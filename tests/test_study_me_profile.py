@@ -73,9 +73,9 @@ def test_distances_are_those_of_the_profile_table(run):
             assert getattr(r, f"rms_{k}") == pytest.approx(want, rel=1e-12)
         # free ends (and elements forced to 0): T = 0 in every draw, MCSE 0; others > 0
         assert g.T_mean.iloc[0] == 0 and g.T_mean.iloc[-1] == 0
-        assert (g.T_mcse[g.T_mean == 0] == 0).all() and (g.T_mcse[g.T_mean > 0] > 0).all()
+        assert (g.T_se[g.T_mean == 0] == 0).all() and (g.T_se[g.T_mean > 0] > 0).all()
         assert (g.T_mean > 0).sum() >= r.N - 4
-        assert r.noise_rms == pytest.approx(np.sqrt(np.mean(g.T_mcse**2)), rel=1e-12)
+        assert r.noise_rms == pytest.approx(np.sqrt(np.mean(g.T_se**2)), rel=1e-12)
 
 
 def test_element_tension_distributions_are_normalized(run):

@@ -6,7 +6,7 @@ import pytest
 from studies import threshold as study
 
 ARGS = ["--N", "6", "10", "--samples", "12", "--workers", "1", "--seed", "5", "--no-variants"]
-TIMING = ["seconds", "cpu_seconds", "wall_seconds"]
+TIMING = ["seconds", "task_seconds"]
 
 
 def _run(out):

@@ -120,11 +120,11 @@ def test_max_slack_equals_exact_vertex_enumeration(name, make, eps):
     assert r.check.ok and r.max_residual <= 1e-9
     assert abs(r.T.mean() - 1) <= 1e-12 and r.mean_error <= 1e-9
     exact = cdd_max_slack(cone, lam)
-    assert abs(r.slack - exact) <= SLACK_RTOL * max(exact, 1.0)
-    assert abs(r.lp_slack - r.slack) <= SLACK_RTOL * max(exact, 1.0)
+    assert abs(r.order_parameter - exact) <= SLACK_RTOL * max(exact, 1.0)
+    assert abs(r.lp_order_parameter - r.order_parameter) <= SLACK_RTOL * max(exact, 1.0)
     ray_best = max(cone.order_parameter(x, lam) for x in cdd_rays(cone, lam))
-    assert r.slack >= ray_best - SLACK_RTOL * max(exact, 1.0)
-    assert r.slack <= r.bound * (1 + 1e-12)
+    assert r.order_parameter >= ray_best - SLACK_RTOL * max(exact, 1.0)
+    assert r.order_parameter <= r.bound * (1 + 1e-12)
 
 
 def test_max_slack_can_beat_every_extreme_ray():
@@ -133,7 +133,7 @@ def test_max_slack_can_beat_every_extreme_ray():
     lam = 1.5 * lam_c
     cone = tension_cone(net)
     ray_best = max(cone.order_parameter(x, lam) for x in cdd_rays(cone, lam))
-    assert max_slack(net, lam).slack > 1.5 * ray_best
+    assert max_slack(net, lam).order_parameter > 1.5 * ray_best
 
 
 #: ``polycone.theory.max_slack_curve(1.0)`` (30 s to recompute on a loaded machine)
@@ -153,7 +153,7 @@ def test_max_slack_near_mean_field_at_moderate_epsilon():
     for seed in range(3):
         net = self_coupled_fiber(500, seed=seed)
         lam_c = threshold(net).lam
-        vals.append(max_slack(net, 2 * lam_c).slack)
+        vals.append(max_slack(net, 2 * lam_c).order_parameter)
     ratio = np.array(vals) / ref
     assert np.all(np.abs(ratio - 1) < 0.10), ratio
     assert abs(ratio.mean() - 1) < 0.03, ratio
@@ -172,8 +172,8 @@ def test_slack_bound_at_large_lambda():
     assert slack_bound(cone, lam) == pytest.approx(2 * Lam * (N + 1) / N, rel=1e-12)
     r = max_slack(net, lam)
     assert r.check.ok
-    assert 1.5 * Lam < r.slack <= r.bound
-    assert r.slack / Lam == pytest.approx(1.8370, abs=1e-3)  # measured: 6.89928e6
+    assert 1.5 * Lam < r.order_parameter <= r.bound
+    assert r.order_parameter / Lam == pytest.approx(1.8370, abs=1e-3)  # measured: 6.89928e6
 
 
 def test_sweep_warm_equals_cold():
@@ -183,9 +183,10 @@ def test_sweep_warm_equals_cold():
     warm = MaxSlackLP(net).sweep(lams, warm=True)
     cold = [max_slack(net, lam) for lam in lams]
     for a, b in zip(warm, cold, strict=True):
-        assert a.slack == pytest.approx(b.slack, rel=1e-8)
+        assert a.order_parameter == pytest.approx(b.order_parameter, rel=1e-8)
         assert a.check.ok and b.check.ok
-    assert [a.slack for a in warm] == sorted(a.slack for a in warm)  # monotone in lam
+    ops = [a.order_parameter for a in warm]
+    assert ops == sorted(ops)  # monotone in lam
 
 
 @pytest.mark.parametrize("net_fn,sigma", [
@@ -200,8 +201,8 @@ def test_stiff_ends_solve_and_check(net_fn, sigma, eps):
     r = max_slack(net, (1 + eps) * lam_c)
     assert r.check.ok and r.max_residual <= 1e-9, r.check.worst
     assert r.mean_error <= 1e-9
-    assert 0 < r.slack <= r.bound
-    assert abs(r.lp_slack - r.slack) <= 1e-7 * max(r.slack, 1.0)
+    assert 0 < r.order_parameter <= r.bound
+    assert abs(r.lp_order_parameter - r.order_parameter) <= 1e-7 * max(r.order_parameter, 1.0)
 
 
 @pytest.mark.slow
@@ -362,14 +363,14 @@ def test_records_use_the_shared_vocabulary():
     lam = 2 * threshold(net).lam
     ms = max_slack(net, lam)
     r = ms.record()
-    assert r["order_parameter"] == ms.slack and r["order_parameter_se"] == 0.0
+    assert r["order_parameter"] == ms.order_parameter and r["order_parameter_se"] == 0.0
     assert r["lam"] == lam and r["seconds"] == ms.seconds
     ed = random_edges(net, lam, 12, seed=3)
     e = ed.record()
     ok = ed.slack[ed.extreme]
     assert e["n_edges"] == ok.size and e["order_parameter"] == pytest.approx(ok.mean())
     assert e["order_parameter_se"] == pytest.approx(ok.std(ddof=1) / np.sqrt(ok.size))
-    assert e["order_parameter"] <= ms.slack + 1e-9  # no edge beats the max-slack optimum
+    assert e["order_parameter"] <= ms.order_parameter + 1e-9  # no edge beats the max-slack optimum
 
 
 # --- cost laws and the basis certificate ------------------------------------------------

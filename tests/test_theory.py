@@ -105,7 +105,7 @@ def test_solver_matches_stretch_slip_closed_form(w):
     eps = (Lam - th.Lambda_c()) / th.Lambda_c()
     row = th.scenario_table("stretch_slip", eps)
     assert abs(row["w"] - w) < 1e-10
-    assert abs(sol.slack / row["slack"] - 1) < 1e-8
+    assert abs(sol.slack / row["order_parameter"] - 1) < 1e-8
     assert abs(sol.epsilon / eps - 1) < 1e-8
 
 
@@ -175,7 +175,7 @@ def test_local_exponents_at_criticality():
 def test_curves_finite_monotone_and_asymptote(scenario):
     eps = np.logspace(-6, 6, 9)
     tab = th.scenario_table(scenario, eps)
-    S, Lam = tab["slack"], tab["Lambda"]
+    S, Lam = tab["order_parameter"], tab["Lambda"]
     assert np.all(np.isfinite(S)) and np.all(np.diff(S) > 0) and np.all(np.diff(tab["w"]) > 0)
     assert np.allclose(Lam, th.Lambda_c() * (1 + eps), rtol=1e-12)
     assert np.all(S < Lam)  # 1 - |psi| <= 1

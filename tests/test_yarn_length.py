@@ -33,7 +33,7 @@ def test_cell_statistics_against_direct_computation(tiny):
     assert list(summary.N) == TINY_N and (summary.n == TINY_SAMPLES).all()
     for row in summary.itertuples():
         sub = samples[samples.N == row.N]
-        x = sub.N_lam.to_numpy()
+        x = sub.N_lam_c.to_numpy()
         assert row.median == pytest.approx(np.median(x))
         fin = x[np.isfinite(x)]
         assert row.mean == pytest.approx(fin.mean())
@@ -62,9 +62,9 @@ def test_local_lock_flag(N, m, sigma, seed, pinned):
     rec = yl.yarn_sample(p, seed)
     net = yarn(N, m, 2, sigma=sigma, seed=seed)
     assert rec["local_lock"] is pinned and not rec["never"] and not rec["failed"]
-    on_breakpoint = np.isclose(rec["N_lam"] / N, 2 / net.xi, rtol=1e-12, atol=0).any()
+    on_breakpoint = np.isclose(rec["N_lam_c"] / N, 2 / net.xi, rtol=1e-12, atol=0).any()
     assert on_breakpoint is np.bool_(pinned)
-    assert rec["N_lam"] <= N * 2 / net.xi.min() * (1 + 1e-12)  # the local-lock bound
+    assert rec["N_lam_c"] <= N * 2 / net.xi.min() * (1 + 1e-12)  # the local-lock bound
 
 
 def test_samples_are_the_builders_thresholds(tiny):
@@ -74,7 +74,7 @@ def test_samples_are_the_builders_thresholds(tiny):
     p = {"variant": "baseline", "m": 6, "sigma": 0.0, "N": 24}
     child = np.random.SeedSequence(yl.root_seed(7, p, False)).spawn(TINY_SAMPLES)[3]
     net = yarn(24, 6, 2, seed=child)
-    assert row.N_lam == 24 * threshold(net).lam
+    assert row.N_lam_c == 24 * threshold(net).lam
     offsets = [row[f"offset_{i}"] for i in range(6)]
     np.testing.assert_array_equal(np.array(offsets) * 24, net.meta["row_offsets"])
     assert (row.min_gap, row.max_gap) == yl.offset_gaps(np.array(offsets))

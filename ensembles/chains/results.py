@@ -14,13 +14,17 @@ import numpy as np
 import pandas as pd
 
 from ensembles.chains.diagnostics import summarize
+from polycone.results import Result
 
 __all__ = ["MaxEntropyResult", "Observable", "summarize_components"]
 
 
 @dataclass(frozen=True)
-class MaxEntropyResult:
-    """Max-entropy order parameter ``N<S>/<T>`` of one network at one ``lam``.
+class MaxEntropyResult(Result):
+    """Max-entropy order parameter ``N<S>/<T>`` of one network at one ``lam``, a
+    :class:`~polycone.results.Result`: ``status`` ``'converged'`` (the stopping rule
+    was met) or ``'stopped'`` (the budget ran out first), ``seconds`` is
+    ``seconds_total``, ``n_solves`` 0 (no LP after the setup).
 
     Attributes
     ----------
@@ -105,24 +109,38 @@ class MaxEntropyResult:
     rhat_nested: float = float("nan")
     superchains: int = 0
 
+    MESSAGES = {"converged": "the stopping rule was met",
+                "stopped": "the budget ran out before the stopping rule was met"}
+    SUCCESS = frozenset({"converged"})
+    n_solves = 0
+
     @property
     def rel_mcse(self) -> float:
         return self.mcse / abs(self.value) if self.value else math.inf
 
-    def record(self) -> dict[str, Any]:
-        """Flat dict for a tidy table (no arrays), in the shared record vocabulary:
-        ``order_parameter`` (``N<S>/<T>``), ``order_parameter_se`` (its MCSE), ``seconds``
-        (wall time of the whole call), ``seed`` (the root seed)."""
+    @property
+    def status(self) -> str:
+        return "converged" if self.converged else "stopped"
+
+    @property
+    def seconds(self) -> float:
+        """Wall time of the whole call (``seconds_total``)."""
+        return self.seconds_total
+
+    def _fields(self) -> dict[str, Any]:
+        """Scalars for a tidy table (no arrays): ``order_parameter`` (``N<S>/<T>``),
+        ``order_parameter_se`` (its MCSE), the phase times ``<phase>_seconds``, ``seed``
+        (the root seed)."""
         out = {"order_parameter": self.value, "order_parameter_se": self.mcse,
                "rel_mcse": self.rel_mcse}
         out.update({k: getattr(self, k) for k in (
             "ess", "rhat", "rhat_nested", "superchains", "converged", "converged_rhat",
             "converged_ess", "converged_mcse",
             "n_draws", "n_warmup", "n_chains", "n_steps")})
-        out["seconds"] = self.seconds_total
+        out.update({f"{k}_seconds": getattr(self, f"seconds_{k}") for k in (
+            "setup", "starts", "compile", "sampling")})
         out.update({k: getattr(self, k) for k in (
-            "seconds_setup", "seconds_starts", "seconds_compile", "seconds_sampling", "kernel",
-            "block", "n_moves", "thin", "lam", "dim", "depth", "n_dead_elements",
+            "kernel", "block", "n_moves", "thin", "lam", "dim", "depth", "n_dead_elements",
             "n_dead_contacts", "network")})
         out.update({k: v for k, v in self.counters.items() if k != "n_steps"})
         out["seed"] = self.seed if isinstance(self.seed, int) else str(self.seed)

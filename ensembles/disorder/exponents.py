@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from polycone.vocabulary import FIT_COLUMNS
+
 from .scaling import ExtrapolationResult, extrapolate
 
 __all__ = ["extrapolate_exponent", "local_exponents"]
@@ -33,7 +35,7 @@ def local_exponents(
     points: int = 3,
     seed: int | np.random.Generator = 0,
     n_boot: int = 1000,
-    columns: tuple[str, str, str, str] = ("sample", "epsilon", "value", "se"),
+    columns: tuple[str, str, str, str] = FIT_COLUMNS,
 ) -> pd.DataFrame:
     """Local exponents of the mean over samples of ``value`` against ``epsilon``.
 
@@ -84,7 +86,7 @@ def local_exponents(
             ok = np.all(b > 0, axis=1)
             se = float(np.std(np.log(b[ok]) @ c, ddof=1)) if ok.sum() > 1 else np.nan
         rows.append({"eps_lo": float(grid[i]), "eps_hi": float(grid[i + points - 1]),
-                     "epsilon": float(np.exp(np.mean(np.log(grid[sel])))),
+                     "eps": float(np.exp(np.mean(np.log(grid[sel])))),
                      "beta": float(np.log(mean[sel]) @ c),
                      "se": se, "se_mc": float(np.sqrt(np.sum((c * mc[sel] / mean[sel]) ** 2))),
                      "n_samples": n_s})

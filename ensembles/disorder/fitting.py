@@ -35,6 +35,8 @@ import pandas as pd
 from scipy import stats
 from scipy.optimize import least_squares
 
+from polycone.vocabulary import FIT_COLUMNS
+
 __all__ = [
     "BootstrapFit",
     "FixedEffectsFit",
@@ -392,7 +394,7 @@ def bootstrap_power_law(
     pool: Literal["mean", "points"] = "mean",
     level: float = 0.95,
     omega_bounds: tuple[float, float] = DEFAULT_OMEGA_BOUNDS,
-    columns: tuple[str, str, str, str] = ("sample", "epsilon", "value", "se"),
+    columns: tuple[str, str, str, str] = FIT_COLUMNS,
 ) -> BootstrapFit:
     """Power-law fit with its error from resampling disorder samples.
 
@@ -600,7 +602,7 @@ def fit_power_law_fixed_effects(
     table: pd.DataFrame,
     window: tuple[float, float],
     *,
-    columns: tuple[str, str, str, str] = ("sample", "epsilon", "value", "se"),
+    columns: tuple[str, str, str, str] = FIT_COLUMNS,
     scale_errors: bool = False,
     model_error: bool = True,
     n_boot: int = 0,

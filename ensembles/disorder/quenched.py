@@ -113,8 +113,8 @@ def summarize_thresholds(values: np.ndarray, n_boot: int = 400, seed: int = 0) -
 
     >>> import numpy as np
     >>> from ensembles import summarize_thresholds
-    >>> N_lam = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])  # inf: never locks
-    >>> s = summarize_thresholds(N_lam, seed=0)
+    >>> N_lam_c = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])  # inf: never locks
+    >>> s = summarize_thresholds(N_lam_c, seed=0)
     >>> s.n, s.n_locked, s.never, round(s.median, 3), round(s.mean, 3)
     (8, 7, 0.125, 7.45, 7.429)
     """
@@ -151,10 +151,10 @@ def locking_curve(values: np.ndarray, grid: np.ndarray) -> pd.DataFrame:
     --------
     >>> import numpy as np
     >>> from ensembles import locking_curve
-    >>> N_lam = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])
-    >>> locking_curve(N_lam, np.array([7.0, 7.35, 8.0]))["P"].tolist()
+    >>> N_lam_c = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])
+    >>> locking_curve(N_lam_c, np.array([7.0, 7.35, 8.0]))["P"].tolist()
     [0.0, 0.375, 0.875]
     """
     x = np.asarray(values, dtype=float)
     p = (x[None, :] <= np.asarray(grid, dtype=float)[:, None]).mean(axis=1)
-    return pd.DataFrame({"N_lam": grid, "P": p, "P_se": np.sqrt(p * (1 - p) / x.size)})
+    return pd.DataFrame({"N_lam_c": grid, "P": p, "P_se": np.sqrt(p * (1 - p) / x.size)})

@@ -69,7 +69,7 @@ __all__ = ["read_results", "run_ensemble"]
 
 Scalar = str | int | float | bool | None
 
-_RESERVED = ("sample", "root_seed", "seconds")  # table columns added by the runner
+_RESERVED = ("sample", "seed", "seconds")  # table columns added by the runner
 
 
 # --------------------------------------------------------------------------- values
@@ -137,7 +137,7 @@ def _call(
     for key, value in result.items():
         if not isinstance(key, str):
             raise TypeError(f"fn returned a non-string key {key!r}")
-        if key in params or key in ("sample", "root_seed"):
+        if key in params or key in ("sample", "seed"):
             raise ValueError(f"fn returned key {key!r}, which is already a params/runner column")
         try:
             values[key] = _to_scalar(value)
@@ -342,9 +342,10 @@ def _check_header(header: dict, params: dict, seed: int, path: Path) -> None:
 
 
 def _table(params: dict, seed: int, samples: Mapping[int, dict], indices: Iterable[int]):
-    """Tidy table: params, sample, root_seed, fn's values, seconds; sorted by sample."""
-    rows = [{**params, "sample": i, "root_seed": seed, **samples[i]} for i in sorted(indices)]
-    columns = [*params, "sample", "root_seed"]
+    """Tidy table: params, sample, seed (the root seed), fn's values, seconds; sorted by
+    sample."""
+    rows = [{**params, "sample": i, "seed": seed, **samples[i]} for i in sorted(indices)]
+    columns = [*params, "sample", "seed"]
     for row in rows:
         columns.extend(k for k in row if k not in columns and k != "seconds")
     if any("seconds" in row for row in rows):
@@ -464,7 +465,7 @@ def run_ensemble(
     -------
     pandas.DataFrame
         One row per sample ``0 .. n_samples - 1``, sorted by ``sample``: the params,
-        ``sample``, ``root_seed``, the values of ``fn``, then ``seconds``.
+        ``sample``, ``seed`` (the root seed), the values of ``fn``, then ``seconds``.
 
     Raises
     ------
@@ -487,7 +488,7 @@ def run_ensemble(
     >>> df = run_ensemble(task, {"N": 200}, n_samples=4, seed=2018, workers=1,
     ...                   progress=False)
     >>> list(df.columns[:4]), len(df)
-    (['N', 'sample', 'root_seed', 'Lambda_c'], 4)
+    (['N', 'sample', 'seed', 'Lambda_c'], 4)
     >>> df["Lambda_c"].round(4).tolist()  # the same for every run with root seed 2018
     [3.3708, 4.4239, 3.7118, 3.1187]
     """

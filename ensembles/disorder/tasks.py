@@ -18,8 +18,8 @@ __all__ = ["eps_grid", "self_coupled_max_entropy", "self_coupled_max_slack",
 
 
 def _record(r, net) -> dict:
-    return {"network_fingerprint": network_fingerprint(net), "lam": r.lam,
-            "N_lam": net.N_mean * r.lam, "status": r.status, "n_solves": r.n_solves,
+    return {"network_fingerprint": network_fingerprint(net), "lam_c": r.lam,
+            "N_lam_c": net.N_mean * r.lam, "status": r.status, "n_solves": r.n_solves,
             "lower": r.lower, "n_unproven": r.n_unproven, "seconds": r.seconds}
 
 
@@ -38,7 +38,7 @@ def self_coupled_threshold(params: dict, seed: np.random.SeedSequence) -> dict:
 
     net = self_coupled_network(params, seed)
     rec = _record(threshold(net, rtol=params.get("rtol", 1e-9)), net)
-    rec["Lambda_c"] = rec["N_lam"] / 2
+    rec["Lambda_c"] = rec["N_lam_c"] / 2
     return rec
 
 
@@ -89,7 +89,7 @@ def self_coupled_max_slack(params: dict, seed: np.random.SeedSequence) -> dict:
                  "Lambda_c": params["N"] * lam_c / 2}
     for k, e in enumerate(eps_grid(params["eps_lo"], params["eps_hi"], params["per_decade"])):
         try:
-            out[f"order_parameter_{k}"] = lp.solve(lam_c * (1 + e)).slack
+            out[f"order_parameter_{k}"] = lp.solve(lam_c * (1 + e)).order_parameter
         except LPError:  # below this sample's threshold (mean-field reference only)
             out[f"order_parameter_{k}"] = float("nan")
     return out
