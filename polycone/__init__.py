@@ -1,6 +1,7 @@
 """Geometry of feasible-tension cones of friction-held fiber assemblies.
 
-Contact networks and their builders (:mod:`polycone.networks`), the tension cone
+Contact networks (:mod:`polycone.networks`), their builders (:mod:`polycone.builders`)
+and file format (:mod:`polycone.netfiles`), the tension cone
 (:mod:`polycone.cone`), thresholds by LP (:mod:`polycone.lp`, exact roots from the
 locked support's pencil in :mod:`polycone.pencil`), strength and progressive failure by
 LP (:mod:`polycone.failure`), supercritical states by LP on the slice ``<T> = 1``
@@ -14,6 +15,15 @@ tests). Importing this package loads neither numba, dask nor seaborn.
 """
 
 from ._version import version as __version__
+from .builders import (
+    FiberType,
+    draw_lengths,
+    draw_xi,
+    length_pmf,
+    self_coupled_fiber,
+    splice,
+    yarn,
+)
 from .cone import Cone, ConeCheck, ContactResiduals, tension_cone
 from .edges import EdgeSample, random_edges
 from .extremality import edge_rank
@@ -29,19 +39,8 @@ from .ipm import IPMUnresolved, ipm_threshold
 from .lp import LPError, ThresholdResult, threshold
 from .maxslack import MaxSlackLP, MaxSlackResult, max_slack, slack_bound
 from .naive import NaiveThresholdResult, naive_threshold
-from .networks import (
-    ContactNetwork,
-    FiberType,
-    NetworkError,
-    draw_lengths,
-    draw_xi,
-    length_pmf,
-    read_network,
-    self_coupled_fiber,
-    splice,
-    write_network,
-    yarn,
-)
+from .netfiles import read_network, write_network
+from .networks import ContactNetwork, NetworkError
 from .polytope import PolytopeError, TensionPolytope, tension_polytope
 from .results import Result
 from .slicelp import SliceLP

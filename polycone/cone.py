@@ -180,7 +180,7 @@ class Cone:
         return float(max(0.0, np.max(d[pos] / m[pos])))
 
     def residuals(self, T: np.ndarray, lam: float,
-                  local_floor: float = LOCAL_FLOOR) -> ContactResiduals:
+                  *, local_floor: float = LOCAL_FLOOR) -> ContactResiduals:
         """Per-contact residuals of ``T`` at ``lam``, relative to each contact's own
         largest tension (:class:`ContactResiduals`, the one rule every check uses)."""
         T = self._as_tensions(T)
@@ -192,7 +192,8 @@ class Cone:
                                 minus=(-d - m) / div, local=local,
                                 decidable=local >= local_floor * scale)
 
-    def failing_contacts(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL) -> np.ndarray:
+    def failing_contacts(self, T: np.ndarray, lam: float,
+                         rtol: float = CERT_RTOL) -> np.ndarray:
         """Contacts whose balance or cap residual exceeds ``rtol`` (:meth:`residuals`)."""
         return self.residuals(T, lam).failing(rtol)
 
@@ -203,7 +204,7 @@ class Cone:
             out[arr[contacts]] = True
         return out
 
-    def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL,
+    def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL, *,
               local_floor: float = LOCAL_FLOOR) -> ConeCheck:
         """Check ``T`` against every constraint of the cone at ``lam``, independently of
         any solver: the definition of a certified state (docs/model.md#10, and
@@ -221,7 +222,7 @@ class Cone:
         scale = float(np.max(T)) if T.size else 0.0
         if scale <= 0:
             return ConeCheck(np.inf, np.inf, np.inf, np.inf, 0.0, rtol, "T has no positive entry")
-        res = self.residuals(T, lam, local_floor)
+        res = self.residuals(T, lam, local_floor=local_floor)
         above = res.decidable
         below = (res.local > 0) & ~above
         bal = np.where(above, res.balance, 0.0)
@@ -256,7 +257,7 @@ class Cone:
             ends=vals["ends"], scale=scale, rtol=rtol, worst=worst, exact=exact,
         )
 
-    def exact_state(self, T: np.ndarray, lam: float, active_rtol: float = 1e-9):
+    def exact_state(self, T: np.ndarray, lam: float, *, active_rtol: float = 1e-9):
         """A rational cone state at ``lam`` on the support of ``T``, verified exactly, or
         None.
 

@@ -170,7 +170,7 @@ class StrengthLP:
     from the last optimal basis.
     """
 
-    def __init__(self, net: ContactNetwork | Cone, lam: float, options: dict | None = None,
+    def __init__(self, net: ContactNetwork | Cone, lam: float, *, options: dict | None = None,
                  time_limit: float | None = None) -> None:
         import highspy  # deferred: keeps `import polycone` light
 
@@ -226,7 +226,7 @@ class StrengthLP:
         """Forget the basis: the next :meth:`solve` starts from scratch."""
         self.h.clearSolver()
 
-    def solve(self, cert_rtol: float = CERT_RTOL, strict: bool = True,
+    def solve(self, *, cert_rtol: float = CERT_RTOL, strict: bool = True,
               max_polish: int = 3) -> StrengthResult:
         """Solve (warm from the last basis) and check the tensions independently.
 
@@ -307,7 +307,7 @@ class StrengthLP:
             network=net.identity())
 
 
-def strength(net: ContactNetwork | Cone, lam: float, cert_rtol: float = CERT_RTOL,
+def strength(net: ContactNetwork | Cone, lam: float, *, cert_rtol: float = CERT_RTOL,
              options: dict | None = None, time_limit: float | None = None) -> StrengthResult:
     """Strength of ``net`` at ``lam``: ``max <T>`` over ``cone(lam) ∩ {T <= 1}``.
 
@@ -330,7 +330,7 @@ def strength(net: ContactNetwork | Cone, lam: float, cert_rtol: float = CERT_RTO
     >>> round(s.strength, 4), s.check.ok  # max mean tension with every element <= 1
     (0.5011, True)
     """
-    return StrengthLP(net, lam, options, time_limit).solve(cert_rtol)
+    return StrengthLP(net, lam, options=options, time_limit=time_limit).solve(cert_rtol=cert_rtol)
 
 
 def break_element(net: ContactNetwork, element: int) -> ContactNetwork:
@@ -485,7 +485,7 @@ def _collapse_proof(cone: Cone, lam: float, zero: np.ndarray) -> str:
 def progressive_failure(
     net: ContactNetwork | Cone,
     lam: float,
-    rule: str = "max_tension",
+    *, rule: str = "max_tension",
     tie_break: str = "random",
     seed: int | np.random.SeedSequence | np.random.Generator | None = 0,
     max_breaks: int | None = None,
@@ -546,8 +546,8 @@ def progressive_failure(
     if limit < 0:
         raise ValueError(f"max_breaks must be >= 0, got {max_breaks!r}")
     rng = as_generator(seed)
-    lp = StrengthLP(cone, lam, options)
-    res = lp.solve(cert_rtol, strict)
+    lp = StrengthLP(cone, lam, options=options)
+    res = lp.solve(cert_rtol=cert_rtol, strict=strict)
     steps = [res]
     strengths, rows, iters = [res.strength], [], res.iterations
     off, Nf = cone.net.offsets, cone.net.N
@@ -562,7 +562,7 @@ def progressive_failure(
         lp.fix_zero([el])
         if not warm:
             lp.cold()
-        res = lp.solve(cert_rtol, strict)
+        res = lp.solve(cert_rtol=cert_rtol, strict=strict)
         steps.append(res)
         iters += res.iterations
         strengths.append(res.strength)

@@ -27,7 +27,7 @@ def helix_curvature(diameter: float | np.ndarray, apparent_pitch: float | np.nda
     return a / (a * a + c * c)
 
 
-def table1(diameter=(0.23, 0.27), apparent_pitch=(0.30, 0.39), fiber_length=(20.0, 30.0),
+def table1(*, diameter=(0.23, 0.27), apparent_pitch=(0.30, 0.39), fiber_length=(20.0, 30.0),
            n: int = 200_001, seed: int = 0) -> dict:
     """Ranges of Table I (mm): ``kappa`` and ``Theta = kappa l`` from the 10–90 percentile
     ranges of diameter and pitch (and the fiber length range), as the 10–90 percentiles

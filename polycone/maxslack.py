@@ -162,7 +162,7 @@ class MaxSlackLP:
         Seconds per solve.
     """
 
-    def __init__(self, net: ContactNetwork | Cone, cert_rtol: float = CERT_RTOL,
+    def __init__(self, net: ContactNetwork | Cone, *, cert_rtol: float = CERT_RTOL,
                  zero_rtol: float = ZERO_RTOL, polish_rtol: float = POLISH_RTOL,
                  max_polish: int = 3, options: dict | None = None,
                  time_limit: float | None = None) -> None:
@@ -173,7 +173,7 @@ class MaxSlackLP:
         self.max_polish = int(max_polish)
         self.lp = SliceLP(self.cone, with_slack=True, options=options, time_limit=time_limit)
 
-    def solve(self, lam: float, warm: bool = True, strict: bool = True) -> MaxSlackResult:
+    def solve(self, lam: float, *, warm: bool = True, strict: bool = True) -> MaxSlackResult:
         """Max-slack state at ``lam``; warm from the previous ``lam``'s basis if ``warm``.
 
         Raises
@@ -211,7 +211,7 @@ class MaxSlackLP:
             polish_rounds=rounds, seconds=time.perf_counter() - t0, network=cone.net.identity(),
         )
 
-    def sweep(self, lams: Sequence[float], warm: bool = False,
+    def sweep(self, lams: Sequence[float], *, warm: bool = False,
               strict: bool = True) -> list[MaxSlackResult]:
         """Solve at each ``lam`` in turn (``warm``: from the previous ``lam``'s basis).
 
@@ -223,7 +223,7 @@ class MaxSlackLP:
         return [self.solve(lam, warm=warm, strict=strict) for lam in lams]
 
 
-def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
+def max_slack(net: ContactNetwork, lam: float, *, cert_rtol: float = CERT_RTOL,
               zero_rtol: float = ZERO_RTOL, polish_rtol: float = POLISH_RTOL,
               max_polish: int = 3, options: dict | None = None,
               time_limit: float | None = None, strict: bool = True) -> MaxSlackResult:
@@ -254,6 +254,6 @@ def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
     >>> round(float(ms.order_parameter), 3), ms.check.ok, bool(ms.order_parameter <= ms.bound)
     (7.684, True, True)
     """
-    return MaxSlackLP(net, cert_rtol, zero_rtol, polish_rtol, max_polish, options,
-                      time_limit).solve(
-        lam, warm=False, strict=strict)
+    return MaxSlackLP(net, cert_rtol=cert_rtol, zero_rtol=zero_rtol, polish_rtol=polish_rtol,
+                      max_polish=max_polish, options=options,
+                      time_limit=time_limit).solve(lam, warm=False, strict=strict)

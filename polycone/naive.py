@@ -100,7 +100,7 @@ class NaiveThresholdResult(Result):
                 "method": "naive"}
 
 
-def naive_threshold(net: ContactNetwork, rtol: float = 1e-9) -> NaiveThresholdResult:
+def naive_threshold(net: ContactNetwork, *, rtol: float = 1e-9) -> NaiveThresholdResult:
     """Threshold by cold bisection on ``[0, 2/min(xi)]`` with ``linprog`` (HiGHS).
 
     Returns a :class:`NaiveThresholdResult` (``lam``: the upper end of the final

@@ -251,7 +251,7 @@ class PerronRoot:
     dominant: int
 
 
-def perron_root(op: PerronOperator, tol: float = 1e-12, max_power: int = 200) -> PerronRoot:
+def perron_root(op: PerronOperator, *, tol: float = 1e-12, max_power: int = 200) -> PerronRoot:
     """``rho(A)`` of a :class:`PerronOperator`, with a Collatz-Wielandt bracket.
 
     Parameters
@@ -477,7 +477,7 @@ def _recall(net: ContactNetwork) -> PerronRoot | None:
     return root if ref is not None and ref() is net else None
 
 
-def perron_threshold(net: ContactNetwork, cone: Cone | None = None, tol: float = 1e-12,
+def perron_threshold(net: ContactNetwork, *, cone: Cone | None = None, tol: float = 1e-12,
                      cert_rtol: float = CERT_RTOL) -> PerronThreshold:
     """The threshold ``1 / rho(A)`` of a network to which :func:`applies` is True,
     with its certificate and proven lower bound (module docstring).
@@ -560,7 +560,7 @@ class PerronInterior:
         return x
 
 
-def perron_interior(cone: Cone, lam: float, op: PerronOperator | None = None,
+def perron_interior(cone: Cone, lam: float, *, op: PerronOperator | None = None,
                     root: PerronRoot | None = None, tol: float = 1e-10
                     ) -> PerronInterior | None:
     """The live elements and the critical state at ``lam`` (see :class:`PerronInterior`),

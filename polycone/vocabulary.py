@@ -184,7 +184,7 @@ FAMILIES: dict[str, str] = {
 }
 
 #: The columns of a long table of a disorder-mean curve, as the fits read it
-#: (:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects` and its kin): sample,
+#: (:func:`ensembles.disorder.fixed_effects.fit_power_law_fixed_effects` and its kin): sample,
 #: abscissa, value, standard error.
 FIT_COLUMNS: tuple[str, str, str, str] = ("sample", "eps", "order_parameter",
                                           "order_parameter_se")

@@ -45,12 +45,8 @@ def main(argv: list[str] | None = None, prog: str = "python -m studies") -> None
         if argv and argv[0] not in ("-h", "--help"):
             print(f"\n{prog}: error: unknown study {argv[0]!r}", file=sys.stderr)
         sys.exit(0 if not argv or argv[0] in ("-h", "--help") else 2)
-    # The studies do many small dense solves (theory eigenproblems, SVDs); multithreaded
-    # BLAS only adds contention there (measured: theory --quick 6 s vs 40 s on 2 cores).
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1):
-        importlib.import_module(f"studies.{argv[0]}").main(argv[1:])
+    # the study's parser limits BLAS threads (--blas-threads, studies._common.start)
+    importlib.import_module(f"studies.{argv[0]}").main(argv[1:])
 
 
 if __name__ == "__main__":

@@ -17,9 +17,9 @@ from pathlib import Path
 #: ``polycone`` (:mod:`studies.cli`) sets it to ``"polycone"``.
 PROG = "python -m studies"
 
-__all__ = ["PROG", "parser", "integer", "real", "existing_dir", "check_builder", "point_key",
-           "Modes", "by_mode", "mode_values", "mode_help", "gives_up", "figure", "save",
-           "save_table"]
+__all__ = ["PROG", "SEED", "StudyParser", "parser", "report", "start", "integer", "real",
+           "existing_dir", "check_builder", "point_key", "Modes", "by_mode", "mode_values",
+           "mode_help", "gives_up", "figure", "save", "save_table"]
 
 #: A study's settings that differ between its modes: ``name -> (quick, full, what)``,
 #: where ``name`` is the flag's ``dest`` (or a setting without a flag) and ``what`` says
@@ -28,18 +28,90 @@ __all__ = ["PROG", "parser", "integer", "real", "existing_dir", "check_builder",
 Modes = dict[str, tuple[object, object, str]]
 
 
-def parser(name: str, doc: str | None, out: bool = True) -> argparse.ArgumentParser:
-    """The parser of ``python -m studies <name>`` (``PROG <name>``), with the module
-    docstring as help.
+#: The one default root seed of every study (the paper's year); ``--seed`` overrides it.
+SEED = 2018
 
-    ``out``: add ``--out`` (the output folder, default ``results/<name>``).
+
+class StudyParser(argparse.ArgumentParser):
+    """The parser of every study: its own flags plus the common ones of
+    :func:`parser`, whose effects :meth:`parse_args` applies once the flags are read."""
+
+    def parse_args(self, args=None, namespace=None):  # noqa: D102 (argparse's)
+        ns = super().parse_args(args, namespace)
+        start(ns)
+        return ns
+
+
+def parser(name: str, doc: str | None, out: bool = True) -> StudyParser:
+    """The parser of ``python -m studies <name>`` (``PROG <name>``), with the module
+    docstring as help and the flags every study has:
+
+    * ``--out``: the output folder, default ``results/<name>`` (``out=False``: none);
+    * ``--seed``: the root seed, default :data:`SEED` in every study;
+    * ``--fresh``: delete the resumable samples (``*.jsonl``) of an earlier run in
+      ``--out`` and start again (by default a run resumes them);
+    * ``--no-progress``: no progress bars (``TQDM_DISABLE``, workers included);
+    * ``--blas-threads``: BLAS threads (default 1: the studies do many small dense solves,
+      theory eigenproblems and SVDs, where more threads only contend; measured: theory
+      ``--quick`` 6 s with one thread against 40 s with the default on 2 cores).
+
+    A study adds its ``--quick`` (with what it gives up) and its other flags.
     """
-    ap = argparse.ArgumentParser(prog=f"{PROG} {name}", description=doc,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    # "resolve": a study that still adds a flag of its own (say --seed) replaces the common one
+    ap = StudyParser(prog=f"{PROG} {name}", description=doc, conflict_handler="resolve",
+                     formatter_class=argparse.RawDescriptionHelpFormatter)
     if out:
         ap.add_argument("--out", type=Path, default=Path("results") / name,
                         help=f"output folder (default results/{name})")
+    ap.add_argument("--seed", type=integer(0), default=SEED,
+                    help=f"root seed (default {SEED}, the same in every study)")
+    if out:
+        ap.add_argument("--fresh", action="store_true",
+                        help="delete the resumable samples of an earlier run in --out first")
+    ap.add_argument("--no-progress", dest="progress", action="store_false",
+                    help="no progress bars")
+    ap.add_argument("--blas-threads", type=integer(1), default=1,
+                    help="BLAS threads (default 1)")
     return ap
+
+
+def start(args: argparse.Namespace) -> argparse.Namespace:
+    """Apply the common flags (:func:`parser`): limit BLAS threads, silence progress bars
+    on ``--no-progress``, delete the resumable samples on ``--fresh``; returns ``args``."""
+    import os
+
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=args.blas_threads)
+    if not args.progress:
+        os.environ["TQDM_DISABLE"] = "1"  # read by tqdm, in worker processes too
+    out = getattr(args, "out", None)
+    if getattr(args, "fresh", False) and out is not None and Path(out).is_dir():
+        for f in Path(out).rglob("*.jsonl"):
+            f.unlink()
+    return args
+
+
+def report(out: Path | None, t0: float, *tables: tuple[str, object, list[str] | None],
+           lines: tuple[str, ...] = ()) -> None:
+    """The closing report of a study: each ``(title, frame, columns)`` printed whole
+    (``columns``: those only), then ``lines``, then ``wrote OUT in T s (code VERSION)``."""
+    import time
+
+    import pandas as pd
+
+    from polycone._version import code_version
+
+    with pd.option_context("display.width", 250, "display.precision", 4,
+                           "display.max_columns", 40):
+        for title, frame, cols in tables:
+            if title:
+                print(title)
+            print((frame if cols is None else frame[cols]).to_string(index=False))
+    for line in lines:
+        print(line)
+    where = f"wrote {out}" if out is not None else "done"
+    print(f"{where} in {time.perf_counter() - t0:.1f} s (code {code_version()})", flush=True)
 
 
 # -- flag types: a bad flag is one argparse error naming it and its range, before any work --

@@ -74,7 +74,6 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--eps", type=real(0, open_min=True), default=1.0)
     ap.add_argument("--m", type=integer(2, even=True), default=6)
     ap.add_argument("--r", type=integer(1), default=2)
-    ap.add_argument("--seed", type=integer(0), default=3)
     args = ap.parse_args(argv)
     draws = args.draws or [{32: 3000, 64: 1500}.get(N, 800) for N in args.N]
     if len(draws) == 1:

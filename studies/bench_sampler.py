@@ -200,17 +200,16 @@ def _yarn_target(name: str, net, eps: float, target: float, budget: float, seed:
     try:
         poly = tension_polytope(net, lam)
     except PolytopeError as exc:
-        return {"target": name, "eps": eps, "threshold_seconds": t_th, "value": np.nan,
-                "rel_mcse": np.nan, "ess": 0.0, "rhat": np.nan, "converged": False,
-                "seconds": time.perf_counter() - t0, "seconds_total": np.nan,
-                "seconds_setup": np.nan, "seconds_sampling": 0.0, "error": str(exc)[:200]}
+        return {"target": name, "eps": eps, "threshold_seconds": t_th,
+                "order_parameter": np.nan, "rel_mcse": np.nan, "ess": 0.0, "rhat": np.nan,
+                "converged": False, "seconds": time.perf_counter() - t0,
+                "setup_seconds": np.nan, "sampling_seconds": 0.0, "error": str(exc)[:200]}
     r = max_entropy_slack(poly, target_rel_mcse=target,
                           max_seconds=budget - (time.perf_counter() - t0), seed=seed, workers=1)
     rec = r.record()
-    rec["seconds_setup"] += poly.seconds
+    rec["setup_seconds"] += poly.seconds
     rec["seconds"] = time.perf_counter() - t0
-    rec["seconds_total"] = rec["seconds"]
-    return {"target": name, "eps": eps, "threshold_seconds": t_th, "value": r.value, **rec,
+    return {"target": name, "eps": eps, "threshold_seconds": t_th, **rec,
             "converged": bool(r.converged and rec["seconds"] <= budget)}
 
 
@@ -225,7 +224,7 @@ def _yarn_targets(args) -> list[dict]:
                 for s in range(8):
                     out.append(_yarn_target(f"yarn N={N} eps={eps:g} seed={1000 + s}: 1% in 60 s",
                                             yarn(N, 6, 2, seed=1000 + s), eps, 1e-2, 60.0, s))
-                    print({k: out[-1][k] for k in ("target", "value", "rel_mcse", "rhat",
+                    print({k: out[-1][k] for k in ("target", "order_parameter", "rel_mcse", "rhat",
                                                    "converged", "seconds")}, flush=True)
     if args.yarn256:
         out.append(_yarn_target("yarn N=256 eps=1: 0.1% in 120 s",
@@ -248,8 +247,7 @@ def _agreement(sub: pd.DataFrame) -> None:
           f"+- {b.mcse:.5f}: {z:+.2f} combined standard errors")
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the benchmark (see the module docstring)."""
+def _args(argv: list[str] | None):
     ap = parser("bench_sampler", __doc__)
     ap.add_argument("--N", type=integer(4, even=True), nargs="+", default=[200, 1000, 2000])
     ap.add_argument("--seconds", type=real(0, open_min=True), default=20.0,
@@ -279,76 +277,86 @@ def main(argv: list[str] | None = None) -> None:
                     help="yarn N = 64, 128 at eps = 0.1, 0.01, 8 samples: R-hat < 1.01 and 1%% "
                          "in 60 s (setup included)")
     ap.add_argument("--yarn256", action="store_true", help="yarn N = 256 to 0.1%% in 120 s")
-    ap.add_argument("--seed", type=integer(0), default=7)
     args = ap.parse_args(argv)
     limits = args.hopsy_limit * len(args.hopsy_rounding) if len(args.hopsy_limit) == 1 \
         else args.hopsy_limit
     if len(limits) != len(args.hopsy_rounding):
         ap.error(f"--hopsy-limit: give one value or {len(args.hopsy_rounding)} "
                  f"(one per --hopsy-rounding mode), not {len(args.hopsy_limit)}")
+    args.hopsy_limit = limits
+    return args
 
+
+def _size_rows(args, N: int) -> list[dict]:
+    """The toolkit's kernels and hopsy's walks on one network of size ``N``."""
     from ensembles import max_entropy_slack
     from polycone import self_coupled_fiber, tension_polytope, threshold, yarn
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    rows = []
     net_seed = args.seed if args.net_seed is None else args.net_seed
-    for N in args.N:
-        net = (self_coupled_fiber(N, seed=net_seed) if args.family == "self_coupled"
-               else yarn(N, args.m, args.r, seed=net_seed))
-        t0 = time.perf_counter()
-        lam = 2 * threshold(net).lam
-        poly = tension_polytope(net, lam)
-        t_poly = time.perf_counter() - t0
-        base = {"family": args.family, "N": N, "dim": poly.dim,
-                "segment_work": poly.segment_work}
-        for kern in args.kernels:
-            r = max_entropy_slack(poly, target_rel_mcse=None, max_seconds=args.seconds,
-                                  seed=args.seed, kernel=kern.split("-")[0],
-                                  moves="basis" if kern.endswith("-basis") else "auto",
-                                  workers=args.workers)
-            total = r.seconds_total + t_poly
-            ess = 0.0 if not np.isfinite(r.mcse) else r.ess
-            rows.append({**base, "sampler": kern, "value": r.value, "mcse": r.mcse, "ess": ess,
-                         "rhat": r.rhat, "seconds_setup": t_poly + r.seconds_starts,
-                         "seconds_compile": r.seconds_compile,
-                         "seconds_sampling": r.seconds_sampling, "seconds_total": total,
-                         "steps_per_s": r.n_steps / r.seconds_sampling,
-                         "n_moves": r.n_moves})
+    net = (self_coupled_fiber(N, seed=net_seed) if args.family == "self_coupled"
+           else yarn(N, args.m, args.r, seed=net_seed))
+    t0 = time.perf_counter()
+    lam = 2 * threshold(net).lam
+    poly = tension_polytope(net, lam)
+    t_poly = time.perf_counter() - t0
+    base = {"family": args.family, "N": N, "dim": poly.dim, "segment_work": poly.segment_work}
+    rows = []
+    for kern in args.kernels:
+        r = max_entropy_slack(poly, target_rel_mcse=None, max_seconds=args.seconds,
+                              seed=args.seed, kernel=kern.split("-")[0],
+                              moves="basis" if kern.endswith("-basis") else "auto",
+                              workers=args.workers)
+        total = r.seconds_total + t_poly
+        ess = 0.0 if not np.isfinite(r.mcse) else r.ess
+        rows.append({**base, "sampler": kern, "value": r.value, "mcse": r.mcse, "ess": ess,
+                     "rhat": r.rhat, "seconds_setup": t_poly + r.seconds_starts,
+                     "seconds_compile": r.seconds_compile,
+                     "seconds_sampling": r.seconds_sampling, "seconds_total": total,
+                     "steps_per_s": r.n_steps / r.seconds_sampling,
+                     "n_moves": r.n_moves})
+        print(rows[-1], flush=True)
+    if args.no_hopsy or N > args.hopsy_max_N:
+        return rows
+    for rounding, limit in zip(args.hopsy_rounding, args.hopsy_limit, strict=True):
+        try:
+            hrows = run_hopsy_limited(poly, rounding, args.seconds, 4, args.seed, limit,
+                                      args.hopsy_methods)
+        except ImportError:
+            print("hopsy not installed: skipped")
+            break
+        for h in hrows:
+            for key in ("seconds_setup", "seconds_total"):
+                h[key] = h.get(key, 0.0) + t_poly
+            rows.append({**base, **h})
             print(rows[-1], flush=True)
-        if not args.no_hopsy and N <= args.hopsy_max_N:
-            for rounding, limit in zip(args.hopsy_rounding, limits, strict=True):
-                try:
-                    hrows = run_hopsy_limited(poly, rounding, args.seconds, 4, args.seed, limit,
-                                              args.hopsy_methods)
-                except ImportError:
-                    print("hopsy not installed: skipped")
-                    break
-                for h in hrows:
-                    for key in ("seconds_setup", "seconds_total"):
-                        h[key] = h.get(key, 0.0) + t_poly
-                    rows.append({**base, **h})
-                    print(rows[-1], flush=True)
-    df = pd.DataFrame(rows)
-    if len(df):
-        df["ess_per_s_sampling"] = df.ess / df.seconds_sampling
-        df["ess_per_s_total"] = df.ess / df.seconds_total
-        for N, sub in df.groupby("N"):
-            best = sub.ess_per_s_total.max()
-            print(f"\nN = {N}: ESS/s (total incl. setup) and ratio to the best")
-            for _, r in sub.iterrows():
-                if isinstance(r.get("note"), str):
-                    print(f"  {r.sampler:34s} no estimate: {r.note}")
-                    continue
-                print(f"  {r.sampler:34s} {r.ess_per_s_total:10.1f} ESS/s  "
-                      f"(sampling only {r.ess_per_s_sampling:10.1f}; setup "
-                      f"{r.seconds_setup:7.1f} s, R-hat {r.rhat:.3f})  ratio to best "
-                      f"{r.ess_per_s_total / best:8.4f}")
-            hop = sub[sub.sampler.str.startswith("hopsy")]
-            if len(hop) and hop.ess_per_s_total.max() > 0:
-                ours = sub[~sub.sampler.str.startswith("hopsy")].ess_per_s_total.max()
-                print(f"  best kernel / best hopsy: {ours / hop.ess_per_s_total.max():.1f}x")
-                _agreement(sub)
+    return rows
+
+
+def _print_ratios(df: pd.DataFrame) -> None:
+    """ESS per second of every sampler against the best, per N."""
+    for N, sub in df.groupby("N"):
+        best = sub.ess_per_s_total.max()
+        print(f"\nN = {N}: ESS/s (total incl. setup) and ratio to the best")
+        for _, r in sub.iterrows():
+            if isinstance(r.get("note"), str):
+                print(f"  {r.sampler:34s} no estimate: {r.note}")
+                continue
+            print(f"  {r.sampler:34s} {r.ess_per_s_total:10.1f} ESS/s  "
+                  f"(sampling only {r.ess_per_s_sampling:10.1f}; setup "
+                  f"{r.seconds_setup:7.1f} s, R-hat {r.rhat:.3f})  ratio to best "
+                  f"{r.ess_per_s_total / best:8.4f}")
+        hop = sub[sub.sampler.str.startswith("hopsy")]
+        if len(hop) and hop.ess_per_s_total.max() > 0:
+            ours = sub[~sub.sampler.str.startswith("hopsy")].ess_per_s_total.max()
+            print(f"  best kernel / best hopsy: {ours / hop.ess_per_s_total.max():.1f}x")
+            _agreement(sub)
+
+
+def _targets(args) -> list[dict]:
+    """The fixed targets (``--n2000``, ``--n20000``, ``--yarn``, yarn targets)."""
+    from ensembles import max_entropy_slack
+    from polycone import self_coupled_fiber, threshold, yarn
+
     targets = []
     if args.n2000:
         net = self_coupled_fiber(2000, seed=args.seed)
@@ -369,14 +377,27 @@ def main(argv: list[str] | None = None) -> None:
         lam = 2 * threshold(net).lam
         r = max_entropy_slack(net, lam, target_rel_mcse=1e-3, max_seconds=300, seed=args.seed)
         targets.append({"target": "yarn N=32 m=6 r=2 0.1%", **r.record()})
-    targets += _yarn_targets(args)
+    return targets + _yarn_targets(args)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark (see the module docstring)."""
+    args = _args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = [row for N in args.N for row in _size_rows(args, N)]
+    df = pd.DataFrame(rows)
+    if len(df):
+        df["ess_per_s_sampling"] = df.ess / df.seconds_sampling
+        df["ess_per_s_total"] = df.ess / df.seconds_total
+        _print_ratios(df)
+    targets = _targets(args)
     for t in targets:
-        print({k: t[k] for k in ("target", "value", "rel_mcse", "ess", "rhat", "converged",
-                                 "seconds_total", "seconds_setup", "seconds_sampling")})
+        print({k: t.get(k) for k in ("target", "order_parameter", "rel_mcse", "ess", "rhat",
+                                     "converged", "seconds", "setup_seconds",
+                                     "sampling_seconds")})
     save_table(df, args.out / "bench.parquet", check=False)
     if targets:
         save_table(pd.DataFrame(targets), args.out / "targets.parquet", check=False)
-
 
 if __name__ == "__main__":
     main()

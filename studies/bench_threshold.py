@@ -76,7 +76,6 @@ def unresolved(k: int, seed: int = 2018) -> pd.DataFrame:
 def main(argv: list[str] | None = None) -> None:
     ap = parser("bench_threshold", __doc__, out=False)
     ap.add_argument("--samples", type=integer(1), default=20)
-    ap.add_argument("--seed", type=integer(0), default=0)
     ap.add_argument("--rtol", type=real(0, 1, open_min=True, open_max=True), default=1e-9)
     ap.add_argument("--quick", action="store_true", help="fewer samples, skip N = 2000 naive")
     ap.add_argument("--unresolved", type=int, default=0, metavar="K",

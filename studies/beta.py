@@ -16,7 +16,7 @@ and its Monte Carlo part (:func:`ensembles.disorder.exponents.local_exponents`);
 fixed windows, extrapolated to N -> infinity as ``beta_inf + b N^-omega`` (omega fixed
 to the collapse's ``1/nu``); for max entropy also the fixed-effects slope over each
 window (one amplitude per sample, one exponent, weighted by the MCSE:
-:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`), quoted with its
+:func:`ensembles.disorder.fixed_effects.fit_power_law_fixed_effects`), quoted with its
 statistical error and the window's model error (half the spread of the slopes of the
 adjacent windows) apart, and extrapolated with both (``beta_inf_fe``); and a scaling
 collapse ``N^(beta/nu) y`` against ``epsilon N^(1/nu)`` with both exponents fitted (nu
@@ -38,7 +38,7 @@ import pandas as pd
 
 from ensembles import collapse, collapsed_frame, run_ensemble
 from ensembles.disorder.exponents import extrapolate_exponent, local_exponents
-from ensembles.disorder.fitting import fit_power_law_fixed_effects
+from ensembles.disorder.fixed_effects import fit_power_law_fixed_effects
 from ensembles.disorder.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
 from polycone import theory
 from polycone.vocabulary import FIT_COLUMNS
@@ -50,6 +50,7 @@ from studies._common import (
     mode_help,
     parser,
     real,
+    report,
     save,
     save_table,
 )
@@ -130,7 +131,7 @@ def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
 
 def _fixed_effects(g: pd.DataFrame, lo: float, hi: float, seed: int) -> dict:
     """The common slope over the window of one N's samples, amplitudes per sample
-    (:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`, weighted by the
+    (:func:`ensembles.disorder.fixed_effects.fit_power_law_fixed_effects`, weighted by the
     MCSE), with its model error from the adjacent windows; empty where the points
     carry no errors (LP values) or too few samples."""
     if not (g[COLUMNS[3]] > 0).all() or g[COLUMNS[0]].nunique() < 1:
@@ -236,7 +237,7 @@ def _figure(local: pd.DataFrame, summary: dict, windows: pd.DataFrame, path: Pat
     save(fig, path)
 
 
-def main(argv: list[str] | None = None) -> None:
+def _args(argv: list[str] | None):
     ap = parser("beta", __doc__)
     ap.add_argument("--quick", action="store_true",
                     help="N <= 1000, 2 max-entropy samples, eps 1e-2..10 (about a minute)")
@@ -263,7 +264,6 @@ def main(argv: list[str] | None = None) -> None:
                     help=f"max-entropy target relative MCSE ({mode_help(MODES, 'target')})")
     ap.add_argument("--budget", type=real(0, open_min=True), default=None,
                     help=f"max-entropy sampling seconds per point ({mode_help(MODES, 'budget')})")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address")
     ap.add_argument("--workers", type=integer(1), default=None,
                     help="processes (default: all cores; quick 1, since starting a pool "
@@ -272,6 +272,31 @@ def main(argv: list[str] | None = None) -> None:
     if args.eps_lo >= args.eps_hi:
         ap.error(f"argument --eps-lo: must be below --eps-hi = {args.eps_hi:g}")
     args.workers = args.workers or (1 if args.quick else None)
+    return args
+
+
+def _analyse(curves: pd.DataFrame, seed: int):
+    """Per scenario: the collapse, local exponents per N, window fits and beta(N -> inf);
+    returns ``(summary, local, windows, collapse frames)``."""
+    summary, local, windows, colls = {}, [], [], []
+    for sc, g in curves.groupby("scenario"):
+        g = g[np.isfinite(g.order_parameter)]
+        fit, frame = _collapse(g, THEORY[sc])
+        colls.append(frame.assign(scenario=sc))
+        for N, h in g.groupby("N"):
+            loc = local_exponents(h, seed=seed, columns=COLUMNS)
+            local.append(loc.assign(scenario=sc, N=N))
+        win, limits = _windows(g, fit["b"], seed)
+        windows.append(win.assign(scenario=sc))
+        summary[sc] = {"collapse": fit, "beta_inf": limits,
+                       "samples_per_N": g.groupby("N")["sample"].nunique().to_dict()}
+    return (summary, pd.concat(local, ignore_index=True), pd.concat(windows, ignore_index=True),
+            pd.concat(colls, ignore_index=True))
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    args = _args(argv)
     Ns = sorted(args.N)
     t0 = time.perf_counter()
     (args.out / "samples").mkdir(parents=True, exist_ok=True)
@@ -283,32 +308,16 @@ def main(argv: list[str] | None = None) -> None:
         parts.append(_max_entropy(args, Ns, grid))
     curves = pd.concat(parts, ignore_index=True)
     save_table(curves, args.out / "curves.parquet")
-    summary, local, windows, colls = {}, [], [], []
-    for sc, g in curves.groupby("scenario"):
-        g = g[np.isfinite(g.order_parameter)]
-        fit, frame = _collapse(g, THEORY[sc])
-        colls.append(frame.assign(scenario=sc))
-        for N, h in g.groupby("N"):
-            loc = local_exponents(h, seed=args.seed, columns=COLUMNS)
-            local.append(loc.assign(scenario=sc, N=N))
-        win, limits = _windows(g, fit["b"], args.seed)
-        windows.append(win.assign(scenario=sc))
-        summary[sc] = {"collapse": fit, "beta_inf": limits,
-                       "samples_per_N": g.groupby("N")["sample"].nunique().to_dict()}
-    local_t = pd.concat(local, ignore_index=True)
-    win_t = pd.concat(windows, ignore_index=True)
+    summary, local_t, win_t, coll_t = _analyse(curves, args.seed)
     save_table(local_t, args.out / "local.parquet")
     save_table(win_t, args.out / "windows.parquet")
-    save_table(pd.concat(colls, ignore_index=True), args.out / "collapse.parquet")
+    save_table(coll_t, args.out / "collapse.parquet")
     summary["settings"] = {"reference": args.reference, "eps": grid.tolist(), "sizes": Ns,
                            "seconds": time.perf_counter() - t0}
     (args.out / "beta.json").write_text(json.dumps(summary, indent=2, default=float))
     _figure(local_t, summary, win_t, args.out / "beta.png")
-    with pd.option_context("display.width", 160, "display.precision", 4):
-        print(win_t.to_string(index=False))
-        print(json.dumps({k: v for k, v in summary.items() if k != "settings"}, indent=1,
-                         default=float))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0, ("", win_t, None), lines=(json.dumps(
+        {k: v for k, v in summary.items() if k != "settings"}, indent=1, default=float),))
 
 
 if __name__ == "__main__":

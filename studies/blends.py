@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
-from studies._common import figure, integer, parser, point_key, real, save, save_table
+from studies._common import figure, integer, parser, point_key, real, report, save, save_table
 
 __all__ = ["blend_threshold", "main", "points"]
 
@@ -153,7 +153,6 @@ def _args(argv):
     ap.add_argument("--phi", type=real(0, 1), nargs="+", help="blend fractions")
     ap.add_argument("--laws", nargs="+", choices=("lognormal", "gamma"),
                     default=["lognormal", "gamma"], help="length laws of the CV scan")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--scheduler", default=None,
                     help="Dask scheduler address (default: $DASK_SCHEDULER_ADDRESS if set, "
                          "else local processes)")
@@ -192,7 +191,7 @@ def main(argv: list[str] | None = None) -> None:
     with pd.option_context("display.width", 250, "display.precision", 4,
                            "display.max_columns", 30):
         print(summary[cols].to_string(index=False))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0)
 
 
 if __name__ == "__main__":

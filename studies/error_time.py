@@ -29,9 +29,9 @@ from studies._common import (
     Modes,
     existing_dir,
     figure,
-    integer,
     mode_values,
     parser,
+    report,
     save,
     save_table,
 )
@@ -62,7 +62,6 @@ def main(argv: list[str] | None = None) -> None:
     ap = parser("error_time", __doc__)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--max-entropy", type=existing_dir, help="a max-entropy study's output folder")
-    ap.add_argument("--seed", type=integer(0), default=2018)
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -113,7 +112,7 @@ def main(argv: list[str] | None = None) -> None:
     last = table.groupby("estimator").tail(1)
     with pd.option_context("display.width", 160, "display.precision", 4):
         print(last[["estimator", "n", "seconds", "error", "value"]].to_string(index=False))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0)
 
 
 def _figure(table: pd.DataFrame, path: Path) -> None:

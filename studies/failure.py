@@ -206,7 +206,6 @@ def _args(argv):
     ap.add_argument("--sigma", type=real(0, 1 / math.sqrt(3)), default=0.0)
     ap.add_argument("--tie-break", choices=("random", "index"), default="random",
                     help="among critical elements (default: uniform, from the sample seed)")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--scheduler", default=None,
                     help="Dask scheduler address (default: $DASK_SCHEDULER_ADDRESS if set, "
                          "else local processes)")

@@ -49,6 +49,7 @@ from studies._common import (
     integer,
     mode_values,
     parser,
+    report,
     save,
     save_table,
 )
@@ -226,7 +227,6 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threshold", type=existing_dir, help="a threshold study's output folder")
     ap.add_argument("--slack", type=existing_dir, help="a slack study's output folder")
     ap.add_argument("--max-entropy", type=existing_dir, help="a max-entropy study's output folder")
-    ap.add_argument("--seed", type=integer(0), default=2018)
     ap.add_argument("--scheduler", default=None,
                     help="Dask scheduler address, e.g. tcp://host:8786 (default: "
                          "$DASK_SCHEDULER_ADDRESS if set, else local processes)")
@@ -273,7 +273,7 @@ def main(argv: list[str] | None = None) -> None:
         print(per_n.to_string(index=False))
         print(json.dumps(ext, indent=1, default=float))
         print(betas.to_string(index=False))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0)
 
 
 if __name__ == "__main__":

@@ -45,6 +45,7 @@ from studies._common import (
     parser,
     point_key,
     real,
+    report,
     save,
     save_table,
 )
@@ -216,7 +217,6 @@ def main(argv: list[str] | None = None) -> None:
                          "200 100 20)")
     ap.add_argument("--sigma", type=real(0, 3 ** -0.5), default=0.0)
     ap.add_argument("--bins", type=integer(4), default=40, help="profile bins (default 40)")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--workers", type=integer(1), default=None,
                     help="processes (default: all cores)")
     args = by_mode(ap.parse_args(argv), MODES)
@@ -260,7 +260,7 @@ def run(out: Path, Ns: list[int], counts: list[int], sigma: float, bins: int, se
         from ensembles import fit_power_law
 
         d = fit_power_law(dist.N.to_numpy(float), dist.rms.to_numpy(), dist.rms_se.to_numpy(),
-                          (0.0, np.inf), names=("N", "rms", "rms_se"))
+                          window=(0.0, np.inf), names=("N", "rms", "rms_se"))
         fits["profile_rms_exponent"], fits["profile_rms_exponent_se"] = d.beta, d.beta_se
     fits["answer"] = _answer(fits, dist) if len(Ns) >= 3 else ""
     samples = pd.concat(tables, ignore_index=True)
@@ -284,7 +284,7 @@ def run(out: Path, Ns: list[int], counts: list[int], sigma: float, bins: int, se
               f"{fits.get('profile_rms_exponent', float('nan')):.3f} +- "
               f"{fits.get('profile_rms_exponent_se', float('nan')):.3f}")
     print(fits["answer"])
-    print(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+    report(out, t0)
     return fits
 
 

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import Modes, by_mode, figure, integer, parser, real, save, save_table
+from studies._common import Modes, by_mode, figure, integer, parser, real, report, save, save_table
 
 #: the sampler trace's names -> the vocabulary's (polycone.vocabulary)
 TRACE_NAMES = {"value": "order_parameter", "mcse": "order_parameter_se"}
@@ -59,7 +59,7 @@ def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray,
     """``N<S>/<T> = A_s epsilon^beta``: one exponent, one amplitude per disorder sample.
 
     With ``sample`` (the sample of each point): the fixed-effects fit
-    :func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`, weighted by the MCSE,
+    :func:`ensembles.disorder.fixed_effects.fit_power_law_fixed_effects`, weighted by the MCSE,
     its error scaled by ``sqrt(chi2/dof)`` only where that exceeds 1, with the window's
     model error (half the spread of the slopes of the adjacent windows, on the grid of
     all points given) beside it. A pooled fit with one amplitude reads the spread of
@@ -67,7 +67,8 @@ def fit_beta(eps: np.ndarray, value: np.ndarray, mcse: np.ndarray,
     while biasing the slope. Without ``sample`` (one sample): the plain weighted fit.
     ``window``: the epsilon range fitted (default all points). ``A``: the geometric
     mean of the amplitudes (for a line on the figure)."""
-    from ensembles.disorder.fitting import fit_power_law, fit_power_law_fixed_effects
+    from ensembles.disorder.fitting import fit_power_law
+    from ensembles.disorder.fixed_effects import fit_power_law_fixed_effects
 
     eps, value, mcse = (np.asarray(v, dtype=float) for v in (eps, value, mcse))
     window = (float(np.min(eps)), float(np.max(eps))) if window is None else window
@@ -139,7 +140,6 @@ def main(argv: list[str] | None = None) -> None:
                     help="sampling seconds per point (default 90; quick 8)")
     ap.add_argument("--fit-max", type=real(0, open_min=True), default=0.1,
                     help="fit points with eps <= this")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     args = ap.parse_args(argv)
 
     from ensembles import run_ensemble
@@ -186,7 +186,7 @@ def main(argv: list[str] | None = None) -> None:
     save_table(points, args.out / "points.parquet")
     save_table(trace, args.out / "trace.parquet")
     _figure(points, trace, fit, args.out / "max_entropy.png")
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0)
 
 
 if __name__ == "__main__":

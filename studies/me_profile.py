@@ -67,6 +67,7 @@ from studies._common import (
     integer,
     parser,
     real,
+    report,
     save,
     save_table,
 )
@@ -301,7 +302,6 @@ def _parser():
                     help="keep the tensions of every k-th draw (memory)")
     ap.add_argument("--models", choices=("self_coupled", "yarn"), nargs="+",
                     default=["self_coupled", "yarn"])
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     return ap
 
 
@@ -353,7 +353,7 @@ def main(argv: list[str] | None = None) -> None:
             "order_parameter_se", "max_slack_order_parameter", "seconds"]
     with pd.option_context("display.width", 200, "display.precision", 4):
         print(dist[cols].to_string(index=False))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0)
 
 
 if __name__ == "__main__":

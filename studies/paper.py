@@ -27,7 +27,7 @@ from pathlib import Path
 import pandas as pd
 
 from studies import _common
-from studies._common import gives_up, integer, parser
+from studies._common import SEED, gives_up, integer, parser
 
 __all__ = ["PARTS", "code_version", "main", "report_lines"]
 
@@ -421,6 +421,7 @@ def _startable(todo: list[str], running: set[str], free: int) -> list[str]:
 
 def _flags(name: str, args, pooled: bool) -> list[str]:
     flags = (["--out", str(args.out / name)] + (["--quick"] if args.quick else [])
+             + (["--seed", str(args.seed)] if args.seed != SEED else [])
              + [a.format(out=args.out) for a in PARTS[name][1]])
     return flags + (["--workers", "1"] if pooled and name in HAS_WORKERS else [])
 

@@ -41,6 +41,7 @@ from studies._common import (
     integer,
     parser,
     real,
+    report,
     save,
     save_table,
 )
@@ -100,10 +101,7 @@ def _figure(prof: pd.DataFrame, elems: pd.DataFrame, title: str, path: Path) -> 
     save(fig, path)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the study (see the module docstring)."""
-    from polycone.theory import critical_profile
-
+def _args(argv: list[str] | None):
     ap = parser("profile", __doc__)
     ap.add_argument("--quick", action="store_true", help="N = 32, 12 samples (seconds)")
     ap.add_argument("--N", type=integer(2), default=None,
@@ -114,7 +112,6 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--eps", type=real(0, open_min=True), default=1e-3,
                     help="lam = (1 + eps) lam_c")
     ap.add_argument("--state", choices=("max_slack", "certificate"), default="max_slack")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     args = ap.parse_args(argv)
     by_mode(args, MODES)
     N = args.N
@@ -124,6 +121,15 @@ def main(argv: list[str] | None = None) -> None:
     else:
         check_builder(ap, self_coupled_fiber, {"N": "--N", "sigma": "--sigma"}, N=N,
                       sigma=args.sigma)
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    from polycone.theory import critical_profile
+
+    args = _args(argv)
+    N = args.N
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
     n = args.samples
@@ -162,10 +168,8 @@ def main(argv: list[str] | None = None) -> None:
           f"{np.std(n_lam, ddof=1) / np.sqrt(len(n_lam)):.3f}")
     print(f"profile vs mean field (both unit mean): max |diff| = {dev.max():.3f}, "
           f"rms = {np.sqrt(np.mean(dev**2)):.3f}, max T_se = {prof.T_se.max():.3f}")
-    with pd.option_context("display.width", 160, "display.precision", 3):
-        print(prof[["e", "s", "T_mean", "T_se", "mean_field"]].iloc[::max(1, N // 16)]
-              .to_string(index=False))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0, ("", prof.iloc[::max(1, N // 16)],
+                          ["e", "s", "T_mean", "T_se", "mean_field"]))
 
 
 if __name__ == "__main__":

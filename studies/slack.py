@@ -62,6 +62,7 @@ from studies._common import (
     parser,
     point_key,
     real,
+    report,
     save,
     save_table,
 )
@@ -219,10 +220,7 @@ def _figure(df: pd.DataFrame, mf: pd.DataFrame, path: Path) -> None:
     save(fig, path)
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the study (see the module docstring)."""
-    from ensembles import run_ensemble
-
+def _args(argv: list[str] | None):
     ap = parser("slack", __doc__)
     ap.add_argument("--quick", action="store_true",
                     help="N = 500, two epsilons per two decades, small yarns (about a minute)")
@@ -236,29 +234,25 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--yarn-samples", type=integer(1), default=None, help="default 6; quick 2")
     ap.add_argument("--edges", type=integer(2), default=None, help="edges per yarn sample "
                     "(default 40; quick 12)")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--workers", type=integer(1), default=1, help="processes for the yarn edges")
     args = ap.parse_args(argv)
     check_builder(ap, self_coupled_fiber, {"sigma": "--sigma"}, N=2, sigma=args.sigma)
-    t0 = time.perf_counter()
-    args.out.mkdir(parents=True, exist_ok=True)
-    by_mode(args, MODES)
-    mode = mode_values(MODES, args.quick)
-    N = args.N
-    eps = np.logspace(-6, 6, mode["eps_points"])
+    return by_mode(args, MODES)
+
+
+def _edge_rows(args, y_eps: list[float], t0: float) -> list[dict]:
+    """Random-edge rows of the yarns (resumable samples in ``--out/samples``)."""
+    from ensembles import run_ensemble
+
     rows: list[dict] = []
-    for i in range(args.samples):
-        rows += self_coupled_sweep(N, args.sigma, eps, sample_seed(args.seed, i), i)
-        print(f"max slack: sample {i} done ({time.perf_counter() - t0:.1f} s)", flush=True)
-    yarn_N, y_eps, n_y, n_e = args.yarn_N, mode["yarn_eps"], args.yarn_samples, args.edges
     (args.out / "samples").mkdir(exist_ok=True)
-    for Ny in yarn_N:
+    for Ny in args.yarn_N:
         for e in y_eps:
             p = {"N": Ny, "m": 6, "r": 2, "sigma": args.sigma, "variant": "baseline",
-                 "eps": e, "n_edges": n_e}
-            key = point_key(p)
-            df = run_ensemble(edge_task, p, n_y, args.seed + 1, workers=args.workers,
-                              path=args.out / "samples" / f"{key}.jsonl", progress=False)
+                 "eps": e, "n_edges": args.edges}
+            df = run_ensemble(edge_task, p, args.yarn_samples, args.seed + 1,
+                              workers=args.workers, progress=False,
+                              path=args.out / "samples" / f"{point_key(p)}.jsonl")
             for j, rec in enumerate(df.to_dict("records")):
                 rows.append({
                     "scenario": "random_edges", "model": "yarn m=6 r=2 baseline", "N": Ny,
@@ -270,16 +264,12 @@ def main(argv: list[str] | None = None) -> None:
                     "seconds": rec["seconds"],
                 })
         print(f"random edges: yarn N={Ny} done ({time.perf_counter() - t0:.1f} s)", flush=True)
-    # the grid reaches 1e7 so that eps_mf (a few percent above eps) stays inside it
-    mf = mean_field_table(1e-6, 1e7, mode["mf_per_decade"])
-    table = _annotate(pd.DataFrame(rows), mf)
-    save_table(table, args.out / "slack.parquet")
-    ms = table[table.scenario == "max_slack"]
-    cols = ["eps", "Lambda_c", "order_parameter", "mf", "eq3", "ratio_mf", "ratio_mf_3416",
-            "ratio_Lambda", "bound_over_Lambda", "ratio_bound", "max_residual",
-            "mean_error"]
-    ed = table[table.scenario == "random_edges"]
-    summ = ed.groupby(["N", "eps"]).agg(
+    return rows
+
+
+def _edge_summary(ed: pd.DataFrame) -> pd.DataFrame:
+    """Means over yarn samples: the standard error over samples and over edges."""
+    return ed.groupby(["N", "eps"]).agg(
         order_parameter=("order_parameter", "mean"),
         order_parameter_se=("order_parameter", "sem"),
         edge_se=("order_parameter_se",
@@ -287,16 +277,35 @@ def main(argv: list[str] | None = None) -> None:
         n_samples=("order_parameter", "size"), n_edges=("n_edges", "sum"),
         n_failed=("n_failed", "sum"), n_distinct=("n_distinct", "sum"),
         max_residual=("max_residual", "max")).reset_index()
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    args = _args(argv)
+    t0 = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    mode = mode_values(MODES, args.quick)
+    eps = np.logspace(-6, 6, mode["eps_points"])
+    rows: list[dict] = []
+    for i in range(args.samples):
+        rows += self_coupled_sweep(args.N, args.sigma, eps, sample_seed(args.seed, i), i)
+        print(f"max slack: sample {i} done ({time.perf_counter() - t0:.1f} s)", flush=True)
+    rows += _edge_rows(args, mode["yarn_eps"], t0)
+    # the grid reaches 1e7 so that eps_mf (a few percent above eps) stays inside it
+    mf = mean_field_table(1e-6, 1e7, mode["mf_per_decade"])
+    table = _annotate(pd.DataFrame(rows), mf)
+    save_table(table, args.out / "slack.parquet")
+    summ = _edge_summary(table[table.scenario == "random_edges"])
     save_table(summ, args.out / "summary.parquet")
     _figure(table, mf, args.out / "slack.png")
-    with pd.option_context("display.width", 200, "display.precision", 4,
-                           "display.max_columns", 30):
-        print(f"max slack, self-coupled N={N} (each sample's own Lambda_c):")
-        print(ms[["sample"] + cols].to_string(index=False))
-        print("\nrandom edges, yarn (mean over samples; se over samples and over edges):")
-        print(summ.to_string(index=False))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
-
+    cols = ["sample", "eps", "Lambda_c", "order_parameter", "mf", "eq3", "ratio_mf",
+            "ratio_mf_3416", "ratio_Lambda", "bound_over_Lambda", "ratio_bound",
+            "max_residual", "mean_error"]
+    report(args.out, t0,
+           (f"max slack, self-coupled N={args.N} (each sample's own Lambda_c):",
+            table[table.scenario == "max_slack"], cols),
+           ("\nrandom edges, yarn (mean over samples; se over samples and over edges):",
+            summ, None))
 
 if __name__ == "__main__":
     main()

@@ -39,6 +39,7 @@ from studies._common import (
     parser,
     point_key,
     real,
+    report,
     save,
     save_table,
 )
@@ -125,7 +126,6 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--r", type=integer(1), default=2)
     ap.add_argument("--sigma", type=real(0), default=0.0)
     ap.add_argument("--distribution", choices=XI_DISTRIBUTIONS, default="uniform")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--no-variants", action="store_true",
                     help="skip the variant points (uniform, symmetrized, sigma, m) at N = 32, 64")
     ap.add_argument("--scheduler", default=None,
@@ -162,11 +162,9 @@ def main(argv: list[str] | None = None) -> None:
     save_table(summary, args.out / "summary.parquet")
     _figure(summary, samples, args.out / "threshold.png")
     cols = ["N", "label", "statistic", "N_lam_c", "N_lam_c_se", "n", "never", "task_seconds"]
-    with pd.option_context("display.width", 160, "display.precision", 4):
-        print(summary[cols].to_string(index=False))
-    print(f"paper: N<lambda_c> = {PAPER[0]} +- {PAPER[1]} for N >~ 30; mean field "
-          f"{MEAN_FIELD:.4f}; "
-          f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0, ("", summary, cols),
+           lines=(f"paper: N<lambda_c> = {PAPER[0]} +- {PAPER[1]} for N >~ 30; mean field "
+                  f"{MEAN_FIELD:.4f}",))
 
 
 if __name__ == "__main__":

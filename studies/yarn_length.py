@@ -56,7 +56,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import check_builder, integer, parser, point_key, save_table
+from studies._common import check_builder, integer, parser, point_key, report, save_table
 from studies._yarn_length_analysis import PROFILE_BINS
 
 __all__ = ["CELLS", "cell_summary", "grid", "main", "offset_gaps", "run", "yarn_sample"]
@@ -313,7 +313,6 @@ def _parser():
     ap.add_argument("--collect", action="store_true",
                     help="run nothing: analyse every table in --out/samples (pieces "
                          "run by several invocations)")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--common-seeds", action="store_true",
                     help="one root seed for every cell (correlated across N)")
     ap.add_argument("--workers", type=integer(1), default=None,
@@ -378,7 +377,7 @@ def run(out: Path, points: list[dict], seed: int, method: str, common: bool,
         print(summary[cols].to_string(index=False))
     for line in res["answers"].values():
         print(line)
-    print(f"wrote {out} in {time.perf_counter() - t0:.1f} s")
+    report(out, t0)
     return res
 
 

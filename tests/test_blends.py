@@ -1,4 +1,4 @@
-"""Fibre-length laws and two-type blends in ``yarn`` (polycone.networks)."""
+"""Fibre-length laws and two-type blends in ``yarn`` (polycone.builders)."""
 
 import math
 from collections import Counter
@@ -26,7 +26,7 @@ def row_lengths(net, L):
 @pytest.mark.parametrize("law", ["lognormal", "gamma"])
 @pytest.mark.parametrize(("N", "cv"), [(20, 0.5), (12, 1.0), (40, 0.25)])
 def test_continuous_law_has_the_named_mean_and_cv(law, N, cv):
-    from polycone.networks import _continuous_law
+    from polycone.builders import _continuous_law
 
     d = _continuous_law(FiberType(N, law, cv))
     assert d.mean() == pytest.approx(N, rel=1e-12)

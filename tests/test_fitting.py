@@ -35,7 +35,7 @@ def per_sample_table(rng: np.random.Generator, n_samples: int = 40) -> pd.DataFr
 def test_pure_fit_recovers_exponent():
     rng = np.random.default_rng(11)
     y, se = noisy(rng)
-    f = fit_power_law(EPS, y, se, WINDOW)
+    f = fit_power_law(EPS, y, se, window=WINDOW)
     print(f"beta = {f.beta:.4f} +- {f.beta_se:.4f}, A = {f.A:.3f} +- {f.A_se:.3f}, "
           f"chi2/dof = {f.chi2:.2f}/{f.dof}, p = {f.p_value:.3f}")
     assert abs(f.beta - BETA) < 3 * f.beta_se
@@ -44,7 +44,7 @@ def test_pure_fit_recovers_exponent():
     assert f.covariance.shape == (2, 2) and np.isclose(f.covariance[1, 1], f.beta_se**2)
     assert np.allclose(f.predict(EPS), f.A * EPS**f.beta)
     # the window is honoured: points outside it are ignored
-    g = fit_power_law(EPS, y, se, (0.02, 0.3))
+    g = fit_power_law(EPS, y, se, window=(0.02, 0.3))
     assert g.n_points == np.count_nonzero((EPS >= 0.02) & (EPS <= 0.3))
 
 
@@ -54,7 +54,7 @@ def test_error_bars_cover_and_p_values_are_uniform():
     hits, pvals = [], []
     for _ in range(n_sets):
         y, se = noisy(rng)
-        f = fit_power_law(EPS, y, se, WINDOW)
+        f = fit_power_law(EPS, y, se, window=WINDOW)
         hits.append(abs(f.beta - BETA) < 1.96 * f.beta_se)
         pvals.append(f.p_value)
     cover, mean_p = np.mean(hits), np.mean(pvals)
@@ -66,7 +66,7 @@ def test_error_bars_cover_and_p_values_are_uniform():
 def test_wrong_model_has_small_p_value():
     rng = np.random.default_rng(13)
     y, se = noisy(rng, rel=0.01, law=lambda e: AMP * e**BETA * (1 + 2.0 * e))
-    f = fit_power_law(EPS, y, se, WINDOW)
+    f = fit_power_law(EPS, y, se, window=WINDOW)
     print(f"pure law on a corrected curve: chi2/dof = {f.chi2:.1f}/{f.dof}, p = {f.p_value:.2e}")
     assert f.p_value < 1e-3
 
@@ -75,7 +75,7 @@ def test_wrong_model_has_small_p_value():
 def test_corrections_to_scaling_recovered(omega):
     law = lambda e: AMP * e**BETA * (1 + 1.5 * e**0.8)  # noqa: E731
     y = law(EPS)
-    f = fit_power_law(EPS, y, 1e-4 * y, (0.0, 1.0), omega=omega)
+    f = fit_power_law(EPS, y, 1e-4 * y, window=(0.0, 1.0), omega=omega)
     print(f"omega={omega}: beta={f.beta:.6f} B={f.B:.6f} omega={f.omega:.6f} +- {f.omega_se}")
     assert np.isclose(f.beta, BETA, atol=1e-6) and np.isclose(f.B, 1.5, atol=1e-5)
     assert np.isclose(f.omega, 0.8, atol=1e-5) and f.chi2 < 1e-6
@@ -87,7 +87,7 @@ def test_corrections_fit_with_noise_is_within_errors():
     rng = np.random.default_rng(14)
     eps = np.geomspace(0.005, 0.8, 20)
     y, se = noisy(rng, rel=0.005, eps=eps, law=lambda e: AMP * e**BETA * (1 + 1.5 * e**0.8))
-    f = fit_power_law(eps, y, se, (0.0, 1.0), omega="fit")
+    f = fit_power_law(eps, y, se, window=(0.0, 1.0), omega="fit")
     print(f"noisy corrections fit: beta={f.beta:.4f}+-{f.beta_se:.4f} "
           f"omega={f.omega:.3f}+-{f.omega_se:.3f} B={f.B:.3f}+-{f.B_se:.3f} p={f.p_value:.2f}")
     for est, err, true in ((f.beta, f.beta_se, BETA), (f.omega, f.omega_se, 0.8),
@@ -153,7 +153,7 @@ def test_window_scan_is_tidy():
 )
 def test_bad_input_names_the_parameter(eps, y, se, window, kw, match):
     with pytest.raises(ValueError, match=match):
-        fit_power_law(eps, y, se, window, **kw)
+        fit_power_law(eps, y, se, window=window, **kw)
 
 
 def test_bootstrap_bad_input():

@@ -10,7 +10,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ensembles.disorder.fitting import fit_power_law, fit_power_law_fixed_effects
+from ensembles.disorder.fitting import fit_power_law
+from ensembles.disorder.fixed_effects import fit_power_law_fixed_effects
 
 BETA = 0.75
 GRID = np.geomspace(1e-3, 1.0, 13)
@@ -33,7 +34,7 @@ def samples(rng, n_samples=8, rel=1e-3, points=7):
 def test_fixed_effects_recovers_beta_where_the_pooled_fit_cannot():
     t = samples(np.random.default_rng(1))
     fe = fit_power_law_fixed_effects(t, WINDOW)
-    pooled = fit_power_law(t.eps, t.order_parameter, t.order_parameter_se, WINDOW,
+    pooled = fit_power_law(t.eps, t.order_parameter, t.order_parameter_se, window=WINDOW,
                            scale_errors=True)
     print(f"fixed effects {fe.beta:.5f} +- {fe.beta_se:.5f} (chi2/dof {fe.chi2_dof:.2f}); "
           f"pooled {pooled.beta:.4f} +- {pooled.beta_se:.4f} (chi2/dof {pooled.chi2_dof:.3g})")
@@ -199,3 +200,21 @@ def test_no_degree_of_freedom_keeps_the_stated_error():
     fe = fit_power_law_fixed_effects(t, WINDOW, scale_errors=True, model_error=False)
     assert fe.dof == 0 and np.isnan(fe.p_value)
     assert np.isfinite(fe.beta_se) and fe.beta_se == fe.beta_se_stated
+
+
+def test_bootstrap_error_is_the_spread_of_refits_of_resampled_samples():
+    """``beta_se_boot`` is the sample standard deviation (ddof 1) of the slopes refitted on
+    whole samples drawn with replacement, replayed here with the same generator."""
+    t = samples(np.random.default_rng(11), n_samples=6)
+    n_boot, seed = 25, 4
+    fe = fit_power_law_fixed_effects(t, WINDOW, n_boot=n_boot, seed=seed, model_error=False)
+    ids = np.unique(t["sample"])
+    rng = np.random.default_rng(seed)
+    betas = []
+    for _ in range(n_boot):
+        pick = rng.integers(0, ids.size, ids.size)
+        draw = pd.concat([t[t["sample"] == ids[k]].assign(sample=j)
+                          for j, k in enumerate(pick)], ignore_index=True)
+        betas.append(fit_power_law_fixed_effects(draw, WINDOW, model_error=False).beta)
+    assert fe.beta_se_boot == pytest.approx(np.std(betas, ddof=1), rel=1e-10)
+    assert fe.beta_se_boot != pytest.approx(np.std(betas, ddof=2), rel=1e-3)

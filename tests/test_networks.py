@@ -203,7 +203,7 @@ def _check_moments(xi: np.ndarray, sigma: float) -> None:
      ("lognormal", 0.4), ("lognormal", 0.8)],
 )
 def test_draw_xi_mean_and_width(distribution, sigma):
-    xi = draw_xi(np.random.default_rng(42), 200_000, sigma, distribution)
+    xi = draw_xi(np.random.default_rng(42), 200_000, sigma=sigma, distribution=distribution)
     assert xi.shape == (200_000,)
     assert np.all(xi > 0)
     _check_moments(xi, sigma)
@@ -221,7 +221,7 @@ def test_yarn_xi_mean_and_width(distribution):
 def test_uniform_xi_support():
     sigma = 0.4
     lo, hi = 1 - math.sqrt(3) * sigma, 1 + math.sqrt(3) * sigma
-    xi = draw_xi(np.random.default_rng(0), 100_000, sigma, "uniform")
+    xi = draw_xi(np.random.default_rng(0), 100_000, sigma=sigma, distribution="uniform")
     assert xi.min() >= lo and xi.max() <= hi
     # it fills the interval, flat: each tenth holds about a tenth of the draws
     width = hi - lo
@@ -234,8 +234,8 @@ def test_uniform_xi_support():
 
 @pytest.mark.parametrize("distribution", ["uniform", "gamma", "lognormal"])
 def test_sigma_zero_gives_ones(distribution):
-    np.testing.assert_array_equal(draw_xi(np.random.default_rng(0), 50, 0.0, distribution),
-                                  np.ones(50))
+    xi = draw_xi(np.random.default_rng(0), 50, sigma=0.0, distribution=distribution)
+    np.testing.assert_array_equal(xi, np.ones(50))
     np.testing.assert_array_equal(yarn(4, 2, 2, distribution=distribution, seed=0).xi,
                                   np.ones(8))
 
@@ -369,7 +369,7 @@ def test_bad_sigma(sigma, distribution):
     with pytest.raises(NetworkError, match="sigma"):
         self_coupled_fiber(4, sigma=sigma, distribution=distribution)
     with pytest.raises(NetworkError, match="sigma"):
-        draw_xi(np.random.default_rng(0), 3, sigma, distribution)
+        draw_xi(np.random.default_rng(0), 3, sigma=sigma, distribution=distribution)
 
 
 def test_uniform_sigma_limit():

@@ -345,3 +345,34 @@ def test_a_failed_perron_check_falls_back_to_the_lp():
     assert r.method == "lp" and "perron_fallback" in r.meta and r.check.ok and r.resolved
     rho = perron_root(PerronOperator(tension_cone(net))).rho
     assert r.lam == pytest.approx(1 / rho, rel=1e-9)
+
+
+class _Diagonal:
+    """A stand-in :class:`PerronOperator` of a diagonal matrix: every element its own
+    strongly connected component (labelled in order), each a local lock at contact
+    ``contacts[k]``; what :func:`perron_root` reads of an operator, nothing more."""
+
+    def __init__(self, diag, contacts):
+        self.diag = np.asarray(diag, float)
+        self.diag_contact = np.asarray(contacts, np.int64)
+        self.n = self.diag.size
+        self.n_products = 0
+
+    def components(self):
+        return self.n, np.arange(self.n)
+
+    def reach(self, mask):  # a diagonal matrix: each element reaches only itself
+        return np.asarray(mask, bool)
+
+
+@pytest.mark.parametrize("diag", [[0.5], [0.5, 0.2], [0.2, 0.5, 0.1]])
+def test_local_lock_is_reported_whatever_its_block_label(diag):
+    """The dominant 1x1 block is a local lock, also when its label is 0 (in networks the
+    label 0 goes to a free-end element, so only an operator like this one reaches it)."""
+    contacts = [7, 3, 5][:len(diag)]
+    r = perron_root(_Diagonal(diag, contacts))
+    k = int(np.argmax(diag))
+    assert r.dominant == k and r.block_size == 1
+    assert r.rho == max(diag) and r.local_lock == contacts[k]
+    assert r.rho_lower <= r.rho <= r.rho_upper
+    assert r.v[k] == 1.0 and np.count_nonzero(r.v) == 1

@@ -12,23 +12,31 @@ its submodules whatever the code says).
 from __future__ import annotations
 
 import ast
+import io
+import tokenize
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("polycone", "ensembles", "studies")
 
 #: Lines above which a module should be split.
-MAX_LINES = 800
+MAX_LINES = 700
 
-#: Modules allowed above MAX_LINES, each with its reason.
+#: Code lines (the docstring, blank and comment-only lines not counted) above which a
+#: function should be split.
+MAX_FUNCTION_LINES = 60
+
+#: Modules allowed above MAX_LINES: only modules that other work is editing today, each
+#: marked as such; none may be added.
 LONG_MODULES: dict[str, str] = {
-    "polycone.lp": "the violation LP, its bracket and its search share private trial and "
-                   "solve records (_Trial, _Solve, _Bracket, _Search); a split would cut "
-                   "through them",
-    "polycone.networks": "the network type, its file formats and its builders; a split "
-                         "along those three lines is not done yet",
-    "polycone.theory": "the mean-field theory's closed-form curves and their solvers; not "
-                       "split yet",
+    "polycone.lp": "owned by the LP work in progress (threshold search); split at its merge",
+    "polycone.polytope": "owned by the polytope work in progress; split at its merge",
+}
+
+#: Functions allowed above MAX_FUNCTION_LINES, ``module:qualified name``: as LONG_MODULES.
+LONG_FUNCTIONS: dict[str, str] = {
+    "polycone.lp:ViolationLP.exact_proof": "owned by the LP work in progress",
+    "polycone.cycles:closure_cycles": "owned by the cycles work in progress",
 }
 
 
@@ -151,3 +159,55 @@ def test_module_sizes():
     assert not unexplained, f"modules over {MAX_LINES} lines: {unexplained}"
     stale = sorted(set(LONG_MODULES) - set(long))
     assert not stale, f"exceptions no longer needed (now <= {MAX_LINES} lines): {stale}"
+
+
+def _code_lines(text: str) -> set[int]:
+    """Line numbers that hold a code token (not blank, not a comment alone)."""
+    skip = {tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT,
+            tokenize.DEDENT, tokenize.ENCODING, tokenize.ENDMARKER}
+    lines: set[int] = set()
+    for tok in tokenize.generate_tokens(io.StringIO(text).readline):
+        if tok.type not in skip:
+            lines.update(range(tok.start[0], tok.end[0] + 1))
+    return lines
+
+
+def function_lengths(text: str) -> dict[str, int]:
+    """``qualified name -> code lines`` of every function in ``text`` (its docstring not
+    counted; a nested function counts in its own and in its parent's length)."""
+    code = _code_lines(text)
+    out: dict[str, int] = {}
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.ClassDef):
+                visit(child, f"{prefix}{child.name}.")
+            elif isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
+                doc = ast.get_docstring(child, clean=False) is not None
+                first = child.body[0]
+                skip = set(range(first.lineno, first.end_lineno + 1)) if doc else set()
+                lines = range(child.lineno, child.end_lineno + 1)
+                out[prefix + child.name] = sum(1 for k in lines if k in code and k not in skip)
+                visit(child, f"{prefix}{child.name}.")
+
+    visit(ast.parse(text), "")
+    return out
+
+
+def test_function_length_counter():
+    text = ('def f(x):\n    """Doc\n\n    more."""\n    # a comment\n\n    y = (x +\n'
+            "         1)\n    return y\n\n\nclass A:\n    def g(self):\n        return 1\n")
+    assert function_lengths(text) == {"f": 4, "A.g": 2}
+
+
+def test_function_sizes():
+    mods = _modules()
+    long = {}
+    for mod, path in mods.items():
+        for name, n in function_lengths(path.read_text(encoding="utf-8")).items():
+            if n > MAX_FUNCTION_LINES:
+                long[f"{mod}:{name}"] = n
+    unexplained = {k: n for k, n in long.items() if k not in LONG_FUNCTIONS}
+    assert not unexplained, f"functions over {MAX_FUNCTION_LINES} code lines: {unexplained}"
+    stale = sorted(set(LONG_FUNCTIONS) - set(long))
+    assert not stale, f"exceptions no longer needed: {stale}"

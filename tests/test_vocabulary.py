@@ -54,9 +54,9 @@ def test_check_columns_names_the_bad_column_and_its_new_name():
 
 def test_fit_defaults_are_the_table_columns():
     """The fits read the studies' tables without renaming."""
-    from ensembles.disorder import exponents, fitting
+    from ensembles.disorder import exponents, fitting, fixed_effects
 
-    for fn in (fitting.fit_power_law_fixed_effects, fitting.bootstrap_power_law,
+    for fn in (fixed_effects.fit_power_law_fixed_effects, fitting.bootstrap_power_law,
                exponents.local_exponents):
         assert inspect.signature(fn).parameters["columns"].default == V.FIT_COLUMNS
     _assert_vocabulary(V.FIT_COLUMNS, "FIT_COLUMNS")

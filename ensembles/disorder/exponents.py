@@ -101,7 +101,7 @@ def _slope_weights(eps: np.ndarray) -> np.ndarray:
 
 
 def extrapolate_exponent(N: np.ndarray, beta: np.ndarray, se: np.ndarray,
-                         omega: float | None = None) -> ExtrapolationResult:
+                         *, omega: float | None = None) -> ExtrapolationResult:
     """``beta(N) = beta_inf + b N^-omega`` (``omega`` fixed, or fitted if None and at
     least four sizes): ``result.a`` and ``result.a_se`` are ``beta_inf`` and its error."""
     N, beta, se = (np.asarray(u, dtype=float) for u in (N, beta, se))

@@ -92,7 +92,7 @@ def median_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, flo
     return float(xs[l - 1]), float(xs[u - 1]), coverage
 
 
-def median_se_from_interval(median: float, lo: float, hi: float, z: float = Z95) -> float:
+def median_se_from_interval(median: float, lo: float, hi: float, *, z: float = Z95) -> float:
     """SE of a median from its 95% interval: half the width over ``z``; with ``hi =
     +inf`` (never-locking samples above the median) the finite half ``median - lo``."""
     if not np.isfinite(median):
@@ -104,7 +104,8 @@ def median_se_from_interval(median: float, lo: float, hi: float, z: float = Z95)
     return np.nan
 
 
-def summarize_thresholds(values: np.ndarray, n_boot: int = 400, seed: int = 0) -> ThresholdSummary:
+def summarize_thresholds(values: np.ndarray, *, n_boot: int = 400,
+                         seed: int = 0) -> ThresholdSummary:
     """Summarize per-sample ``N lam_c`` (``inf`` for samples that never lock).
 
     Examples

@@ -20,6 +20,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -136,8 +137,8 @@ def extrapolate(
     value: np.ndarray,
     se: np.ndarray,
     model: Literal["power", "power2"] = "power",
-    omega: float | tuple[float, float] | None = None,
     *,
+    omega: float | tuple[float, float] | None = None,
     omega_bounds: tuple[float, float] = DEFAULT_OMEGA_BOUNDS,
 ) -> ExtrapolationResult:
     """Fit ``value = a + b N^-omega`` (``'power'``) or ``+ c N^-2omega``
@@ -231,8 +232,8 @@ def _extrapolate_uncertain_omega(N, value, se, model, omega) -> ExtrapolationRes
         raise ValueError(f"omega must be a positive number, got {om!r}")
     if not (np.isfinite(om_se) and om_se >= 0):
         raise ValueError(f"omega's se must be finite and >= 0, got {om_se!r}")
-    fit = extrapolate(N, value, se, model, om)
-    shifted = [extrapolate(N, value, se, model, o).a for o in (om - om_se, om + om_se)
+    fit = extrapolate(N, value, se, model, omega=om)
+    shifted = [extrapolate(N, value, se, model, omega=o).a for o in (om - om_se, om + om_se)
                if o > 0] if om_se > 0 else []
     if len(shifted) == 2:
         a_om = abs(shifted[1] - shifted[0]) / 2
@@ -313,13 +314,12 @@ def fit_width(
     N: np.ndarray,
     width: np.ndarray,
     se: np.ndarray,
-    window: tuple[float, float] = (0.0, np.inf),
-    *,
+    *, window: tuple[float, float] = (0.0, np.inf),
     omega: Omega = None,
 ) -> WidthFit:
     """Fit ``width = A N^exponent [1 + B N^omega]`` (``exponent = -1/nu``) on the
     sizes in ``window`` (default: all)."""
-    f = fit_power_law(N, width, se, window, omega=omega, names=("N", "width", "se"))
+    f = fit_power_law(N, width, se, window=window, omega=omega, names=("N", "width", "se"))
     p, p_se = f.beta, f.beta_se
     return WidthFit(fit=f, exponent=p, exponent_se=p_se, nu=-1.0 / p, nu_se=p_se / p**2)
 
@@ -395,7 +395,7 @@ def _quality_terms(Nv, xv, yv, sv, sizes, a: float, b: float,
 
 
 def collapse_quality(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
-                     a: float, b: float, bandwidth: float = 0.02) -> tuple[float, float]:
+                     a: float, b: float, *, bandwidth: float = 0.02) -> tuple[float, float]:
     """Houdayer-Hartmann ``S`` of ``y N^a`` against ``x N^b``, and the number of
     terms it averages (points covered by another size, fractional near the
     ends of a size's range)."""
@@ -482,21 +482,7 @@ def collapse(
     if n_boot and seed is None:
         raise ValueError("n_boot > 0 needs an explicit seed")
     p0 = np.array([a0, b0], dtype=float)
-
-    def full(q: np.ndarray) -> np.ndarray:
-        p = p0.copy()
-        p[free] = q
-        return p
-
-    def objective(d, mean: bool):
-        def f(q: np.ndarray) -> float:
-            t, c = _quality_terms(*d, *full(q), bandwidth)
-            n = c.sum()
-            if n < min_overlap * d[0].size:
-                return np.inf
-            return float(c @ t / n) if mean else float(c @ t)
-        return f
-
+    objective = _CollapseObjective(p0, free, min_overlap, bandwidth)
     if not np.isfinite(objective(data, True)(p0[free])):
         raise ValueError(f"at the start (a0, b0) = ({a0}, {b0}) fewer than {min_overlap:.0%} of "
                          "the points overlap another size")
@@ -504,44 +490,83 @@ def collapse(
     # points overlap is not rewarded for dropping terms
     q, success = _nelder_mead(objective(data, True), p0[free],
                               0.05 * np.maximum(np.abs(p0[free]), 0.2))
-    h = np.full(q.size, 1e-3)
-    cov = np.full((q.size, q.size), np.nan)
-    for _ in range(2):
-        try:
-            c = 2.0 * np.linalg.inv(_hessian(objective(data, False), q, h))
-        except np.linalg.LinAlgError:
-            break
-        if not np.all(np.isfinite(np.diag(c)) & (np.diag(c) > 0)):
-            break
-        cov, h = c, np.sqrt(np.diag(c))
+    cov = _hessian_covariance(objective(data, False), q)
     good_cov = bool(np.all(np.isfinite(cov)))
-    p = full(q)
+    p = objective.full(q)
     se_full = np.full(2, np.nan)
     se_full[free] = np.sqrt(np.diag(cov))
     boot = np.empty((0, 2))
     if n_boot:
-        rng = np.random.default_rng(seed)
-        Nv = data[0]
-        groups = [np.flatnonzero(Nv == n) for n in data[4]]
         step = 2.0 * (se_full[free] if good_cov else 0.05 * np.maximum(np.abs(q), 0.2))
-        rows = []
-        for _ in range(n_boot):
-            idx = np.concatenate([g[rng.integers(0, g.size, g.size)] for g in groups])
-            d = tuple(v[idx] for v in data[:4]) + (data[4],)
-            # replicates start at the optimum; a tolerance of 1% of the error suffices
-            qb, _ = _nelder_mead(objective(d, True), q, step, restarts=2,
-                                 xatol=0.005 * float(step.min()))
-            rows.append(full(qb))
-        boot = np.asarray(rows)
+        boot = _bootstrap_exponents(data, objective, q, step, n_boot, seed)
     bse = np.std(boot, axis=0, ddof=1) if n_boot > 1 else np.full(2, np.nan)
     bse[[i for i in range(2) if i not in free]] = np.nan
-    S, n_terms = collapse_quality(*data[:4], *p, bandwidth)
+    S, n_terms = collapse_quality(*data[:4], *p, bandwidth=bandwidth)
     return CollapseResult(
         a=float(p[0]), a_se=float(se_full[0]), b=float(p[1]), b_se=float(se_full[1]),
         S=S, n_terms=n_terms, covariance=cov, params=tuple("ab"[i] for i in free),
         success=success and good_cov, a_boot_se=float(bse[0]), b_boot_se=float(bse[1]),
         boot=boot,
     )
+
+
+class _CollapseObjective:
+    """The collapse quality as a function of the free exponents ``q`` (the others held at
+    ``p0``): ``objective(d, mean)(q)`` is the mean ``S`` over the overlapping terms of
+    the curves ``d`` (``mean``) or their total, ``inf`` where fewer than
+    ``min_overlap`` of the points overlap another size."""
+
+    def __init__(self, p0: np.ndarray, free: list[int], min_overlap: float,
+                 bandwidth: float) -> None:
+        self.p0, self.free = p0, free
+        self.min_overlap, self.bandwidth = min_overlap, bandwidth
+
+    def full(self, q: np.ndarray) -> np.ndarray:
+        p = self.p0.copy()
+        p[self.free] = q
+        return p
+
+    def __call__(self, d, mean: bool) -> Callable[[np.ndarray], float]:
+        def f(q: np.ndarray) -> float:
+            t, c = _quality_terms(*d, *self.full(q), self.bandwidth)
+            n = c.sum()
+            if n < self.min_overlap * d[0].size:
+                return np.inf
+            return float(c @ t / n) if mean else float(c @ t)
+        return f
+
+
+def _hessian_covariance(total: Callable[[np.ndarray], float], q: np.ndarray) -> np.ndarray:
+    """``cov = 2 H^-1`` of the total ``S`` at ``q`` by central differences, the steps
+    refined once to the errors themselves; NaN where ``H`` is not positive definite."""
+    h = np.full(q.size, 1e-3)
+    cov = np.full((q.size, q.size), np.nan)
+    for _ in range(2):
+        try:
+            c = 2.0 * np.linalg.inv(_hessian(total, q, h))
+        except np.linalg.LinAlgError:
+            break
+        if not np.all(np.isfinite(np.diag(c)) & (np.diag(c) > 0)):
+            break
+        cov, h = c, np.sqrt(np.diag(c))
+    return cov
+
+
+def _bootstrap_exponents(data, objective: _CollapseObjective, q: np.ndarray,
+                         step: np.ndarray, n_boot: int, seed) -> np.ndarray:
+    """``(n_boot, 2)`` exponents refitted on points resampled within each size."""
+    rng = np.random.default_rng(seed)
+    Nv = data[0]
+    groups = [np.flatnonzero(Nv == n) for n in data[4]]
+    rows = []
+    for _ in range(n_boot):
+        idx = np.concatenate([g[rng.integers(0, g.size, g.size)] for g in groups])
+        d = tuple(v[idx] for v in data[:4]) + (data[4],)
+        # replicates start at the optimum; a tolerance of 1% of the error suffices
+        qb, _ = _nelder_mead(objective(d, True), q, step, restarts=2,
+                             xatol=0.005 * float(step.min()))
+        rows.append(objective.full(qb))
+    return np.asarray(rows)
 
 
 def _nelder_mead(f, q0: np.ndarray, step: np.ndarray, restarts: int = 8,
