@@ -140,7 +140,8 @@ STUDIES: dict[str, dict] = {
     "bench_moves": {
         "title": "Benchmark: yarn mixing by move set",
         "files": ["bench_moves.log"],
-        "commands": ["python -m studies bench_moves --N 32 64 128 --draws 3000 2000 1200"],
+        "commands": ["python -m studies bench_moves --N 32 64 128 --draws 3000 2000 1200 "
+                     "--seed 3"],
         "text": "ESS per sweep and cost per sweep of each move set (see {doc}`/benchmarks`).",
     },
     "bench_sampler": {
@@ -150,15 +151,16 @@ STUDIES: dict[str, dict] = {
                   "bench_sampler_yarn_targets.log"],
         "commands": [
             "python -m studies.bench_sampler --N 200 1000 --seconds 20 --hopsy-rounding none "
-            "polyround-nosimplify polyround --hopsy-limit 1200 1200 600",
+            "polyround-nosimplify polyround --hopsy-limit 1200 1200 600 --seed 7",
             "python -m studies.bench_sampler --N 2000 --hopsy-max-N 2000 --seconds 20 "
-            "--hopsy-rounding none polyround-nosimplify polyround --hopsy-limit 1800 2400 600",
+            "--hopsy-rounding none polyround-nosimplify polyround --hopsy-limit 1800 2400 600 "
+            "--seed 7",
             "python -m studies bench_sampler --family yarn --N 32 64 128 --net-seed 3 --seconds 20 "
             "--kernels blocks scan blocks-basis --hopsy-rounding none polyround-nosimplify "
-            "--hopsy-limit 300 --hopsy-max-N 128",
+            "--hopsy-limit 300 --hopsy-max-N 128 --seed 7",
             "python -m studies bench_sampler --family yarn --N 32 64 --net-seed 3 --seconds 120 "
             "--kernels scan blocks-basis --hopsy-rounding none --hopsy-methods coordinate "
-            "--hopsy-limit 600",
+            "--hopsy-limit 600 --seed 7",
             "python -m studies bench_sampler --family yarn --N 32 --no-hopsy --kernels scan "
             "--seconds 1 --seed 3 --yarn-near --yarn256",
         ],
