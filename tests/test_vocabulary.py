@@ -180,3 +180,13 @@ def test_theory_study_tables(tmp_path):
     for f in sorted(tmp_path.glob("*.parquet")):
         _assert_vocabulary(pd.read_parquet(f).columns, f.name)
     assert np.isfinite(pd.read_parquet(tmp_path / "curves.parquet").order_parameter).any()
+
+
+def test_stored_tables_use_the_vocabulary():
+    """The tables kept in ``studies/results`` (parquet, csv) have vocabulary columns."""
+    stored = sorted((ROOT / "studies" / "results").rglob("*.parquet")) + sorted(
+        (ROOT / "studies" / "results").rglob("*.csv"))
+    assert stored
+    for f in stored:
+        cols = (pd.read_parquet(f) if f.suffix == ".parquet" else pd.read_csv(f, nrows=1)).columns
+        _assert_vocabulary(cols, f.name)
