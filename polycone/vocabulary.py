@@ -164,7 +164,7 @@ STATISTICS: dict[str, str] = {
     "se": "standard error", "sd": "standard deviation", "mean": "mean", "median": "median",
     "cv": "coefficient of variation", "lo95": "lower end of a 95% interval",
     "hi95": "upper end of a 95% interval", "min": "minimum", "max": "maximum",
-    "lower": "proven lower end", "frac": "fraction",
+    "lower": "proven lower end", "frac": "fraction", "error": "numerical error estimate",
 }
 
 #: Phases of a run whose wall time is ``<phase>_seconds``.

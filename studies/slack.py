@@ -122,7 +122,7 @@ def edge_task(params: dict, seed: np.random.SeedSequence) -> dict:
     th = threshold(net)
     if th.status != "locked":
         return {"Lambda_c": np.inf, "order_parameter": np.nan, "order_parameter_se": np.nan,
-                "n_edges": 0,
+                "n_ok": 0,
                 "n_failed": 0, "n_distinct": 0, "max_residual": np.nan, "mean_error": np.nan,
                 "bound": np.nan}
     lam = (1 + params["eps"]) * th.lam
@@ -131,7 +131,7 @@ def edge_task(params: dict, seed: np.random.SeedSequence) -> dict:
     return {"Lambda_c": net.N_mean * th.lam / 2, "order_parameter": r.mean,
             "order_parameter_se": r.se,
             "order_parameter_sd": float(np.std(r.slack[ok], ddof=1)) if ok.sum() > 1 else np.nan,
-            "n_edges": int(ok.sum()), "n_failed": r.n_failed, "n_distinct": r.n_distinct,
+            "n_ok": int(ok.sum()), "n_failed": r.n_failed, "n_distinct": r.n_distinct,
             "max_residual": float(r.residual.max()),
             "mean_error": float(r.mean_error.max()),
             "bound": slack_bound(tension_cone(net), lam), "rays_per_second": r.rays_per_second}
@@ -257,7 +257,7 @@ def _edge_rows(args, y_eps: list[float], t0: float) -> list[dict]:
                 rows.append({
                     "scenario": "random_edges", "model": "yarn m=6 r=2 baseline", "N": Ny,
                     "sigma": args.sigma, "sample": j, "eps": e, "Lambda_c": rec["Lambda_c"],
-                    "Lambda": rec["Lambda_c"] * (1 + e), "n_edges": rec["n_edges"],
+                    "Lambda": rec["Lambda_c"] * (1 + e), "n_edges": rec["n_ok"],
                     **{k: rec[k] for k in ("order_parameter", "order_parameter_se", "n_failed",
                                            "n_distinct", "max_residual", "mean_error",
                                            "bound")},
