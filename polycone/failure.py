@@ -46,6 +46,7 @@ from ._highs import new_highs, set_options
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .lp import LPError, ViolationLP
 from .networks import ContactNetwork
+from .results import Result
 from .seeds import as_generator
 
 __all__ = [
@@ -99,8 +100,10 @@ def _check_lam(lam: float) -> float:
 
 
 @dataclass(frozen=True)
-class StrengthResult:
-    """Outcome of one strength LP (:func:`strength`, :meth:`StrengthLP.solve`).
+class StrengthResult(Result):
+    """Outcome of one strength LP (:func:`strength`, :meth:`StrengthLP.solve`), a
+    :class:`~polycone.results.Result` (``status`` ``'locked'``: strength > 0, or
+    ``'unlocked'``: the cone is {0}; ``n_solves`` 1).
 
     Attributes
     ----------
@@ -145,16 +148,24 @@ class StrengthResult:
     seconds: float
     network: str = ""
 
+    MESSAGES = {"locked": "the network holds a load (strength > 0)",
+                "unlocked": "the cone is {0}: no load is held"}
+    SUCCESS = frozenset(MESSAGES)
+    n_solves = 1
+
     @property
     def locked(self) -> bool:
         return self.strength > 0
 
-    def record(self) -> dict:
-        """Scalars in the shared record vocabulary (docs/reference/layout.md)."""
+    @property
+    def status(self) -> str:
+        return "locked" if self.locked else "unlocked"
+
+    def _fields(self) -> dict:
         return {"lam": self.lam, "strength": self.strength, "load_per_row": self.load_per_row,
                 "n_critical": int(self.critical.size),
                 "max_residual": self.check.max_residual if self.check else 0.0,
-                "n_solves": 1, "iterations": self.iterations, "seconds": self.seconds}
+                "iterations": self.iterations, "network": self.network}
 
 
 class StrengthLP:
@@ -178,7 +189,7 @@ class StrengthLP:
     (0.4706, 0.3137)
     """
 
-    def __init__(self, net: ContactNetwork | Cone, lam: float, options: dict | None = None,
+    def __init__(self, net: ContactNetwork | Cone, lam: float, *, options: dict | None = None,
                  time_limit: float | None = None) -> None:
         import highspy  # deferred: keeps `import polycone` light
 
@@ -234,7 +245,7 @@ class StrengthLP:
         """Forget the basis: the next :meth:`solve` starts from scratch."""
         self.h.clearSolver()
 
-    def solve(self, cert_rtol: float = CERT_RTOL, strict: bool = True,
+    def solve(self, *, cert_rtol: float = CERT_RTOL, strict: bool = True,
               max_polish: int = 3) -> StrengthResult:
         """Solve (warm from the last basis) and check the tensions independently.
 
@@ -315,7 +326,7 @@ class StrengthLP:
             network=net.identity())
 
 
-def strength(net: ContactNetwork | Cone, lam: float, cert_rtol: float = CERT_RTOL,
+def strength(net: ContactNetwork | Cone, lam: float, *, cert_rtol: float = CERT_RTOL,
              options: dict | None = None, time_limit: float | None = None) -> StrengthResult:
     """Strength of ``net`` at ``lam``: ``max <T>`` over ``cone(lam) ∩ {T <= 1}``.
 
@@ -338,7 +349,7 @@ def strength(net: ContactNetwork | Cone, lam: float, cert_rtol: float = CERT_RTO
     >>> round(s.strength, 4), s.check.ok  # max mean tension with every element <= 1
     (0.5011, True)
     """
-    return StrengthLP(net, lam, options, time_limit).solve(cert_rtol)
+    return StrengthLP(net, lam, options=options, time_limit=time_limit).solve(cert_rtol=cert_rtol)
 
 
 def break_element(net: ContactNetwork, element: int) -> ContactNetwork:
@@ -389,8 +400,9 @@ def break_element(net: ContactNetwork, element: int) -> ContactNetwork:
 
 
 @dataclass(frozen=True)
-class FailureResult:
-    """Outcome of :func:`progressive_failure`.
+class FailureResult(Result):
+    """Outcome of :func:`progressive_failure`, a :class:`~polycone.results.Result`
+    (``status`` ``'collapsed'`` or ``'stopped'``).
 
     Attributes
     ----------
@@ -461,9 +473,15 @@ class FailureResult:
         """Strength of the unbroken network."""
         return float(self.strengths[0])
 
-    def record(self) -> dict:
-        """Scalars in the shared record vocabulary (docs/reference/layout.md) plus the
-        failure summary."""
+    MESSAGES = {"collapsed": "broken until the cone was {0}",
+                "stopped": "stopped before the cone was {0}"}
+    SUCCESS = frozenset(MESSAGES)
+
+    @property
+    def status(self) -> str:
+        return "collapsed" if self.collapsed else "stopped"
+
+    def _fields(self) -> dict:
         s = self.strengths
         return {
             "lam": self.lam, "rule": self.rule, "tie_break": self.tie_break,
@@ -474,7 +492,7 @@ class FailureResult:
             "mean_position": float(self.breaks.position.mean()) if self.n_breaks else math.nan,
             "n_elements": self.n_elements, "n_fibers": self.n_fibers,
             "max_residual": self.max_residual, "n_unchecked": self.n_unchecked,
-            "n_solves": self.n_solves, "iterations": self.iterations, "seconds": self.seconds,
+            "iterations": self.iterations, "network": self.network,
         }
 
 
@@ -496,7 +514,7 @@ def _collapse_proof(cone: Cone, lam: float, zero: np.ndarray) -> str:
 def progressive_failure(
     net: ContactNetwork | Cone,
     lam: float,
-    rule: str = "max_tension",
+    *, rule: str = "max_tension",
     tie_break: str = "random",
     seed: int | np.random.SeedSequence | np.random.Generator | None = 0,
     max_breaks: int | None = None,
@@ -557,8 +575,8 @@ def progressive_failure(
     if limit < 0:
         raise ValueError(f"max_breaks must be >= 0, got {max_breaks!r}")
     rng = as_generator(seed)
-    lp = StrengthLP(cone, lam, options)
-    res = lp.solve(cert_rtol, strict)
+    lp = StrengthLP(cone, lam, options=options)
+    res = lp.solve(cert_rtol=cert_rtol, strict=strict)
     steps = [res]
     strengths, rows, iters = [res.strength], [], res.iterations
     off, Nf = cone.net.offsets, cone.net.N
@@ -573,7 +591,7 @@ def progressive_failure(
         lp.fix_zero([el])
         if not warm:
             lp.cold()
-        res = lp.solve(cert_rtol, strict)
+        res = lp.solve(cert_rtol=cert_rtol, strict=strict)
         steps.append(res)
         iters += res.iterations
         strengths.append(res.strength)

@@ -17,6 +17,7 @@ from above.
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -25,14 +26,15 @@ import numpy as np
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .lp import LPError
 from .networks import ContactNetwork
+from .results import Result
 from .slicelp import POLISH_RTOL, ZERO_RTOL, SliceLP, as_net
 
 __all__ = ["MaxSlackLP", "MaxSlackResult", "max_slack", "slack_bound"]
 
 
 @dataclass(frozen=True)
-class MaxSlackResult:
-    """Outcome of :func:`max_slack`.
+class MaxSlackResult(Result):
+    """Outcome of :func:`max_slack` (a :class:`~polycone.results.Result`).
 
     Attributes
     ----------
@@ -42,14 +44,16 @@ class MaxSlackResult:
         The max-slack tensions, normalized to ``<T> = 1``.
     S : ndarray
         Per-contact slack ``S_c`` of ``T`` (recomputed from ``T``, not the LP's columns).
-    slack : float
-        ``N<S>/<T>`` of ``T`` (:meth:`Cone.order_parameter`).
-    lp_slack : float
-        The same from the LP objective; ``|lp_slack - slack|`` measures solver error.
+    order_parameter : float
+        ``N<S>/<T>`` of ``T`` (:meth:`Cone.order_parameter`). Formerly ``slack``
+        (deprecated alias).
+    lp_order_parameter : float
+        The same from the LP objective; ``|lp_order_parameter - order_parameter|``
+        measures solver error. Formerly ``lp_slack`` (deprecated alias).
     bound : float
-        :func:`slack_bound` at ``lam``, an upper bound on ``slack``.
+        :func:`slack_bound` at ``lam``, an upper bound on ``order_parameter``.
     status : str
-        HiGHS model status (always ``'Optimal'``: anything else raises).
+        ``'optimal'`` (anything else raises).
     check : ConeCheck
         Independent residuals of ``T`` against the cone at ``lam``.
     mean_error : float
@@ -72,11 +76,14 @@ class MaxSlackResult:
     ('Optimal', True, (204,), (96,))
     """
 
+    MESSAGES = {"optimal": "the max-slack LP is optimal and its tensions pass the check"}
+    SUCCESS = frozenset({"optimal"})
+
     lam: float
     T: np.ndarray
     S: np.ndarray
-    slack: float
-    lp_slack: float
+    order_parameter: float
+    lp_order_parameter: float
     bound: float
     status: str
     check: ConeCheck
@@ -90,14 +97,33 @@ class MaxSlackResult:
     def max_residual(self) -> float:
         return self.check.max_residual
 
-    def record(self) -> dict:
-        """A flat record in the shared vocabulary: ``order_parameter`` (``N<S>/<T>``, an LP
-        value, so ``order_parameter_se`` is 0), ``lam``, ``seconds``, plus own fields."""
-        return {"order_parameter": self.slack, "order_parameter_se": 0.0, "lam": self.lam,
-                "lp_order_parameter": self.lp_slack, "bound": self.bound,
-                "max_residual": self.max_residual, "mean_error": self.mean_error,
-                "iterations": self.iterations, "polish_rounds": self.polish_rounds,
-                "seconds": self.seconds, "network": self.network}
+    @property
+    def n_solves(self) -> int:
+        """The solve and its polishing re-solves."""
+        return 1 + self.polish_rounds
+
+    @property
+    def slack(self) -> float:
+        """Deprecated alias of :attr:`order_parameter` (``slack`` is the per-contact
+        ``S_c``)."""
+        warnings.warn("MaxSlackResult.slack is deprecated: use .order_parameter",
+                      DeprecationWarning, stacklevel=2)
+        return self.order_parameter
+
+    @property
+    def lp_slack(self) -> float:
+        """Deprecated alias of :attr:`lp_order_parameter`."""
+        warnings.warn("MaxSlackResult.lp_slack is deprecated: use .lp_order_parameter",
+                      DeprecationWarning, stacklevel=2)
+        return self.lp_order_parameter
+
+    def _fields(self) -> dict:
+        # an LP value: its standard error is 0
+        return {"order_parameter": self.order_parameter, "order_parameter_se": 0.0,
+                "lam": self.lam, "lp_order_parameter": self.lp_order_parameter,
+                "bound": self.bound, "max_residual": self.max_residual,
+                "mean_error": self.mean_error, "iterations": self.iterations,
+                "polish_rounds": self.polish_rounds, "network": self.network}
 
 
 def slack_bound(cone: Cone, lam: float) -> float:
@@ -114,7 +140,7 @@ def slack_bound(cone: Cone, lam: float) -> float:
     >>> from polycone import max_slack, slack_bound, tension_cone, threshold, yarn
     >>> net = yarn(16, 6, 2, seed=1)
     >>> lam = 2 * threshold(net).lam
-    >>> bool(max_slack(net, lam).slack <= slack_bound(tension_cone(net), lam))
+    >>> bool(max_slack(net, lam).order_parameter <= slack_bound(tension_cone(net), lam))
     True
     """
     free = ~cone.forced_zeros(lam)
@@ -156,7 +182,7 @@ class MaxSlackLP:
     [5.125, 8.272, 14.709]
     """
 
-    def __init__(self, net: ContactNetwork | Cone, cert_rtol: float = CERT_RTOL,
+    def __init__(self, net: ContactNetwork | Cone, *, cert_rtol: float = CERT_RTOL,
                  zero_rtol: float = ZERO_RTOL, polish_rtol: float = POLISH_RTOL,
                  max_polish: int = 3, options: dict | None = None,
                  time_limit: float | None = None) -> None:
@@ -167,7 +193,7 @@ class MaxSlackLP:
         self.max_polish = int(max_polish)
         self.lp = SliceLP(self.cone, with_slack=True, options=options, time_limit=time_limit)
 
-    def solve(self, lam: float, warm: bool = True, strict: bool = True) -> MaxSlackResult:
+    def solve(self, lam: float, *, warm: bool = True, strict: bool = True) -> MaxSlackResult:
         """Max-slack state at ``lam``; warm from the previous ``lam``'s basis if ``warm``.
 
         Raises
@@ -198,13 +224,14 @@ class MaxSlackLP:
                 f"(rtol {self.cert_rtol:g}): {chk.worst}; network: {cone.net.identity()}")
         S_lp = float(np.sum(x[ne:] * scale))
         return MaxSlackResult(
-            lam=float(lam), T=T, S=cone.slack(T, lam), slack=cone.order_parameter(T, lam),
-            lp_slack=cone.net.N_mean * S_lp / (2 * nc), bound=slack_bound(cone, lam),
-            status="Optimal", check=chk, mean_error=mean_err, iterations=iters,
+            lam=float(lam), T=T, S=cone.slack(T, lam),
+            order_parameter=cone.order_parameter(T, lam),
+            lp_order_parameter=cone.net.N_mean * S_lp / (2 * nc), bound=slack_bound(cone, lam),
+            status="optimal", check=chk, mean_error=mean_err, iterations=iters,
             polish_rounds=rounds, seconds=time.perf_counter() - t0, network=cone.net.identity(),
         )
 
-    def sweep(self, lams: Sequence[float], warm: bool = False,
+    def sweep(self, lams: Sequence[float], *, warm: bool = False,
               strict: bool = True) -> list[MaxSlackResult]:
         """Solve at each ``lam`` in turn (``warm``: from the previous ``lam``'s basis).
 
@@ -216,7 +243,7 @@ class MaxSlackLP:
         return [self.solve(lam, warm=warm, strict=strict) for lam in lams]
 
 
-def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
+def max_slack(net: ContactNetwork, lam: float, *, cert_rtol: float = CERT_RTOL,
               zero_rtol: float = ZERO_RTOL, polish_rtol: float = POLISH_RTOL,
               max_polish: int = 3, options: dict | None = None,
               time_limit: float | None = None, strict: bool = True) -> MaxSlackResult:
@@ -244,9 +271,9 @@ def max_slack(net: ContactNetwork, lam: float, cert_rtol: float = CERT_RTOL,
     >>> net = yarn(32, 6, 2, seed=1)
     >>> lam_c = threshold(net).lam
     >>> ms = max_slack(net, 2 * lam_c)  # eps = 1 above the sample's own threshold
-    >>> round(float(ms.slack), 3), ms.check.ok, bool(ms.slack <= ms.bound)
+    >>> round(float(ms.order_parameter), 3), ms.check.ok, bool(ms.order_parameter <= ms.bound)
     (7.684, True, True)
     """
-    return MaxSlackLP(net, cert_rtol, zero_rtol, polish_rtol, max_polish, options,
-                      time_limit).solve(
-        lam, warm=False, strict=strict)
+    return MaxSlackLP(net, cert_rtol=cert_rtol, zero_rtol=zero_rtol, polish_rtol=polish_rtol,
+                      max_polish=max_polish, options=options,
+                      time_limit=time_limit).solve(lam, warm=False, strict=strict)

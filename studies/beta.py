@@ -16,7 +16,7 @@ and its Monte Carlo part (:func:`ensembles.disorder.exponents.local_exponents`);
 fixed windows, extrapolated to N -> infinity as ``beta_inf + b N^-omega`` (omega fixed
 to the collapse's ``1/nu``); for max entropy also the fixed-effects slope over each
 window (one amplitude per sample, one exponent, weighted by the MCSE:
-:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`), quoted with its
+:func:`ensembles.disorder.fixed_effects.fit_power_law_fixed_effects`), quoted with its
 statistical error and the window's model error (half the spread of the slopes of the
 adjacent windows) apart, and extrapolated with both (``beta_inf_fe``); and a scaling
 collapse ``N^(beta/nu) y`` against ``epsilon N^(1/nu)`` with both exponents fitted (nu
@@ -38,10 +38,22 @@ import pandas as pd
 
 from ensembles import collapse, collapsed_frame, run_ensemble
 from ensembles.disorder.exponents import extrapolate_exponent, local_exponents
-from ensembles.disorder.fitting import fit_power_law_fixed_effects
+from ensembles.disorder.fixed_effects import fit_power_law_fixed_effects
 from ensembles.disorder.tasks import eps_grid, self_coupled_max_entropy, self_coupled_max_slack
 from polycone import theory
-from studies._common import Modes, by_mode, figure, integer, mode_help, parser, real, save
+from polycone.vocabulary import FIT_COLUMNS
+from studies._common import (
+    Modes,
+    by_mode,
+    figure,
+    integer,
+    mode_help,
+    parser,
+    real,
+    report,
+    save,
+    save_table,
+)
 
 __all__ = ["MODES", "main"]
 
@@ -58,7 +70,7 @@ MODES: Modes = {
 
 WINDOWS = ((1e-3, 1e-2), (1e-2, 1e-1), (1e-1, 1.0))
 #: the curve tables' columns, as local_exponents reads them
-COLUMNS = ("sample", "epsilon", "order_parameter", "order_parameter_se")
+COLUMNS = FIT_COLUMNS
 THEORY = {"max_slack": 0.5, "max_entropy": 0.75}  # the paper's values
 
 
@@ -74,7 +86,7 @@ def _max_slack(args, Ns, grid) -> pd.DataFrame:
         cols = [f"order_parameter_{k}" for k in range(grid.size)]
         long = df.melt(id_vars=["sample", "Lambda_c"], value_vars=cols,
                        var_name="k", value_name="order_parameter")
-        long["epsilon"] = grid[long.k.str.rsplit("_", n=1).str[1].astype(int)]
+        long["eps"] = grid[long.k.str.rsplit("_", n=1).str[1].astype(int)]
         frames.append(long.drop(columns="k").assign(N=N, order_parameter_se=0.0))
     return pd.concat(frames, ignore_index=True).assign(scenario="max_slack")
 
@@ -90,21 +102,21 @@ def _max_entropy(args, Ns, grid) -> pd.DataFrame:
                               path=args.out / "samples" / f"max_entropy_N{N}_eps{e:.4g}.jsonl",
                               workers=args.workers, scheduler=args.scheduler,
                               desc=f"max entropy N={N} eps={e:.3g}")
-            frames.append(df.assign(epsilon=float(e)))
+            frames.append(df)  # eps: a parameter column
     return pd.concat(frames, ignore_index=True).assign(scenario="max_entropy")
 
 
 def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
     """Disorder-mean curves collapsed as ``N^a y`` against ``eps N^b`` (a = beta/nu,
     b = 1/nu, both fitted); a grid too short to overlap gives a note instead."""
-    g = curves.groupby(["N", "epsilon"]).order_parameter
+    g = curves.groupby(["N", "eps"]).order_parameter
     m = g.mean().reset_index()
     n = g.count().to_numpy()
     sd = g.std(ddof=1).fillna(0.0).to_numpy()
     # error of the sample mean, floored at 1% so that one lucky sample cannot dominate
     se = np.maximum(sd / np.sqrt(n), 1e-2 * m.order_parameter.to_numpy())
     ok = np.isfinite(m.order_parameter.to_numpy()) & (m.order_parameter.to_numpy() > 0)
-    N, x, y, s = (u[ok] for u in (m.N.to_numpy(float), m.epsilon.to_numpy(float),
+    N, x, y, s = (u[ok] for u in (m.N.to_numpy(float), m.eps.to_numpy(float),
                                   m.order_parameter.to_numpy(float), se))
     try:
         res = collapse(N, x, y, s, a0=beta0 * 0.7, b0=0.7)
@@ -119,7 +131,7 @@ def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
 
 def _fixed_effects(g: pd.DataFrame, lo: float, hi: float, seed: int) -> dict:
     """The common slope over the window of one N's samples, amplitudes per sample
-    (:func:`ensembles.disorder.fitting.fit_power_law_fixed_effects`, weighted by the
+    (:func:`ensembles.disorder.fixed_effects.fit_power_law_fixed_effects`, weighted by the
     MCSE), with its model error from the adjacent windows; empty where the points
     carry no errors (LP values) or too few samples."""
     if not (g[COLUMNS[3]] > 0).all() or g[COLUMNS[0]].nunique() < 1:
@@ -142,12 +154,12 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
     with an MCSE), the fixed-effects slope with its statistical and model errors."""
     rows, limits = [], []
     for lo, hi in WINDOWS:
-        sub = curves[(curves.epsilon >= lo * 0.999) & (curves.epsilon <= hi * 1.001)]
-        if sub.epsilon.nunique() < 2:
+        sub = curves[(curves.eps >= lo * 0.999) & (curves.eps <= hi * 1.001)]
+        if sub.eps.nunique() < 2:
             continue
-        mf = _mean_field_slope(np.unique(sub.epsilon))
+        mf = _mean_field_slope(np.unique(sub.eps))
         for N, g in sub.groupby("N"):
-            loc = local_exponents(g, points=g.epsilon.nunique(), seed=seed, columns=COLUMNS)
+            loc = local_exponents(g, points=g.eps.nunique(), seed=seed, columns=COLUMNS)
             if len(loc):
                 fe = _fixed_effects(curves[curves.N == N], lo, hi, seed)
                 rows.append({"window": f"{lo:g}..{hi:g}", "N": N, **loc.iloc[0].to_dict(),
@@ -180,7 +192,7 @@ def _windows(curves: pd.DataFrame, omega: float | None, seed: int
 @functools.lru_cache(maxsize=64)
 def _mean_field_slope_of(eps: tuple[float, ...]) -> float:
     # the same slope local_exponents takes of the data, on the exact curve
-    curve = pd.DataFrame({"sample": 0, "epsilon": eps,
+    curve = pd.DataFrame({"sample": 0, "eps": eps,
                           "order_parameter": theory.max_slack_curve(np.asarray(eps))})
     return float(local_exponents(curve, points=len(eps), columns=COLUMNS).beta.iloc[0])
 
@@ -202,7 +214,7 @@ def _figure(local: pd.DataFrame, summary: dict, windows: pd.DataFrame, path: Pat
             continue
         for N, g in local[local.scenario == sc].groupby("N"):
             err = np.where(np.isfinite(g.se), g.se, g.se_mc)
-            ax.errorbar(g.epsilon, g.beta, yerr=err, fmt="o-", ms=3, label=f"N={int(N)}")
+            ax.errorbar(g.eps, g.beta, yerr=err, fmt="o-", ms=3, label=f"N={int(N)}")
         ax.axhline(THEORY[sc], color="k", ls=":", label=f"paper {THEORY[sc]}")
         if sc == "max_slack":
             ax.plot(eps, theory.local_exponent("max_slack", eps), "k--", label="mean field")
@@ -225,7 +237,7 @@ def _figure(local: pd.DataFrame, summary: dict, windows: pd.DataFrame, path: Pat
     save(fig, path)
 
 
-def main(argv: list[str] | None = None) -> None:
+def _args(argv: list[str] | None):
     ap = parser("beta", __doc__)
     ap.add_argument("--quick", action="store_true",
                     help="N <= 1000, 2 max-entropy samples, eps 1e-2..10 (about a minute)")
@@ -252,7 +264,6 @@ def main(argv: list[str] | None = None) -> None:
                     help=f"max-entropy target relative MCSE ({mode_help(MODES, 'target')})")
     ap.add_argument("--budget", type=real(0, open_min=True), default=None,
                     help=f"max-entropy sampling seconds per point ({mode_help(MODES, 'budget')})")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address")
     ap.add_argument("--workers", type=integer(1), default=None,
                     help="processes (default: all cores; quick 1, since starting a pool "
@@ -261,6 +272,31 @@ def main(argv: list[str] | None = None) -> None:
     if args.eps_lo >= args.eps_hi:
         ap.error(f"argument --eps-lo: must be below --eps-hi = {args.eps_hi:g}")
     args.workers = args.workers or (1 if args.quick else None)
+    return args
+
+
+def _analyse(curves: pd.DataFrame, seed: int):
+    """Per scenario: the collapse, local exponents per N, window fits and beta(N -> inf);
+    returns ``(summary, local, windows, collapse frames)``."""
+    summary, local, windows, colls = {}, [], [], []
+    for sc, g in curves.groupby("scenario"):
+        g = g[np.isfinite(g.order_parameter)]
+        fit, frame = _collapse(g, THEORY[sc])
+        colls.append(frame.assign(scenario=sc))
+        for N, h in g.groupby("N"):
+            loc = local_exponents(h, seed=seed, columns=COLUMNS)
+            local.append(loc.assign(scenario=sc, N=N))
+        win, limits = _windows(g, fit["b"], seed)
+        windows.append(win.assign(scenario=sc))
+        summary[sc] = {"collapse": fit, "beta_inf": limits,
+                       "samples_per_N": g.groupby("N")["sample"].nunique().to_dict()}
+    return (summary, pd.concat(local, ignore_index=True), pd.concat(windows, ignore_index=True),
+            pd.concat(colls, ignore_index=True))
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the study (see the module docstring)."""
+    args = _args(argv)
     Ns = sorted(args.N)
     t0 = time.perf_counter()
     (args.out / "samples").mkdir(parents=True, exist_ok=True)
@@ -271,33 +307,17 @@ def main(argv: list[str] | None = None) -> None:
     if "max_entropy" in args.scenarios:
         parts.append(_max_entropy(args, Ns, grid))
     curves = pd.concat(parts, ignore_index=True)
-    curves.to_parquet(args.out / "curves.parquet", index=False)
-    summary, local, windows, colls = {}, [], [], []
-    for sc, g in curves.groupby("scenario"):
-        g = g[np.isfinite(g.order_parameter)]
-        fit, frame = _collapse(g, THEORY[sc])
-        colls.append(frame.assign(scenario=sc))
-        for N, h in g.groupby("N"):
-            loc = local_exponents(h, seed=args.seed, columns=COLUMNS)
-            local.append(loc.assign(scenario=sc, N=N))
-        win, limits = _windows(g, fit["b"], args.seed)
-        windows.append(win.assign(scenario=sc))
-        summary[sc] = {"collapse": fit, "beta_inf": limits,
-                       "samples_per_N": g.groupby("N")["sample"].nunique().to_dict()}
-    local_t = pd.concat(local, ignore_index=True)
-    win_t = pd.concat(windows, ignore_index=True)
-    local_t.to_parquet(args.out / "local.parquet", index=False)
-    win_t.to_parquet(args.out / "windows.parquet", index=False)
-    pd.concat(colls, ignore_index=True).to_parquet(args.out / "collapse.parquet", index=False)
+    save_table(curves, args.out / "curves.parquet")
+    summary, local_t, win_t, coll_t = _analyse(curves, args.seed)
+    save_table(local_t, args.out / "local.parquet")
+    save_table(win_t, args.out / "windows.parquet")
+    save_table(coll_t, args.out / "collapse.parquet")
     summary["settings"] = {"reference": args.reference, "eps": grid.tolist(), "sizes": Ns,
                            "seconds": time.perf_counter() - t0}
     (args.out / "beta.json").write_text(json.dumps(summary, indent=2, default=float))
     _figure(local_t, summary, win_t, args.out / "beta.png")
-    with pd.option_context("display.width", 160, "display.precision", 4):
-        print(win_t.to_string(index=False))
-        print(json.dumps({k: v for k, v in summary.items() if k != "settings"}, indent=1,
-                         default=float))
-    print(f"wrote {args.out} in {time.perf_counter() - t0:.1f} s")
+    report(args.out, t0, ("", win_t, None), lines=(json.dumps(
+        {k: v for k, v in summary.items() if k != "settings"}, indent=1, default=float),))
 
 
 if __name__ == "__main__":

@@ -105,7 +105,7 @@ def median_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, flo
     return float(xs[l - 1]), float(xs[u - 1]), coverage
 
 
-def median_se_from_interval(median: float, lo: float, hi: float, z: float = Z95) -> float:
+def median_se_from_interval(median: float, lo: float, hi: float, *, z: float = Z95) -> float:
     """SE of a median from its 95% interval: half the width over ``z``; with ``hi =
     +inf`` (never-locking samples above the median) the finite half ``median - lo``."""
     if not np.isfinite(median):
@@ -117,7 +117,8 @@ def median_se_from_interval(median: float, lo: float, hi: float, z: float = Z95)
     return np.nan
 
 
-def summarize_thresholds(values: np.ndarray, n_boot: int = 400, seed: int = 0) -> ThresholdSummary:
+def summarize_thresholds(values: np.ndarray, *, n_boot: int = 400,
+                         seed: int = 0) -> ThresholdSummary:
     """Summarize per-sample ``N lam_c`` (``inf`` for samples that never lock).
 
     Examples
@@ -126,8 +127,8 @@ def summarize_thresholds(values: np.ndarray, n_boot: int = 400, seed: int = 0) -
 
     >>> import numpy as np
     >>> from ensembles import summarize_thresholds
-    >>> N_lam = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])  # inf: never locks
-    >>> s = summarize_thresholds(N_lam, seed=0)
+    >>> N_lam_c = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])  # inf: never locks
+    >>> s = summarize_thresholds(N_lam_c, seed=0)
     >>> s.n, s.n_locked, s.never, round(s.median, 3), round(s.mean, 3)
     (8, 7, 0.125, 7.45, 7.429)
     """
@@ -164,10 +165,10 @@ def locking_curve(values: np.ndarray, grid: np.ndarray) -> pd.DataFrame:
     --------
     >>> import numpy as np
     >>> from ensembles import locking_curve
-    >>> N_lam = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])
-    >>> locking_curve(N_lam, np.array([7.0, 7.35, 8.0]))["P"].tolist()
+    >>> N_lam_c = np.array([7.1, 7.4, 7.6, 7.2, np.inf, 7.9, 7.3, 7.5])
+    >>> locking_curve(N_lam_c, np.array([7.0, 7.35, 8.0]))["P"].tolist()
     [0.0, 0.375, 0.875]
     """
     x = np.asarray(values, dtype=float)
     p = (x[None, :] <= np.asarray(grid, dtype=float)[:, None]).mean(axis=1)
-    return pd.DataFrame({"N_lam": grid, "P": p, "P_se": np.sqrt(p * (1 - p) / x.size)})
+    return pd.DataFrame({"N_lam_c": grid, "P": p, "P_se": np.sqrt(p * (1 - p) / x.size)})
