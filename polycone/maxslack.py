@@ -73,7 +73,7 @@ class MaxSlackResult(Result):
     >>> net = yarn(16, 6, 2, seed=1)
     >>> ms = max_slack(net, 2 * threshold(net).lam)
     >>> ms.status, ms.check.ok, ms.T.shape, ms.S.shape  # per element, per contact
-    ('Optimal', True, (204,), (96,))
+    ('optimal', True, (204,), (96,))
     """
 
     MESSAGES = {"optimal": "the max-slack LP is optimal and its tensions pass the check"}
@@ -178,7 +178,7 @@ class MaxSlackLP:
     >>> lam_c = threshold(net).lam
     >>> lp = MaxSlackLP(net)
     >>> results = lp.sweep([1.5 * lam_c, 2 * lam_c, 3 * lam_c])
-    >>> [round(float(r.slack), 3) for r in results]
+    >>> [round(float(r.order_parameter), 3) for r in results]
     [5.125, 8.272, 14.709]
     """
 

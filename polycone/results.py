@@ -29,6 +29,17 @@ class Result:
     A subclass is a (frozen) dataclass with fields or properties ``status``,
     ``seconds`` and ``n_solves``, sets :attr:`MESSAGES` and :attr:`SUCCESS`, and
     implements :meth:`_fields`.
+
+    Examples
+    --------
+    Every result answers the same questions in the same words:
+
+    >>> from polycone import max_slack, yarn
+    >>> ms = max_slack(yarn(16, 6, 2, seed=1), 1.0)
+    >>> ms.status, ms.success, ms.n_solves >= 1
+    ('optimal', True, True)
+    >>> sorted(ms.record())[:4]
+    ['bound', 'iterations', 'lam', 'lp_order_parameter']
     """
 
     __slots__ = ()

@@ -61,7 +61,7 @@ def local_exponents(
     >>> import pandas as pd
     >>> from ensembles import local_exponents
     >>> eps = np.geomspace(0.01, 1, 7)
-    >>> rows = [{"sample": s, "epsilon": e, "value": (s + 1) * e ** 0.4}
+    >>> rows = [{"sample": s, "eps": e, "order_parameter": (s + 1) * e ** 0.4}
     ...         for s in range(4) for e in eps]
     >>> table = pd.DataFrame(rows)
     >>> loc = local_exponents(table, points=3, n_boot=100)

@@ -113,8 +113,8 @@ class BootstrapFit:
     >>> from ensembles import bootstrap_power_law
     >>> rng = np.random.default_rng(0)
     >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
-    >>> rows = [{"sample": s, "epsilon": e, "se": 0.0,
-    ...          "value": 2 * e ** (0.5 + rng.normal(0, 0.05))}
+    >>> rows = [{"sample": s, "eps": e, "order_parameter_se": 0.0,
+    ...          "order_parameter": 2 * e ** (0.5 + rng.normal(0, 0.05))}
     ...         for s in range(16) for e in eps]
     >>> table = pd.DataFrame(rows)
     >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
@@ -448,7 +448,7 @@ def bootstrap_power_law(
     >>> rng = np.random.default_rng(0)
     >>> eps = np.array([0.01, 0.02, 0.05, 0.1, 0.2])
     >>> betas = rng.normal(0.5, 0.05, size=16)
-    >>> rows = [{"sample": s, "epsilon": e, "value": 2 * e ** beta, "se": 0.0}
+    >>> rows = [{"sample": s, "eps": e, "order_parameter": 2 * e ** beta, "order_parameter_se": 0.0}
     ...         for s, beta in enumerate(betas) for e in eps]
     >>> table = pd.DataFrame(rows)
     >>> b = bootstrap_power_law(table, window=(0.01, 0.2), seed=0, n_boot=200)
