@@ -22,9 +22,6 @@ MAX_LINES = 800
 
 #: Modules allowed above MAX_LINES, each with its reason.
 LONG_MODULES: dict[str, str] = {
-    "polycone.lp": "the violation LP, its bracket and its search share private trial and "
-                   "solve records (_Trial, _Solve, _Bracket, _Search); a split would cut "
-                   "through them",
     "polycone.networks": "the network type, its file formats and its builders; a split "
                          "along those three lines is not done yet",
     "polycone.theory": "the mean-field theory's closed-form curves and their solvers; not "
