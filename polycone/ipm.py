@@ -48,6 +48,7 @@ import scipy.sparse as sp
 from ._clarabel import new_settings
 from .cone import Cone
 from .thresholds import ThresholdResult
+from .violation import cap_scale
 
 __all__ = ["Face", "IPMUnresolved", "IPMViolationLP", "balanced_state", "farkas_reach",
            "farkas_verified", "ipm_threshold"]
@@ -55,7 +56,30 @@ __all__ = ["Face", "IPMUnresolved", "IPMViolationLP", "balanced_state", "farkas_
 
 class IPMUnresolved(RuntimeError):
     """The interior-point route (``ipm_threshold``) could not certify and prove this
-    threshold; ``threshold`` falls back to the HiGHS route on it."""
+    threshold; ``threshold`` falls back to the HiGHS route on it.
+
+    ``handover`` (:class:`Handover`, or None) is what the route had proven and found,
+    for the HiGHS route to start from."""
+
+    def __init__(self, message: str, handover: Handover | None = None) -> None:
+        super().__init__(message)
+        self.handover = handover
+
+
+@dataclass
+class Handover:
+    """What an unresolved interior-point search passes to the HiGHS route: ``lower``,
+    a bound proven by a verified Farkas certificate; ``best``, a certified state
+    ``(T, own lam, check)`` or None; ``sol``, the solve nearest below the root (the
+    highest with a verified proof, else the highest with ``s* > 0``), from whose
+    interior point HiGHS's crossover finds a vertex; ``n_solves`` and ``iterations``
+    of the interior point."""
+
+    lower: float
+    best: tuple | None
+    sol: IPMSolve | None
+    n_solves: int
+    iterations: int
 
 
 @dataclass
@@ -103,6 +127,9 @@ class IPMViolationLP:
         self.cone = cone
         self.settings = new_settings(options)
         self.E, self.D, self.M = (sp.csc_matrix(x) for x in (cone.E, cone.D, cone.M))
+        # the caps scaled as in the HiGHS model: both back ends solve the same LP, so
+        # that an interior point here is a point of that model (ViolationLP.warm_from)
+        self.f = cap_scale(cone)
         self.n_solves = 0
         self.iterations = 0
 
@@ -127,7 +154,8 @@ class IPMViolationLP:
         bal = np.flatnonzero(np.diff(E.tocsr().indptr) > 0)
         live = np.flatnonzero(self.live_caps(zero))
         nb, nl = bal.size, live.size
-        Dl, Ml = D[live], M[live]
+        fl = sp.diags(self.f[live])
+        Dl, Ml = fl @ D[live], fl @ M[live]
         col_s = sp.csc_matrix(np.concatenate([np.zeros(nb + 1), -np.ones(2 * nl),
                                               np.zeros(nf)])[:, None])
         A = sp.hstack([sp.vstack([E[bal], sp.csr_matrix(np.ones((1, nf))), mu * Dl - Ml,
@@ -147,7 +175,8 @@ class IPMViolationLP:
         zp, zm = z[n0:n0 + nl], z[n0 + nl:n0 + 2 * nl]
         slack_p, slack_m = np.full(self.cone.n_contacts, np.inf), np.full(self.cone.n_contacts,
                                                                              np.inf)
-        slack_p[live], slack_m[live] = sl[n0:n0 + nl], sl[n0 + nl:n0 + 2 * nl]
+        f = self.f[live]  # multipliers and slacks of the unscaled caps
+        slack_p[live], slack_m[live] = sl[n0:n0 + nl] / f, sl[n0 + nl:n0 + 2 * nl] / f
         zT = np.full(self.cone.n_elements, np.inf)
         zT[free] = z[n0 + 2 * nl:]
         Tf = x[:-1]
@@ -159,7 +188,7 @@ class IPMViolationLP:
         T[free] = Tf
         u, vp, vm = np.zeros(nc), np.zeros(nc), np.zeros(nc)
         u[bal] = z[:nb]
-        vp[live], vm[live] = zp, zm
+        vp[live], vm[live] = zp * f, zm * f
         return IPMSolve(
             lam=float(lam), status=status, s=float(x[-1]), ds_dmu=ds, T=T, u=u, vp=vp, vm=vm,
             iterations=int(sol.iterations), seconds=time.perf_counter() - t0,
@@ -304,7 +333,9 @@ class Face:
         sol, bal, tp, tm = self.sol, self.bal, self.tp, self.tm
         AR = self.rows(lam)
         nb, nz = bal.size, bal.size + tp.size + tm.size + 1
-        caps = sp.csr_matrix(np.concatenate([np.zeros(nb), np.ones(nz - nb - 1), [0.0]]))
+        # the s column: the multipliers of the (f-scaled) caps sum to 1
+        f = cap_scale(self.cone)
+        caps = sp.csr_matrix(np.concatenate([np.zeros(nb), 1.0 / f[tp], 1.0 / f[tm], [0.0]]))
         Ks = sp.vstack([sp.hstack([AR[:, self.supp].T, np.ones((self.supp.size, 1))]), caps],
                        format="csc")
         Kn = sp.hstack([AR[:, self.rest].T, np.ones((self.rest.size, 1))], format="csc")
@@ -438,6 +469,18 @@ def balanced_state(cone: Cone, T: np.ndarray, zero: np.ndarray,
 S_CERTIFY = 1e-7
 #: A trial's face is tried for the root when Newton's step from it is below this.
 FACE_NEAR = 1e-2
+#: Faces of trials this close below the root (relative Newton step) that give no
+#: proof and state, at most ``max_faces`` of them, before the route hands over to
+#: HiGHS (measured on yarn(N, 6, 2, seed=3): the face closes at the second or third
+#: such trial up to N = 512; at N = 1024 no face closes, the interior point's
+#: complementarity no longer names it).
+FACE_CLOSE = 1e-4
+#: Networks above this many elements try no faces (``max_faces=0`` by default): the
+#: route hands over to HiGHS from its first proven trial within ``HANDOVER_NEAR`` of
+#: Newton's estimate (measured: on yarn(1024, 6, 2, seed=3), 12300 elements, no face
+#: closes, each costs 2-4 s).
+FACE_MAX_ELEMENTS = 7000
+HANDOVER_NEAR = 2e-2
 
 
 @dataclass
@@ -455,13 +498,14 @@ class IPMSearch:
     """One interior-point threshold search (see :func:`ipm_threshold`)."""
 
     def __init__(self, net, rtol: float, cert_rtol: float, max_solves: int,
-                 options: dict | None) -> None:
+                 options: dict | None, max_faces: int = 3) -> None:
         from .cone import tension_cone
 
         self.t0 = time.perf_counter()
         self.net, self.cone = net, tension_cone(net)
         self.lp = IPMViolationLP(self.cone, options)
         self.rtol, self.cert_rtol, self.max_solves = rtol, cert_rtol, max_solves
+        self.max_faces = max_faces
         self.bps = np.unique(self.cone.breakpoints)
         self.top = float(self.bps[-1])
         self.lower = 0.0
@@ -474,6 +518,8 @@ class IPMSearch:
         self._tried: set[float] = set()
         self._finished: set[float] = set()  # below-trials whose face was tried
         self.root = math.nan  # the root of the last face that had one
+        self.n_face_failed = 0  # faces near the root that gave no proof and state
+        self.proven: list[IPMSolve] = []  # solves whose own duals were a verified proof
 
     def next_breakpoint(self, lam: float) -> float:
         i = int(np.searchsorted(self.bps, lam, side="right"))
@@ -505,6 +551,7 @@ class IPMSearch:
             self.below.append(sol)
             if farkas_verified(self.cone, lam, zero, sol.u * lam, sol.vp, sol.vm):
                 reach = farkas_reach(self.cone, lam, sol.u * lam, sol.vp, sol.vm)
+                self.proven.append(sol)
                 return _Trial(lam, "proven", sol, newton, own=reach)
         if sol.s < S_CERTIFY:  # the check decides, whatever the solver's sign
             T = balanced_state(self.cone, sol.T, zero)
@@ -520,10 +567,13 @@ class IPMSearch:
         verified at ``lam* (1 - rtol/4)`` and a state certified at
         ``lam* (1 + rtol/4)``. True when both hold."""
         sol = max(self.below, key=lambda b: b.lam, default=None)
-        if (sol is None or sol.lam in self._finished or not self.est == self.est
+        if (self.max_faces == 0 or sol is None or sol.lam in self._finished
+                or not self.est == self.est
                 or self.est - sol.lam > FACE_NEAR * self.est):
             return False  # far below, the face changes before the root
         self._finished.add(sol.lam)
+        if self.est - sol.lam <= FACE_CLOSE * self.est:
+            self.n_face_failed += 1  # undone below when the face closes the bracket
         face = Face(self.cone, sol)
         root = face.root(sol.lam, min(self.est, 0.5 * (sol.lam + self.top)))
         if not (root == root and sol.lam < root < self.top):
@@ -544,7 +594,10 @@ class IPMSearch:
         if tr is not None and (self.best is None or tr.own < self.best.own):
             self.best = tr
             self.trials.append((tr.own, "certified"))
-        return self.closed()
+        if self.closed():
+            self.n_face_failed = 0
+            return True
+        return False
 
     def closed(self) -> bool:
         return self.best is not None and self.best.own - self.lower <= self.rtol * self.best.own
@@ -606,12 +659,26 @@ class IPMSearch:
             if self.finish() or self.closed():
                 return self.result("locked")
             lam = self.next_lam(tr)
-            if not lam == lam:
+            if not lam == lam or self.n_face_failed >= max(self.max_faces, 1):
                 break
+            if self.max_faces == 0 and self.near_proven():
+                break  # no faces: hand over from the proven trial near the root
         up = math.inf if self.best is None else self.best.own
         raise IPMUnresolved(f"interior-point route: no proof within rtol below the certificate "
                             f"in {self.lp.n_solves} solves (bracket [{self.lower!r}, {up!r}]; "
-                            f"network: {self.net.identity()})")
+                            f"network: {self.net.identity()})", self.handover())
+
+    def near_proven(self) -> bool:
+        """A trial with a verified proof within ``HANDOVER_NEAR`` below Newton's
+        estimate of the root: its basis, by crossover, is close to the root's."""
+        lam = max((s.lam for s in self.proven), default=-math.inf)
+        return self.est == self.est and self.est - lam <= HANDOVER_NEAR * self.est
+
+    def handover(self) -> Handover:
+        """What this search proved and found (:class:`Handover`)."""
+        sol = max(self.proven or self.below, key=lambda b: b.lam, default=None)
+        best = None if self.best is None else (self.best.T, self.best.own, self.best.check)
+        return Handover(self.lower, best, sol, self.lp.n_solves, self.lp.iterations)
 
     def result(self, status: str):
         best = self.best if status == "locked" else None
@@ -629,8 +696,9 @@ class IPMSearch:
             meta=dict(self.net.meta) | {"ipm": {"iterations": self.lp.iterations}})
 
 
-def ipm_threshold(net, rtol: float = 1e-9, cert_rtol: float | None = None,
-                  max_solves: int = 24, options: dict | None = None):
+def ipm_threshold(net, *, rtol: float = 1e-9, cert_rtol: float | None = None,
+                  max_solves: int = 24, max_faces: int | None = None,
+                  options: dict | None = None):
     """The threshold of ``net`` by interior-point trials, certified and proven.
 
     Newton on the violation ``s*(mu)`` from below steers Clarabel's trials; the
@@ -653,6 +721,12 @@ def ipm_threshold(net, rtol: float = 1e-9, cert_rtol: float | None = None,
         Tolerance of the state check (default 1e-9, as ``threshold``).
     max_solves : int
         Interior-point solves at most before giving up (``IPMUnresolved``).
+    max_faces : int, optional
+        Faces of trials close below the root (``FACE_CLOSE``) that may fail to give a
+        proof and a state before giving up (``IPMUnresolved``, whose ``handover``
+        lets :func:`polycone.lp.threshold` finish on HiGHS from there). Default 3, and
+        0 above ``FACE_MAX_ELEMENTS`` elements: no face is tried, and the route hands
+        over from its first proven trial within ``HANDOVER_NEAR`` of the root.
     options : dict, optional
         Clarabel settings over the toolkit's (an unknown name raises ``ValueError``).
 
@@ -671,4 +745,6 @@ def ipm_threshold(net, rtol: float = 1e-9, cert_rtol: float | None = None,
     from .cone import CERT_RTOL
 
     cert = CERT_RTOL if cert_rtol is None else float(cert_rtol)
-    return IPMSearch(net, float(rtol), cert, int(max_solves), options).run()
+    if max_faces is None:
+        max_faces = 0 if net.n_elements > FACE_MAX_ELEMENTS else 3
+    return IPMSearch(net, float(rtol), cert, int(max_solves), options, int(max_faces)).run()

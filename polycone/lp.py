@@ -181,7 +181,7 @@ def threshold(
         elif method == "perron":
             raise ValueError("method='perron' needs every contact on one fibre and every "
                              f"fibre's ends free (network: {net.identity()})")
-    ipm_fallback = None
+    ipm_fallback = handover = None
     if method == "ipm" or (method == "auto" and fallback is None and options is None
                            and time_limit is None
                            and IPM_MIN_ELEMENTS <= net.n_elements <= IPM_MAX_ELEMENTS):
@@ -190,10 +190,11 @@ def threshold(
         try:
             return ipm_threshold(net, rtol=float(rtol), cert_rtol=float(cert_rtol))
         except IPMUnresolved as exc:
-            ipm_fallback = f"{exc}"[:200]
+            ipm_fallback, handover = f"{exc}"[:200], exc.handover
     search = _Search(net, float(rtol), float(cert_rtol), s_tol, s_clear, zero_floor,
                      time_limit, options, bool(exact))
-    res = search.run(int(max_solves))
+    start = None if handover is None else search.seed(handover)
+    res = search.run(int(max_solves), start=start)
     if fallback is not None:
         res.meta["perron_fallback"] = fallback
     if ipm_fallback is not None:

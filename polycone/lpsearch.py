@@ -179,6 +179,7 @@ class _Search:
         #: ``cert_rtol ** (1/3)`` of a triple root's tolerance certificates
         self.bp_window = 1e-3
         self._bp_tried = False
+        self.handover: dict | None = None  # set by seed(): what the interior point passed
 
     def next_breakpoint(self, lam: float) -> float:
         i = int(np.searchsorted(self.bps, lam, side="right"))
@@ -226,9 +227,29 @@ class _Search:
             return _Trial(lam, "trusted", proof=lam, newton=min(newton, bp), s=sol.s, sol=sol)
         return _Trial(lam, "unproven", s=sol.s, sol=sol)  # near the root: no bound taken
 
-    def run(self, max_solves: int) -> ThresholdResult:
+    def seed(self, handover) -> float | None:
+        """Start from what an unresolved interior-point search proved and found
+        (:class:`polycone.ipm.Handover`): its proven bound, its certified state, and
+        a warm basis by crossover from its solve nearest below the root, where the
+        search then starts (returned; None without such a solve). The bound and the
+        state were verified from the cone's matrices; the basis only steers."""
         br = self.bracket
-        lam = 0.5 * min(br.top, 7.3 / self.net.N_mean)
+        br.lower = max(br.lower, float(handover.lower))
+        if handover.best is not None:
+            T, own, chk = handover.best
+            br.add(_Trial(own, "feasible", T=T, own_lam=own, check=chk))
+        sol = handover.sol
+        if sol is None:
+            return None
+        t = time.perf_counter()
+        self.lp.warm_from(sol.lam, sol.zero, sol.T, sol.s, sol.u, sol.vp, sol.vm, sol.z_norm)
+        self.handover = {"ipm_solves": handover.n_solves, "ipm_iterations": handover.iterations,
+                         "crossover_s": time.perf_counter() - t}
+        return sol.lam
+
+    def run(self, max_solves: int, start: float | None = None) -> ThresholdResult:
+        br = self.bracket
+        lam = 0.5 * min(br.top, 7.3 / self.net.N_mean) if start is None else float(start)
         while len(self.trials) < max_solves:
             tr = self.evaluate(lam)
             if tr.kind in ("infeasible", "trusted") and lam >= br.top:
@@ -476,7 +497,9 @@ class _Search:
             check=None if best is None else best.check,
             n_unproven=sum(k in ("unproven", "trusted") for _, k in self.trials),
             network=self.net.identity(), resolved=resolved, proof=proof, exact=exact,
-            trials=self.trials, meta=dict(self.net.meta),
+            trials=self.trials,
+            meta=dict(self.net.meta) | ({} if self.handover is None
+                                        else {"ipm_handover": self.handover}),
         )
 
 

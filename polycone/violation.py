@@ -26,7 +26,14 @@ from ._highs import new_highs, set_options
 from .cone import Cone
 from .thresholds import LPError
 
-__all__ = ["ViolationLP"]
+__all__ = ["ViolationLP", "cap_scale"]
+
+
+def cap_scale(cone: Cone) -> np.ndarray:
+    """``f_c``, the power of two nearest ``1/xi_c``, by which every back end scales the
+    cap rows of the violation LP (exact in floating point: the rational proofs see the
+    same cone, and both back ends solve the same LP)."""
+    return np.ldexp(1.0, -np.round(np.log2(cone.net.xi)).astype(int))
 
 
 @dataclass
@@ -88,7 +95,7 @@ class ViolationLP:
         # O(1) and mu / xi_c, whatever the decades xi spans (the model is homogeneous
         # in xi: with all xi scaled by a power of two and lam by its inverse the LP is
         # the same to the bit), and s measures each violation relative to T_m
-        f = np.ldexp(1.0, -np.round(np.log2(cone.net.xi)).astype(int))
+        f = self.f = cap_scale(cone)
         rows0 = [E.row, nc + M.row, 2 * nc + M.row, np.arange(nc, 3 * nc),
                  np.full(ne, 3 * nc)]
         cols0 = [E.col, M.col, M.col, np.full(2 * nc, s_col), np.arange(ne)]
@@ -211,6 +218,31 @@ class ViolationLP:
             st = self.h.getModelStatus()
         return st
 
+    def warm_from(self, lam: float, zero: np.ndarray, T: np.ndarray, s: float,
+                  u: np.ndarray, vp: np.ndarray, vm: np.ndarray, z_norm: float) -> bool:
+        """Start the next solve at ``lam`` from a vertex found by HiGHS's crossover from
+        an interior point of this LP (another back end's optimum: tensions ``T``,
+        violation ``s``; multipliers ``u`` of balance, ``vp``/``vm`` of the unscaled
+        caps, ``z_norm`` of the normalization, each ``>= 0`` on the caps). The
+        interior point of a degenerate optimal face is no basis; crossover moves it
+        to one, and the next :meth:`solve` at ``lam`` starts warm from it. True when
+        crossover left a valid basis (the next solve decides the rest)."""
+        hs = self._hs
+        self.h.passModel(self._model(1.0 / lam, zero))
+        x = np.append(np.where(zero, 0.0, T), s)
+        A = sp.csc_matrix((self._v0 + self._v1 / lam, self._index, self._start),
+                          shape=(self.n_row, self.n_col))
+        # HiGHS's row duals: minus the Lagrange multipliers, on the f-scaled cap rows
+        y = -np.concatenate([u, vp / self.f, vm / self.f, [z_norm]])
+        point = hs.HighsSolution()
+        point.col_value, point.row_value = list(x), list(A @ x)
+        point.col_dual, point.row_dual = list(self._cost - A.T @ y), list(y)
+        point.value_valid = point.dual_valid = True
+        self.h.crossover(point)
+        basis = self.h.getBasis()
+        self._basis = basis if basis.valid else None
+        return self._basis is not None
+
     def _basis_sets(self, basis) -> tuple[np.ndarray | None, np.ndarray | None]:
         """Basic tension columns and nonbasic (tight) rows of ``basis``, or Nones when
         ``s`` is nonbasic or the two sets differ in size (no square pencil)."""
@@ -249,7 +281,9 @@ class ViolationLP:
         c_B = np.zeros(cols.size)
         c_B[-1] = 1.0  # the cost of s
         try:
-            y_B = splu(B, permc_spec="MMD_ATA").solve(c_B)
+            # COLAMD: B has the normalization's dense row and s's dense column, on which
+            # MMD_ATA's B^T B is dense (measured: 43 s against 0.2 s at yarn N = 1024)
+            y_B = splu(B, permc_spec="COLAMD").solve(c_B)
         except RuntimeError:  # singular: no basis there
             return -math.inf
         y = np.zeros(self.n_row)
