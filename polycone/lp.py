@@ -23,6 +23,7 @@ __all__ = ["LPError", "ThresholdResult", "ViolationLP", "threshold"]
 
 def threshold(
     net: ContactNetwork,
+    *,
     rtol: float = 1e-9,
     cert_rtol: float = CERT_RTOL,
     max_solves: int = 200,

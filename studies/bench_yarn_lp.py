@@ -2,15 +2,18 @@
 HiGHS route, on ``yarn(N, m, 2, seed=3)``, in one run.
 
 For each N it times ``threshold(net, method='ipm')`` (Clarabel, then the face's exact
-finish) and, up to ``--lp-max``, ``threshold(net, method='lp')`` (HiGHS), and prints
-``N lam_c``, the route taken (HiGHS takes over where the interior point cannot
-prove), the proof, the solves, the seconds, the ratio and the relative difference,
-and the cost-law exponent of the interior-point route fitted over the N run (m = 6).
+finish, or, where the interior point cannot prove, HiGHS from its crossover basis:
+route ``ipm>highs``, with the crossover's seconds) and, up to ``--lp-max``,
+``threshold(net, method='lp')`` (HiGHS from cold), and prints ``N lam_c``, the
+route taken, the proof, the solves, the seconds, the ratio and the relative
+difference, and the cost-law exponent of the interior-point route fitted over the N
+run (m = 6).
 Run as ``python -m studies bench_yarn_lp``.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -26,14 +29,16 @@ def row(N: int, m: int, lp: bool) -> dict:
     r = threshold(net, method="ipm")
     sec = time.perf_counter() - t
     ok = r.check is not None and tension_cone(net).check(r.T, r.lam).ok
-    out = {"N": N, "m": m, "elements": net.n_elements, "N_lam": N * r.lam, "route": r.method,
+    hand = r.meta.get("ipm_handover")
+    route = "ipm>highs" if hand is not None else r.method
+    out = {"N": N, "m": m, "elements": net.n_elements, "N_lam": N * r.lam, "route": route,
            "proof": r.proof, "certified": ok, "resolved": r.resolved, "solves": r.n_solves,
-           "ipm_s": sec}
+           "crossover_s": math.nan if hand is None else hand["crossover_s"], "ipm_s": sec}
     if lp:
         t = time.perf_counter()
         ref = threshold(net, method="lp")
-        out.update(lp_s=time.perf_counter() - t, ratio=(time.perf_counter() - t) / sec,
-                   rel_diff=abs(ref.lam - r.lam) / ref.lam)
+        lp_s = time.perf_counter() - t
+        out.update(lp_s=lp_s, ratio=lp_s / sec, rel_diff=abs(ref.lam - r.lam) / ref.lam)
     return out
 
 
