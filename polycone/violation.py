@@ -24,6 +24,7 @@ import scipy.sparse as sp
 
 from ._highs import new_highs, set_options
 from .cone import Cone
+from .farkas import farkas_verified
 from .thresholds import LPError
 
 __all__ = ["ViolationLP", "cap_scale"]
@@ -389,8 +390,35 @@ class ViolationLP:
         ``T >= 0, T != 0`` in the cone, since ``0 <= y^T A T = -sum_j r_j T_j < 0``.
         ``r_j`` is affine in ``mu' = 1/lam'``. Returns ``lam`` or more when ``y`` proves
         infeasibility at ``lam``, else ``-inf``; valid only up to the next breakpoint,
-        where the forced zeros change. Independent of the solver's own tolerances.
+        where the forced zeros change. Independent of the solver's own tolerances:
+        the reach is computed in floating point and then verified where it ends (a
+        float below the next breakpoint at most) by :func:`polycone.farkas.farkas_verified`
+        (a rounding-error bound, exact rationals where floats cannot decide), else at
+        ``lam`` itself; a proof at a ``lam`` proves every lower one.
         """
+        bound = self._float_bound(y, mu, free)
+        if bound == -math.inf:
+            return bound
+        lam = 1.0 / mu
+        bps = self.cone.breakpoints
+        nxt = float(np.min(bps[bps > lam], initial=math.inf))
+        reach = min(bound * (1 - 1e-12), float(np.nextafter(nxt, 0.0)))
+        for at in ([reach] if reach > lam else []) + [lam]:
+            if self._verified(y, at, free):
+                return bound if at == reach else lam
+        return -math.inf
+
+    def _verified(self, y: np.ndarray, lam: float, free: np.ndarray) -> bool:
+        """:func:`farkas_verified` of the row duals ``y`` at ``lam``, in its form: the
+        balance rows' ``u = -lam y``, the unscaled caps' ``v = -f y`` (``y <= 0``)."""
+        nc = self.cone.n_contacts
+        u = -lam * y[:nc]
+        vp = -self.f * np.minimum(y[nc:2 * nc], 0.0)
+        vm = -self.f * np.minimum(y[2 * nc:3 * nc], 0.0)
+        return farkas_verified(self.cone, lam, ~free, u, vp, vm)
+
+    def _float_bound(self, y: np.ndarray, mu: float, free: np.ndarray) -> float:
+        """The reach of :meth:`infeasibility_bound` in floating point, unverified."""
         nc = self.cone.n_contacts
         y = y.copy()
         y[nc:3 * nc] = np.minimum(y[nc:3 * nc], 0.0)
