@@ -71,16 +71,17 @@ class IPMUnresolved(RuntimeError):
 class Handover:
     """What an unresolved interior-point search passes to the HiGHS route: ``lower``,
     a bound proven by a verified Farkas certificate; ``best``, a certified state
-    ``(T, own lam, check)`` or None; ``sol``, the solve nearest below the root (the
-    highest with a verified proof, else the highest with ``s* > 0``), from whose
-    interior point HiGHS's crossover finds a vertex; ``n_solves`` and ``iterations``
-    of the interior point."""
+    ``(T, own lam, check)`` or None; ``sol``, the highest solve with ``s* > 0`` (the
+    nearest below the root by the solver's word), from whose interior point HiGHS's
+    crossover finds a vertex; ``n_solves`` and ``iterations`` of the interior point;
+    ``est``, Newton's estimate of the root (nan if none), a hint only."""
 
     lower: float
     best: tuple | None
     sol: IPMSolve | None
     n_solves: int
     iterations: int
+    est: float = math.nan
 
 
 @dataclass
@@ -486,7 +487,8 @@ class IPMSearch:
                 or self.est - sol.lam > FACE_NEAR * self.est):
             return False  # far below, the face changes before the root
         self._finished.add(sol.lam)
-        if self.est - sol.lam <= FACE_CLOSE * self.est:
+        if sol.ds_dmu > 0 and sol.s <= FACE_CLOSE * sol.ds_dmu / sol.lam:
+            # close by its own Newton step (the estimate may be a far trial's)
             self.n_face_failed += 1  # undone below when the face closes the bracket
         face = Face(self.cone, sol)
         root = face.root(sol.lam, min(self.est, 0.5 * (sol.lam + self.top)))
@@ -590,9 +592,12 @@ class IPMSearch:
 
     def handover(self) -> Handover:
         """What this search proved and found (:class:`Handover`)."""
-        sol = max(self.proven or self.below, key=lambda b: b.lam, default=None)
+        # the highest trial the interior point put below the root (its sign unproven:
+        # the HiGHS route decides it), the closest to the root's basis
+        sol = max(self.below, key=lambda b: b.lam, default=None)
         best = None if self.best is None else (self.best.T, self.best.own, self.best.check)
-        return Handover(self.lower, best, sol, self.lp.n_solves, self.lp.iterations)
+        return Handover(self.lower, best, sol, self.lp.n_solves, self.lp.iterations,
+                        self.est)
 
     def result(self, status: str):
         best = self.best if status == "locked" else None

@@ -206,10 +206,12 @@ def threshold(
 
 #: Networks (elements) on which ``method='auto'`` takes the interior-point route,
 #: measured on yarn(N, 6, 2) (docs/benchmarks.md): equal cost at N = 64..128 (780..1548
-#: elements), faster at N = 256..512; at N = 1024 (12300 elements) the interior
-#: point's complementarity no longer names the optimal face and the route falls back.
+#: elements), faster at N = 256..512; from N = 1024 (12300 elements) the interior
+#: point's complementarity no longer names the optimal face and the route hands over
+#: to HiGHS from a crossover basis (``meta['ipm_handover']``), still faster than
+#: HiGHS from cold (5x at N = 1024); no upper end was measured.
 IPM_MIN_ELEMENTS = 2000
-IPM_MAX_ELEMENTS = 7000
+IPM_MAX_ELEMENTS = math.inf
 
 
 #: Largest network (elements) on which ``method='auto'`` falls back to the LP when the

@@ -180,6 +180,7 @@ class _Search:
         self.bp_window = 1e-3
         self._bp_tried = False
         self.handover: dict | None = None  # set by seed(): what the interior point passed
+        self.hint = math.nan  # the interior point's Newton estimate of the root (seed())
 
     def next_breakpoint(self, lam: float) -> float:
         i = int(np.searchsorted(self.bps, lam, side="right"))
@@ -238,6 +239,7 @@ class _Search:
         if handover.best is not None:
             T, own, chk = handover.best
             br.add(_Trial(own, "feasible", T=T, own_lam=own, check=chk))
+        self.hint = float(handover.est)
         sol = handover.sol
         if sol is None:
             return None
@@ -252,6 +254,10 @@ class _Search:
         lam = 0.5 * min(br.top, 7.3 / self.net.N_mean) if start is None else float(start)
         while len(self.trials) < max_solves:
             tr = self.evaluate(lam)
+            if tr.kind == "infeasible" and not tr.newton == tr.newton and self.hint == self.hint:
+                # no Newton step here (a degenerate vertex's duals): the interior
+                # point's estimate, once, a hint that only places the next trial
+                tr.newton, self.hint = self.hint, math.nan
             if tr.kind in ("infeasible", "trusted") and lam >= br.top:
                 br.lower = br.top  # above 2/min(xi) no cap binds: balance alone fails
                 return self.result("never_locks")

@@ -50,6 +50,8 @@ def main(argv: list[str] | None = None) -> None:
                     help="run the HiGHS route up to this N (it costs about N^2.6)")
     ap.add_argument("--m24", type=integer(0), default=1024,
                     help="also this N at m = 24 (0: skip)")
+    ap.add_argument("--lp-max-m24", type=integer(0), default=0,
+                    help="the HiGHS route at m = 24 up to this N (default 0: not run)")
     args = ap.parse_args(argv)
     threshold(yarn(64, 6, 2, seed=1), method="ipm")  # load clarabel, flint: not timed
     threshold(yarn(16, 6, 2, seed=1), method="lp")
@@ -58,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
         rows.append(row(N, 6, N <= args.lp_max))
         print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
     if args.m24:
-        rows.append(row(args.m24, 24, args.m24 <= args.lp_max))
+        rows.append(row(args.m24, 24, args.m24 <= args.lp_max_m24))
         print(pd.DataFrame(rows[-1:]).to_string(index=False), flush=True)
     df = pd.DataFrame(rows)
     six = df[df.m == 6]
