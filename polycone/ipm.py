@@ -1,8 +1,9 @@
 """Yarn thresholds by a sparse interior-point method (Clarabel), certified and proven.
 
-The violation LP of :mod:`polycone.lp` at ``mu = 1/lam``,
+The violation LP of :mod:`polycone.violation` at ``mu = 1/lam`` (the same LP as the
+HiGHS back end's, caps scaled by the same powers of two ``f``),
 
-    min s   s.t.   E T = 0,   sum T = n_elements,   +-mu D T - M T - s <= 0,   T >= 0,
+    min s   s.t.   E T = 0,   sum T = n_elements,   f (+-mu D T - M T) - s <= 0,   T >= 0,
 
 is solved by Clarabel's interior-point method, whose sparse LDL factorization with a
 fill-reducing ordering costs about O(N) on a yarn (its constraint graph is
@@ -33,7 +34,12 @@ Whatever this route cannot certify and prove within ``max_solves`` (a face that 
 interior point's complementarity does not name cleanly, as on yarns of more than
 about 7000 elements; a double root or a root on a breakpoint ``2/xi`` it cannot
 settle) raises :class:`IPMUnresolved`; :func:`polycone.lp.threshold` then takes the
-HiGHS route and records why.
+HiGHS route and records why. It does not start cold: the exception's
+:class:`Handover` carries the proven bound, any certified state, and the highest
+trial below the root, from whose interior point HiGHS's crossover finds a vertex
+(:meth:`polycone.violation.ViolationLP.warm_from`) for the LP search's first trial
+there (``meta['ipm_handover']``). Above ``FACE_MAX_ELEMENTS`` no face is tried: the
+route hands over from its first proven trial near the root.
 """
 
 from __future__ import annotations
