@@ -8,7 +8,9 @@ import pytest
 
 from polycone import FiberType, LPError, tension_cone, threshold, yarn
 from polycone.ipm import Face, IPMUnresolved, IPMViolationLP, farkas_verified, ipm_threshold
+from polycone.lpsearch import _Search
 from polycone.transforms import relabel_fibers, reverse_fibers, shuffle_contacts
+from polycone.violation import ViolationLP
 
 KINDS = [
     dict(),
@@ -156,3 +158,39 @@ def test_option_layers_refuse_unknown_options():
         IPMViolationLP(tension_cone(net), {"tol_gap": 1e-9})
     with pytest.raises(ValueError, match="max_iter"):
         IPMViolationLP(tension_cone(net), {"max_iter": "many"})
+
+
+def test_handover_to_highs_gives_the_same_threshold():
+    # no faces: the route stops at its first proven trial near the root and passes
+    # its proven bound and that trial's interior point to HiGHS, which starts there
+    # from a crossover basis; the result is the cold HiGHS route's
+    for seed in (3, 4):
+        net = yarn(32, 6, 2, seed=seed)
+        ref = threshold(net, method="lp")
+        with pytest.raises(IPMUnresolved) as info:
+            ipm_threshold(net, max_faces=0)
+        h = info.value.handover
+        assert h is not None and h.sol is not None and 0 < h.lower <= ref.lam
+        search = _Search(net, 1e-9, 1e-9, 1e-11, 1e-7, 1e-12, None, None, True)
+        start = search.seed(h)
+        assert start == h.sol.lam
+        r = search.run(200, start=start)
+        assert r.trials[0][0] == start and "ipm_handover" in r.meta
+        assert abs(r.lam - ref.lam) <= 1e-9 * ref.lam, (seed, r.lam, ref.lam)
+        assert r.lower <= r.lam and tension_cone(net).check(r.T, r.lam).ok
+
+
+def test_crossover_from_the_interior_point_is_an_optimal_basis():
+    net = yarn(48, 6, 2, sigma=0.3, seed=5)  # xi spans a power of two: scaled caps
+    cone = tension_cone(net)
+    lam = 0.98 * threshold(net, method="lp").lam
+    zero = cone.forced_zeros(lam)
+    sol = IPMViolationLP(cone).solve(lam, zero)
+    cold = ViolationLP(cone).solve(lam, zero)
+    lp = ViolationLP(cone)
+    assert lp.warm_from(lam, zero, sol.T, sol.s, sol.u, sol.vp, sol.vm, sol.z_norm)
+    warm = lp.solve(lam, zero)
+    # the same LP for both back ends: the interior point's optimum is HiGHS's
+    assert abs(sol.s - cold.s) <= 1e-6 * cold.s
+    assert abs(warm.s - cold.s) <= 1e-9 * cold.s and warm.proof >= lam
+    assert warm.iterations <= 0.2 * max(cold.iterations, 1)
