@@ -29,13 +29,12 @@ MAX_FUNCTION_LINES = 60
 #: Modules allowed above MAX_LINES: only modules that other work is editing today, each
 #: marked as such; none may be added.
 LONG_MODULES: dict[str, str] = {
-    "polycone.lp": "owned by the LP work in progress (threshold search); split at its merge",
     "polycone.polytope": "owned by the polytope work in progress; split at its merge",
 }
 
 #: Functions allowed above MAX_FUNCTION_LINES, ``module:qualified name``: as LONG_MODULES.
 LONG_FUNCTIONS: dict[str, str] = {
-    "polycone.lp:ViolationLP.exact_proof": "owned by the LP work in progress",
+    "polycone.violation:ViolationLP.exact_proof": "owned by the LP work in progress",
     "polycone.cycles:closure_cycles": "owned by the cycles work in progress",
 }
 
