@@ -52,6 +52,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._ipm_start import InteriorStart
 from .cone import CERT_RTOL, Cone, tension_cone
 from .extremality import ACTIVE_RTOL, RANK_RTOL, active_set, certify, dense_rank, scaled_rows
 from .lp import LPError
@@ -59,7 +60,7 @@ from .networks import ContactNetwork
 from .seeds import as_generator
 from .slicelp import POLISH_RTOL, ZERO_RTOL, SliceLP, as_net
 
-__all__ = ["OBJECTIVES", "EdgeSample", "random_edges"]
+__all__ = ["AUTO_IPM_ELEMENTS", "OBJECTIVES", "STARTS", "EdgeSample", "random_edges"]
 
 Objective = Callable[[np.random.Generator, int], np.ndarray]
 
@@ -94,7 +95,7 @@ class EdgeSample:
     seconds : float
         Wall time, extremality tests included; ``solve_seconds`` is HiGHS alone.
     warm : bool
-        Each draw was warm-started from the previous basis.
+        The draws were warm-started (``start`` other than ``'cold'``).
     objective : str
         Name of the cost law (``'gaussian'``, ``'exponential'`` or a callable's name;
         which distribution over rays each gives: module docstring).
@@ -106,6 +107,12 @@ class EdgeSample:
     n_dense_rank : int
         Distinct rays decided by the dense SVD test (with ``'basis'``: those whose
         certificate failed).
+    start : str
+        How each draw's simplex started: ``'ipm'``, ``'warm'`` or ``'cold'``
+        (:func:`random_edges`; ``'auto'`` resolved).
+    start_time : ndarray or None, (n,)
+        Wall seconds of each draw's interior-point guess (in ``solve_time``; 0 where
+        none was made).
     """
 
     lam: float
@@ -126,6 +133,8 @@ class EdgeSample:
     verify_time: np.ndarray | None = None
     rank_test: str = "basis"
     n_dense_rank: int = 0
+    start: str = "warm"
+    start_time: np.ndarray | None = None
 
     @property
     def n(self) -> int:
@@ -163,7 +172,7 @@ class EdgeSample:
         return {"order_parameter": self.mean, "order_parameter_se": self.se,
                 "n_edges": int(np.sum(self.extreme)), "n_failed": self.n_failed,
                 "n_distinct": self.n_distinct, "lam": self.lam, "objective": self.objective,
-                "warm": self.warm, "rank_test": self.rank_test,
+                "warm": self.warm, "start": self.start, "rank_test": self.rank_test,
                 "n_dense_rank": self.n_dense_rank, "solve_seconds": self.solve_seconds,
                 "seconds": self.seconds, "network": self.network}
 
@@ -179,15 +188,21 @@ def _exponential(rng: np.random.Generator, n: int) -> np.ndarray:
 #: The named cost laws of :func:`random_edges` (module docstring: the ray distributions).
 OBJECTIVES: dict[str, Objective] = {"gaussian": _gaussian, "exponential": _exponential}
 RANK_TESTS = ("basis", "svd")
+STARTS = ("auto", "ipm", "warm", "cold")
+#: ``start='auto'`` takes the interior-point guess from this many free elements on
+#: (measured, ``studies/bench_edges.py --section start``: below it the warm restart
+#: is as fast or faster).
+AUTO_IPM_ELEMENTS = 700
 
 
 def random_edges(
     net: ContactNetwork | Cone,
     lam: float,
     n: int,
+    *,
     seed: int | np.random.SeedSequence | np.random.Generator | None = None,
     objective: str | Objective = "gaussian",
-    warm: bool = True,
+    start: str = "auto",
     keep_tensions: bool = True,
     verify: bool = True,
     cert_rtol: float = CERT_RTOL,
@@ -203,14 +218,16 @@ def random_edges(
     """Draw ``n`` extreme rays of the cone at ``lam`` as optimal vertices of its slice.
 
     Each draw minimizes ``c . T`` over ``cone(lam) ∩ {sum T = n_elements}`` for a fresh
-    random ``c`` (i.i.d. over draws); with ``warm`` the primal simplex restarts from the
-    previous optimal basis (still primal feasible; refactored, :meth:`SliceLP.restart`),
-    otherwise each draw is solved cold by the dual simplex. Warm starts pay near
-    criticality, where successive vertices are close (measured, ``studies/bench_edges.py``:
-    4-13x at ``epsilon = 0.01``), and can lose far above it (0.26x on the self-coupled
-    N = 500 at ``epsilon = 100``). Ray ``r`` is drawn with probability equal to the
-    cost law's measure of the set of ``c`` for which ``c . r / sum(r)`` is smallest at
-    ``r`` (its normal cone): module docstring, "Which rays are drawn".
+    random ``c`` (i.i.d. over draws) by HiGHS's simplex, from one of three starts
+    (``start``): a basis guessed by an interior-point solve of a slightly relaxed slice
+    (``'ipm'``, :mod:`polycone._ipm_start`; tens of pivots instead of about a thousand
+    at yarn N = 128), the previous optimal basis (``'warm'``, still primal feasible;
+    refactored, :meth:`SliceLP.restart`), or none (``'cold'``, the dual simplex). The
+    start changes the time only: every draw is the LP optimum for its own costs, so the
+    same seed gives the same rays whatever the start (their tensions agree to the
+    solver's round-off, not bit for bit). Ray ``r`` is drawn with probability equal to
+    the cost law's measure of the set of ``c`` for which ``c . r / sum(r)`` is smallest
+    at ``r`` (its normal cone): module docstring, "Which rays are drawn".
 
     Parameters
     ----------
@@ -225,8 +242,11 @@ def random_edges(
         angle of their normal cones). ``'exponential'``: i.i.d. Exp(1) costs (rays drawn
         with the uniform-simplex measure of their normal cones; Dirichlet(1) costs give
         the same law). A callable ``objective(rng, n_elements) -> costs`` sets another.
-    warm : bool
-        Warm starts (default) or cold solves (for benchmarks).
+    start : 'auto', 'ipm', 'warm' or 'cold'
+        The simplex start of each draw (above). ``'auto'`` (default): ``'ipm'`` on
+        cones of at least :data:`AUTO_IPM_ELEMENTS` free elements, else ``'warm'``
+        (measured: ``studies/bench_edges.py --section start``). A draw whose
+        interior-point solve fails starts ``'warm'``.
     keep_tensions : bool
         Keep each distinct ray's tensions (float32) in the result.
     verify : bool
@@ -251,7 +271,7 @@ def random_edges(
         where it fails; ``'svd'``: the dense SVD on every distinct ray
         (``O(n_support^3)``: 0.4-0.8 s at ``yarn(128)``). See :mod:`polycone.extremality`.
     refactor : bool
-        With ``warm``: restart each draw from the previous optimal basis passed back to
+        With ``'warm'``: restart each draw from the previous optimal basis passed back to
         HiGHS, refactored with fresh pricing weights (default, :meth:`SliceLP.restart`);
         False continues from the solver's own state after the cost change (the older
         behaviour, kept for benchmarks: ``studies/bench_edges.py``).
@@ -278,6 +298,8 @@ def random_edges(
         raise ValueError(f"n must be >= 1, got {n!r}")
     if rank_test not in RANK_TESTS:
         raise ValueError(f"rank_test must be one of {RANK_TESTS}, got {rank_test!r}")
+    if start not in STARTS:
+        raise ValueError(f"start must be one of {STARTS}, got {start!r}")
     draw, obj_name = _objective(objective)
     rng = as_generator(seed)
     cone = net if isinstance(net, Cone) else tension_cone(as_net(net))
@@ -285,31 +307,32 @@ def random_edges(
     lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
     rays = _Rays(cone, float(lam), verify, keep_tensions, zero_rtol, active_rtol, rank_rtol,
                  rank_test)
-    log, basis = _DrawLog(n), None
+    starter, log = _Starter(lp, start, refactor), _DrawLog(n)
     with _one_blas_thread():
         for i in range(n):
             c = np.asarray(draw(rng, cone.n_elements), dtype=float)
             if c.shape != (cone.n_elements,):
                 raise ValueError(f"objective returned shape {c.shape}, need ({cone.n_elements},)")
             t1 = time.perf_counter()
-            out = _solve_draw(lp, c, first=i == 0, basis=basis, warm=warm, cert_rtol=cert_rtol,
-                              zero_rtol=zero_rtol, polish_rtol=polish_rtol, refactor=refactor)
+            out = _solve_draw(lp, c, starter, first=i == 0, cert_rtol=cert_rtol,
+                              zero_rtol=zero_rtol, polish_rtol=polish_rtol)
             if out is None:
-                basis = None
-                log.failed(i, time.perf_counter() - t1)
+                log.failed(i, time.perf_counter() - t1, starter.seconds)
                 continue
             x, T, chk, iters = out
-            basis = lp.basis()
+            basis = starter.basis = lp.basis()
             t2 = time.perf_counter()
             nominated = lp.nominated(basis) if rays.rows is not None else None
             ray, extreme, supp = rays.classify(T, nominated)
             log.store(i, seconds=t2 - t1, verify_seconds=time.perf_counter() - t2,
+                      start_seconds=starter.seconds,
                       iterations=iters, ray=ray, ok=extreme and chk.ok,
                       residual=chk.max_residual, support=supp, slack=cone.order_parameter(T, lam),
                       mean_error=abs(float(np.sum(x[:cone.n_elements])) / cone.n_elements - 1))
     return log.sample(lam=float(lam), tensions=rays.tensions(), seconds=time.perf_counter() - t0,
-                      warm=bool(warm), objective=obj_name, network=cone.net.identity(),
-                      rank_test=rank_test, n_dense_rank=rays.n_dense)
+                      warm=starter.start != "cold", start=starter.start, objective=obj_name,
+                      network=cone.net.identity(), rank_test=rank_test,
+                      n_dense_rank=rays.n_dense)
 
 
 def _objective(objective: str | Objective) -> tuple[Objective, str]:
@@ -325,27 +348,52 @@ def _objective(objective: str | Objective) -> tuple[Objective, str]:
     raise TypeError(f"objective must be one of {allowed} or a callable, got {objective!r}")
 
 
-def _solve_draw(lp: SliceLP, c: np.ndarray, first: bool, basis, warm: bool,
-                cert_rtol: float, zero_rtol: float, polish_rtol: float, refactor: bool = True):
+class _Starter:
+    """Where each draw's simplex starts (``random_edges``'s ``start``, ``'auto'``
+    resolved): sets HiGHS's basis for costs ``c`` and names the simplex to run."""
+
+    def __init__(self, lp: SliceLP, start: str, refactor: bool) -> None:
+        if start == "auto":
+            n_free = int(np.sum(~lp.zero))
+            start = "ipm" if n_free >= AUTO_IPM_ELEMENTS else "warm"
+        self.lp, self.start, self.refactor = lp, start, refactor
+        self.guess = InteriorStart(lp) if start == "ipm" else None
+        self.basis = None  # the previous draw's optimal basis (None after a failure)
+        self.seconds = 0.0  # the last interior-point guess's wall time
+
+    def prepare(self, c: np.ndarray, first: bool) -> int:
+        """Set the start for costs ``c``; return the simplex strategy (1 dual, 4 primal)."""
+        self.seconds = 0.0
+        if self.guess is not None:
+            t = time.perf_counter()
+            ok = self.guess.apply(c)
+            self.seconds = time.perf_counter() - t
+            if ok:
+                return 4
+        if self.start == "cold" or first or self.basis is None:
+            self.lp.cold()
+            return 1
+        if self.refactor:
+            self.lp.restart(self.basis)
+        return 4
+
+
+def _solve_draw(lp: SliceLP, c: np.ndarray, starter: _Starter, first: bool,
+                cert_rtol: float, zero_rtol: float, polish_rtol: float):
     """One draw: ``(x, T, check, iterations)``, or None where HiGHS gave up on this
-    objective (a failed draw, counted, not averaged). ``basis``: the previous draw's
-    optimal basis (None after a failure: then cold). A failure on the first draw is
-    the cone's own (e.g. {0} below threshold) and raises. ``refactor``: a warm draw
-    restarts from ``basis`` passed back to HiGHS (:meth:`SliceLP.restart`), else it
-    continues from the solver's own state."""
-    warm = warm and not first and basis is not None
-    if not warm:
-        lp.cold()
-    elif refactor:
-        lp.restart(basis)
+    objective (a failed draw, counted, not averaged; the next draw starts without the
+    previous basis). A failure on the first draw is the cone's own (e.g. {0} below
+    threshold) and raises."""
+    strategy = starter.prepare(c, first)
     lp.set_cost(c)
     try:
         x, T, chk, iters, _ = lp.solve_checked(cert_rtol, zero_rtol, polish_rtol,
-                                               strategy=4 if warm else 1)
+                                               strategy=strategy)
     except LPError:
         if first:
             raise
         lp.cold()
+        starter.basis = None
         return None
     return x, T, chk, iters
 
@@ -403,29 +451,30 @@ class _DrawLog:
     """Per-draw arrays of :class:`EdgeSample`, filled draw by draw."""
 
     def __init__(self, n: int) -> None:
-        self.slack, self.residual, self.times, self.merr, self.vtimes = (
-            np.empty(n) for _ in range(5))
+        self.slack, self.residual, self.times, self.merr, self.vtimes, self.stimes = (
+            np.empty(n) for _ in range(6))
         self.ray, self.iters, self.supp = (np.empty(n, dtype=np.int64) for _ in range(3))
         self.ok = np.empty(n, dtype=bool)
 
-    def failed(self, i: int, seconds: float) -> None:
+    def failed(self, i: int, seconds: float, start_seconds: float) -> None:
         self.slack[i], self.ray[i], self.ok[i], self.residual[i] = np.nan, -1, False, np.inf
         self.supp[i], self.merr[i], self.iters[i], self.times[i] = 0, np.nan, -1, seconds
-        self.vtimes[i] = 0.0
+        self.vtimes[i], self.stimes[i] = 0.0, start_seconds
 
-    def store(self, i: int, *, seconds: float, verify_seconds: float, iterations: int,
+    def store(self, i: int, *, seconds: float, verify_seconds: float, start_seconds: float,
+              iterations: int,
               ray: int, ok: bool, residual: float, support: int, slack: float,
               mean_error: float) -> None:
         self.times[i], self.iters[i], self.ray[i], self.ok[i] = seconds, iterations, ray, ok
         self.residual[i], self.supp[i], self.slack[i] = residual, support, slack
-        self.merr[i], self.vtimes[i] = mean_error, verify_seconds
+        self.merr[i], self.vtimes[i], self.stimes[i] = mean_error, verify_seconds, start_seconds
 
     def sample(self, **fields) -> EdgeSample:
         return EdgeSample(slack=self.slack, ray=self.ray, extreme=self.ok,
                           residual=self.residual, iterations=self.iters, support=self.supp,
                           solve_time=self.times, mean_error=self.merr,
                           solve_seconds=float(self.times.sum()), verify_time=self.vtimes,
-                          **fields)
+                          start_time=self.stimes, **fields)
 
 
 def _one_blas_thread() -> contextlib.AbstractContextManager:
