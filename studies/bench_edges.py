@@ -1,6 +1,20 @@
 """Benchmark: verified random extreme rays per second.
 
-Two sections (``--section``, default both):
+Three sections (``--section``, default all):
+
+* **start**: edges per cold-solve time, the figure of merit: on ``yarn(N, 6, 2,
+  seed=3)`` at ``epsilon = 1`` (own threshold), N = ``--start-N`` (default 128 and 512),
+  Gaussian costs, each simplex start of :func:`random_edges` (``'ipm'``: the
+  interior-point guess; ``'warm'``: the previous optimal basis) against one cold
+  max-slack solve of the same polytope (:func:`polycone.max_slack`, the library's
+  solve), all in one process. The cold solve is timed three times, between and after
+  the edge runs, and its median taken, so that a change of machine load during the run
+  moves both sides. ``edges_per_cold`` = verified edges per cold-solve time (whole
+  ``random_edges`` wall time: setup, interior-point guesses, simplex, verification).
+  The per-edge split: ``ipm_ms`` (the interior-point guess), ``lp_ms`` (HiGHS and
+  the cone check), ``verify_ms`` (extremality), ``setup_s`` (everything else: model
+  build, first factorization), and the median simplex pivots. ``same_rays``: the
+  start drew the warm start's rays on the draws both made.
 
 * **methods**: on the yarn family ``yarn(N, 6, 2, seed=3)`` at
   ``epsilon = 1`` (``lam = 2 lam_c``, own threshold), N = 32, 64, 128 (``--quick``:
@@ -17,8 +31,9 @@ Two sections (``--section``, default both):
   warm-started (primal simplex from the previous optimal basis) against cold (dual
   simplex from scratch); rays/s count HiGHS time only (``solve_time``).
 
-Run as ``python -m studies bench_edges [--quick] [--section methods]``; writes
-``--out/bench_edges_methods.parquet`` and ``--out/bench_edges.parquet``.
+Run as ``python -m studies bench_edges [--quick] [--section start]``; writes
+``--out/bench_edges_start.parquet``, ``--out/bench_edges_methods.parquet`` and
+``--out/bench_edges.parquet``.
 """
 
 from __future__ import annotations
@@ -55,6 +70,50 @@ def _rates(r) -> dict:
             "failed": r.n_failed, "dense": r.n_dense_rank}
 
 
+def _cold_seconds(net, lam: float) -> float:
+    from polycone import max_slack
+
+    t = time.perf_counter()
+    max_slack(net, lam)
+    return time.perf_counter() - t
+
+
+def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
+    """The edges-per-cold-solve table (module docstring)."""
+    from polycone import random_edges, tension_cone, threshold, yarn
+
+    rows = []
+    for N in Ns:
+        net = yarn(N, 6, 2, seed=3)
+        lam = 2.0 * threshold(net).lam
+        cone = tension_cone(net)
+        cold, runs = [_cold_seconds(net, lam)], {}
+        for start, n in (("ipm", n_ipm), ("warm", n_warm)):
+            runs[start] = random_edges(cone, lam, n, seed=seed, start=start,
+                                       keep_tensions=False)
+            cold.append(_cold_seconds(net, lam))
+        t_cold = float(np.median(cold))
+        ref = runs["warm"]
+        for start, r in runs.items():
+            k = min(r.n, ref.n)
+            lp = r.solve_time - r.start_time
+            rows.append({
+                "N": N, "n_elements": net.n_elements, "start": start, "edges": r.n,
+                "verified": int(np.sum(r.extreme)), "s_per_edge": r.seconds / r.n,
+                "cold_s": t_cold, "cold_s_all": [round(c, 4) for c in cold],
+                "edges_per_cold": int(np.sum(r.extreme)) / r.seconds * t_cold,
+                "iters": float(np.median(r.iterations)),
+                "ipm_ms": 1e3 * float(np.median(r.start_time)),
+                "lp_ms": 1e3 * float(np.median(lp)),
+                "verify_ms": 1e3 * float(np.median(r.verify_time)),
+                "setup_s": r.seconds - float(np.sum(r.solve_time + r.verify_time)),
+                "failed": r.n_failed, "dense": r.n_dense_rank,
+                "same_rays": bool(np.array_equal(r.ray[:k], ref.ray[:k])
+                                  and np.allclose(r.slack[:k], ref.slack[:k], rtol=1e-9)),
+            })
+    return pd.DataFrame(rows)
+
+
 def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
     """The old-vs-new table (module docstring)."""
     from polycone import random_edges, tension_cone, threshold, yarn
@@ -67,8 +126,9 @@ def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
         for law in LAWS:
             # the old method: warm draws continue from HiGHS's own state
             old = random_edges(cone, lam, n_old, seed=seed, objective=law, rank_test="svd",
-                               keep_tensions=False, refactor=False)
-            new = random_edges(cone, lam, n_new, seed=seed, objective=law, keep_tensions=False)
+                               keep_tensions=False, refactor=False, start="warm")
+            new = random_edges(cone, lam, n_new, seed=seed, objective=law, keep_tensions=False,
+                               start="warm")
             k = min(n_old, n_new)
             o, w = _rates(old), _rates(new)
             rows.append({
@@ -91,8 +151,7 @@ def warm_vs_cold(quick: bool, n: int, eps_list: list[float], seed: int) -> pd.Da
         lam_c = threshold(net).lam
         for eps in eps_list:
             lam = (1 + eps) * lam_c
-            res = {mode: random_edges(net, lam, n, seed=seed, warm=(mode == "warm"),
-                                      keep_tensions=False)
+            res = {mode: random_edges(net, lam, n, seed=seed, start=mode, keep_tensions=False)
                    for mode in ("warm", "cold")}
             w, c = res["warm"], res["cold"]
             rows.append({
@@ -120,7 +179,13 @@ def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
     ap = parser("bench_edges", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer rays, networks and sizes")
-    ap.add_argument("--section", choices=("all", "methods", "warm"), default="all")
+    ap.add_argument("--section", choices=("all", "start", "methods", "warm"), default="all")
+    ap.add_argument("--start-N", type=integer(4), nargs="+", default=None,
+                    help="yarn sizes of the start section (default 128 512; quick 32 64)")
+    ap.add_argument("--ipm-rays", type=integer(1), default=None,
+                    help="rays of the interior-point start in the start section (default 30)")
+    ap.add_argument("--warm-rays", type=integer(1), default=None,
+                    help="rays of the warm start in the start section (default 10)")
     ap.add_argument("--rays", type=integer(1), default=None,
                     help="rays per mode, new method (default 60; quick 15)")
     ap.add_argument("--old-rays", type=integer(1), default=None,
@@ -136,6 +201,15 @@ def main(argv: list[str] | None = None) -> None:
     Ns = args.N or ([32, 64] if args.quick else [32, 64, 128])
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.section in ("all", "start"):
+        df = starts(args.start_N or ([32, 64] if args.quick else [128, 512]),
+                    args.ipm_rays or (8 if args.quick else 30),
+                    args.warm_rays or (4 if args.quick else 10), args.seed)
+        df.to_parquet(args.out / "bench_edges_start.parquet", index=False)
+        _show(df)
+        print("verified edges per cold max-slack solve time (yarn m=6 r=2 seed=3, eps=1, "
+              "one process):")
+        _show(df.pivot(index="N", columns="start", values="edges_per_cold"), index=True)
     if args.section in ("all", "methods"):
         df = methods(Ns, n, n_old, args.seed)
         df.to_parquet(args.out / "bench_edges_methods.parquet", index=False)

@@ -56,18 +56,27 @@ MODES: Modes = {
 }
 
 LAWS = ("gaussian", "exponential")
+#: the yarn sizes of ``--long``
+LONG_N = (256, 512)
+
+
+PARTS = ("edges", "me")
+#: The columns each part of :func:`yarn_point` records (besides the threshold's).
+ME_COLUMNS = ("order_parameter", "order_parameter_se", "ess", "rhat", "converged", "dim",
+              "seconds_max_entropy", "n_dead_elements", "n_dead_contacts")
 
 
 def yarn_point(params: dict, seed: np.random.SeedSequence) -> dict:
     """One yarn sample at one ``eps``: edges per law, max entropy and max slack.
 
-    ``params``: ``N, m, r, sigma, eps, n_edges, laws`` (comma-separated),
-    ``me_seconds, me_target``. The network is the seed's child ``(0,)`` (the same at
-    every ``eps``); the edges of law ``k`` use the child ``(1, k)``, the chains ``(2,)``.
+    ``params``: ``N, m, r, sigma, eps``; for the edges ``n_edges, laws``
+    (comma-separated); for max entropy ``me_seconds, me_target``; and ``part``:
+    ``'edges'`` (edges and max slack), ``'me'`` (max entropy) or, if absent, both.
+    The network is the seed's child ``(0,)`` (the same at every ``eps`` and in both
+    parts); the edges of law ``k`` use the child ``(1, k)``, the chains ``(2,)``.
     """
-    from ensembles import max_entropy_slack
-    from polycone import MaxSlackLP, PolytopeError, random_edges, threshold, yarn
-    from polycone.seeds import child_seed, network_seed
+    from polycone import threshold, yarn
+    from polycone.seeds import network_seed
 
     net = yarn(params["N"], params["m"], params["r"], sigma=params["sigma"],
                seed=network_seed(seed))
@@ -77,13 +86,34 @@ def yarn_point(params: dict, seed: np.random.SeedSequence) -> dict:
         return {**out, "status": f"threshold {th.status}"}
     lam = (1 + params["eps"]) * th.lam
     out["lam"] = lam
-    out["max_slack"] = MaxSlackLP(net).solve(lam).slack
+    part = params.get("part")
+    if part in (None, "edges"):
+        out.update(_edges_part(net, lam, params, seed))
+    if part == "edges":
+        return {**out, "status": "ok"}
+    return {**out, **_me_part(net, lam, params, seed)}
+
+
+def _edges_part(net, lam: float, params: dict, seed: np.random.SeedSequence) -> dict:
+    from polycone import MaxSlackLP, random_edges
+    from polycone.seeds import child_seed
+
+    out = {"max_slack": MaxSlackLP(net).solve(lam).slack}
     for k, law in enumerate(params["laws"].split(",")):
         e = random_edges(net, lam, params["n_edges"], seed=child_seed(child_seed(seed, 1), k),
                          objective=law, keep_tensions=False)
         out.update({f"edges_{law}": e.mean, f"edges_{law}_se": e.se,
                     f"edges_{law}_n": int(e.extreme.sum()),
                     f"edges_{law}_seconds": e.seconds})
+    return out
+
+
+def _me_part(net, lam: float, params: dict, seed: np.random.SeedSequence) -> dict:
+    from ensembles import max_entropy_slack
+    from polycone import PolytopeError
+    from polycone.seeds import child_seed
+
+    out: dict = {}
     try:
         r = max_entropy_slack(net, lam, target_rel_mcse=params["me_target"],
                               max_seconds=params["me_seconds"], seed=child_seed(seed, 2),
@@ -114,8 +144,12 @@ def summarize(df: pd.DataFrame, laws: list[str]) -> pd.DataFrame:
     per-sample ratio ``edges / max entropy``, each with its SE over samples."""
     rows = []
     for (N, eps), g in df[df.status == "ok"].groupby(["N", "eps"]):
+        need = [*ME_COLUMNS, "max_slack", *(f"edges_{law}" for law in laws)]
+        g = g.reindex(columns=list(dict.fromkeys([*g.columns, *need])))  # a part missing
         row = {"N": N, "eps": eps, "n_samples": len(g),
-               "n_converged": int(g.converged.sum()), "rhat_max": float(g.rhat.max())}
+               "n_max_entropy": int(g.order_parameter.notna().sum()),
+               "n_converged": int(g.converged.eq(True).sum()),
+               "rhat_max": float(g.rhat.max())}
         for name, col in [("max_entropy", "order_parameter"), ("max_slack", "max_slack")] + [
                 (f"edges_{law}", f"edges_{law}") for law in laws]:
             row[name], row[f"{name}_se"] = _mean_se(g[col])
@@ -216,7 +250,8 @@ def _figure(sc: pd.DataFrame, summary: pd.DataFrame, laws: list[str], path: Path
 
     fig, axes = figure(2, (14, 5.5))
     ax = axes[0]
-    e = np.logspace(np.log10(sc.eps.min()), np.log10(sc.eps.max()), 60)
+    lo, hi = (sc.eps.min(), sc.eps.max()) if len(sc) else (summary.eps.min(), summary.eps.max())
+    e = np.logspace(np.log10(lo), np.log10(hi), 60)
     ax.plot(e, max_slack_curve(e, p=8), "k-", lw=1.5, label="mean field, max slack")
     ax.plot(e, eq3_max_slack(e), "k--", lw=1, label="eq. (3)")
     ax.plot(e, stretch_slip_curve(e), "-.", color="grey", lw=1, label="stretch and slip")
@@ -239,11 +274,15 @@ def _figure(sc: pd.DataFrame, summary: pd.DataFrame, laws: list[str], path: Path
     ax = axes[1]
     for j, law in enumerate(laws):
         for i, (eps, g) in enumerate(summary.groupby("eps")):
+            g = g[np.isfinite(g[f"ratio_{law}"])]  # no max entropy yet: no ratio
+            if g.empty:
+                continue
             ax.errorbar(g.N * (1 + 0.03 * j), g[f"ratio_{law}"], yerr=g[f"ratio_{law}_se"],
                         marker="os^"[j % 3], color=f"C{i}", capsize=2, ls="-" if j == 0 else ":",
                         label=f"eps={eps:g} ({law})")
     ax.axhline(1, color="k", lw=0.8)
-    ax.set(xscale="log", xlabel="N (yarn fibre length)", ylabel="edges / max entropy",
+    ax.set(xscale="log" if ax.lines[1:] else "linear", xlabel="N (yarn fibre length)",
+           ylabel="edges / max entropy",
            title="the claim: ratio -> 1 as N grows?")
     ax.legend(fontsize=6, ncol=2)
     save(fig, path)
@@ -268,17 +307,68 @@ def _args(argv):
     ap.add_argument("--sc-N", type=integer(4, even=True), help="self-coupled N (2000; quick 300)")
     ap.add_argument("--sc-me-eps", type=real(0, open_min=True), nargs="+",
                     help="eps of the self-coupled max-entropy points")
+    ap.add_argument("--long", action="store_true",
+                    help="the long-yarn grid: N = 256 512 (unless --N), 16 samples, the 9 eps, "
+                         "parts in separate files")
+    ap.add_argument("--parts", nargs="+", choices=PARTS, default=None,
+                    help="run only these parts, each in its own resumable file (edges: edges "
+                         "and max slack; me: max entropy); a part not run is read back "
+                         "from its file if there")
+    ap.add_argument("--no-self-coupled", dest="self_coupled", action="store_false",
+                    help="leave Fig. 5's self-coupled sets out")
     ap.add_argument("--m", type=integer(2, even=True), default=6)
     ap.add_argument("--r", type=integer(1), default=2)
     ap.add_argument("--seed", type=integer(0), default=2018)
     ap.add_argument("--workers", type=integer(1), default=None, help="processes")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address")
-    a = by_mode(ap.parse_args(argv), MODES)
+    a = ap.parse_args(argv)
+    if a.long and a.quick:
+        ap.error("argument --long: not with --quick")
+    if a.long and a.N is None:
+        a.N = list(LONG_N)
+    a = by_mode(a, MODES)
+    a.split = a.long or a.parts is not None
+    a.parts = a.parts or list(PARTS)
     if len(a.samples) == 1:
         a.samples = a.samples * len(a.N)
     if len(a.samples) != len(a.N):
         ap.error(f"argument --samples: give one value or {len(a.N)} (one per --N)")
     return a
+
+
+def _point(args, run_ensemble, N: int, n_samples: int, eps: float) -> pd.DataFrame:
+    """One ``(N, eps)`` point: both parts in one record each (``--parts`` both, the
+    default) or each part in its own resumable file, merged by sample (a part not run
+    now is read back if its file is there)."""
+    base = {"N": N, "m": args.m, "r": args.r, "sigma": 0.0, "eps": eps}
+    own = {"edges": {"n_edges": args.edges, "laws": ",".join(args.laws)},
+           "me": {"me_seconds": args.me_seconds, "me_target": args.me_target}}
+
+    def run(p: dict, what: str) -> pd.DataFrame:
+        return run_ensemble(yarn_point, p, n_samples, args.seed,
+                            path=args.out / "samples" / f"{point_key(p)}.jsonl",
+                            workers=args.workers, scheduler=args.scheduler,
+                            desc=f"yarn N={N} eps={eps:g}{what}")
+
+    if not args.split:
+        return run({**base, **own["edges"], **own["me"]}, "")
+    parts = {}
+    for part in PARTS:
+        p = {**base, **own[part], "part": part}
+        if part in args.parts:
+            parts[part] = run(p, f" ({part})")
+        elif (args.out / "samples" / f"{point_key(p)}.jsonl").is_file():
+            from ensembles import read_results
+
+            parts[part] = read_results(args.out / "samples" / f"{point_key(p)}.jsonl")[1]
+    df = parts.get("edges")
+    me = parts.get("me")
+    if df is None:
+        return me
+    if me is not None:
+        keep = ["sample", *[c for c in ME_COLUMNS if c in me.columns]]
+        df = df.merge(me[keep], on="sample", how="left")
+    return df
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -291,18 +381,14 @@ def main(argv: list[str] | None = None) -> None:
     tables = []
     for N, n_samples in zip(args.N, args.samples, strict=True):
         for eps in args.eps:
-            p = {"N": N, "m": args.m, "r": args.r, "sigma": 0.0, "eps": float(eps),
-                 "n_edges": args.edges, "laws": ",".join(args.laws),
-                 "me_seconds": args.me_seconds, "me_target": args.me_target}
-            tables.append(run_ensemble(yarn_point, p, n_samples, args.seed,
-                                       path=args.out / "samples" / f"{point_key(p)}.jsonl",
-                                       workers=args.workers, scheduler=args.scheduler,
-                                       desc=f"yarn N={N} eps={eps:g}"))
+            tables.append(_point(args, run_ensemble, N, n_samples, float(eps)))
     df = pd.concat(tables, ignore_index=True)
     summary = summarize(df, args.laws)
     ans = answer(summary, args.laws, args.omega)
     eps_sc = np.logspace(np.log10(min(args.eps)) - 1, np.log10(max(args.eps)) + 1, 13)
-    sc = _self_coupled(args, eps_sc)
+    sc = (_self_coupled(args, eps_sc) if args.self_coupled else
+          pd.DataFrame(columns=["scenario", "sample", "eps", "order_parameter",
+                                "order_parameter_se", "note"]))
     df.to_parquet(args.out / "yarn.parquet", index=False)
     summary.to_parquet(args.out / "summary.parquet", index=False)
     ans.to_parquet(args.out / "ratio.parquet", index=False)
@@ -310,7 +396,7 @@ def main(argv: list[str] | None = None) -> None:
     _figure(sc, summary, args.laws, args.out / "fig5.png")
     with pd.option_context("display.width", 250, "display.precision", 4,
                            "display.max_columns", 40):
-        cols = ["N", "eps", "n_samples", "n_converged", "rhat_max", "max_entropy",
+        cols = ["N", "eps", "n_samples", "n_max_entropy", "n_converged", "rhat_max", "max_entropy",
                 "max_entropy_se", "max_slack"] + [c for law in args.laws for c in (
                     f"edges_{law}", f"ratio_{law}", f"ratio_{law}_se")]
         print(summary[cols].to_string(index=False))

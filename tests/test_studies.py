@@ -29,7 +29,8 @@ BAD_FLAGS = {
                                                                       "--sigma")],
     "bench_edges": [(["--rays", "0"], "--rays"), (["--eps", "-1"], "--eps"),
                     (["--old-rays", "0"], "--old-rays"), (["--N", "2"], "--N"),
-                    (["--section", "fast"], "--section")],
+                    (["--section", "fast"], "--section"), (["--start-N", "2"], "--start-N"),
+                    (["--ipm-rays", "0"], "--ipm-rays")],
     "bench_threshold": [(["--rtol", "0"], "--rtol"), (["--samples", "0"], "--samples")],
     "bench_theory": [(["--repeats", "0"], "--repeats")],
     "bench_moves": [(["--N", "3"], "--N"), (["--draws", "5"], "--draws"),
@@ -180,6 +181,18 @@ def test_valid_flags_pass_the_checks(model, tmp_path):
 
     main(["--model", model, "--N", "16", "--samples", "3", "--out", str(tmp_path)])
     assert (tmp_path / "profile.parquet").is_file()
+
+
+def test_bench_edges_start_table_compares_on_the_same_rays():
+    """The edges-per-cold-solve table: one row per start, every edge verified, the same
+    rays as the warm start, the cold solve timed three times in the same run."""
+    from studies.bench_edges import starts
+
+    df = starts([16], 4, 3, seed=1)
+    assert list(df.start) == ["ipm", "warm"]
+    assert df.same_rays.all() and (df.failed == 0).all() and (df.verified == df.edges).all()
+    assert all(len(c) == 3 for c in df.cold_s_all) and (df.edges_per_cold > 0).all()
+    assert (df.ipm_ms[df.start == "ipm"] > 0).all() and (df.ipm_ms[df.start == "warm"] == 0).all()
 
 
 def test_bench_edges_methods_table_compares_on_the_same_rays():

@@ -87,13 +87,15 @@ def _locked(make):
 
 @pytest.mark.parametrize("name,make", SMALL, ids=[s[0] for s in SMALL])
 @pytest.mark.parametrize("eps", [0.01, 0.5, 5.0])
-def test_random_edges_are_exact_extreme_rays(name, make, eps):
+@pytest.mark.parametrize("start", ["warm", "ipm"])
+def test_random_edges_are_exact_extreme_rays(name, make, eps, start):
+    """Every returned edge is one of cdd's exactly enumerated rays, from either start."""
     net, lam_c = _locked(make)
     lam = (1 + eps) * lam_c
     cone = tension_cone(net)
     exact = cdd_rays(cone, lam)
-    r = random_edges(net, lam, 150, seed=7)
-    assert r.n_failed == 0
+    r = random_edges(net, lam, 150, seed=7, start=start)
+    assert r.n_failed == 0 and r.start == start
     assert np.all(r.residual <= 1e-9)
     found = r.tensions.astype(float)
     scale = exact.max(axis=1)
@@ -228,12 +230,45 @@ def test_below_threshold_raises_naming_network():
 def test_warm_and_cold_find_the_same_rays():
     net = yarn(8, 6, 2, sigma=0.3, seed=5)
     lam = 1.2 * threshold(net).lam
-    w = random_edges(net, lam, 40, seed=3, warm=True)
-    c = random_edges(net, lam, 40, seed=3, warm=False)
-    assert w.n_failed == c.n_failed == 0
-    np.testing.assert_array_equal(w.ray, c.ray)
-    np.testing.assert_allclose(w.slack, c.slack, rtol=1e-7)
+    w = random_edges(net, lam, 40, seed=3, start="warm")
+    c = random_edges(net, lam, 40, seed=3, start="cold")
+    i = random_edges(net, lam, 40, seed=3, start="ipm")
+    assert w.n_failed == c.n_failed == i.n_failed == 0
+    for other in (c, i):
+        np.testing.assert_array_equal(w.ray, other.ray)
+        np.testing.assert_allclose(w.slack, other.slack, rtol=1e-7)
     assert w.n_distinct == c.n_distinct > 5
+    assert (w.warm, c.warm, i.warm) == (True, False, True)
+    assert np.all(i.start_time > 0) and np.all(w.start_time == 0)
+
+
+@pytest.mark.parametrize("eps", [0.01, 1.0, 100.0])
+def test_interior_point_start_draws_the_same_rays_on_a_yarn(eps):
+    """At a size where 'auto' takes the interior-point start (yarn N = 64, 780
+    elements), it draws the warm start's rays draw by draw (same costs, same LP
+    optimum), every one verified, in far fewer simplex pivots; 'auto' resolves to it."""
+    from polycone.edges import AUTO_IPM_ELEMENTS
+
+    net = yarn(64, 6, 2, seed=3)
+    lam = (1 + eps) * threshold(net).lam
+    cone = tension_cone(net)
+    assert np.sum(~cone.forced_zeros(lam)) >= AUTO_IPM_ELEMENTS
+    w = random_edges(cone, lam, 12, seed=5, start="warm", keep_tensions=False)
+    a = random_edges(cone, lam, 12, seed=5, keep_tensions=False)
+    assert a.start == "ipm" and a.record()["start"] == "ipm"
+    assert w.n_failed == a.n_failed == 0
+    np.testing.assert_array_equal(w.ray, a.ray)
+    np.testing.assert_allclose(a.slack, w.slack, rtol=1e-9)
+    assert np.median(a.iterations[1:]) < 0.5 * np.median(w.iterations[1:])
+
+
+def test_bad_start_name():
+    net = self_coupled_fiber(12, seed=2)
+    lam = 1.5 * threshold(net).lam
+    with pytest.raises(ValueError, match=r"start must be one of \('auto', 'ipm', 'warm', 'cold'\)"):
+        random_edges(net, lam, 2, start="hot")
+    with pytest.raises(TypeError):
+        random_edges(net, lam, 2, 0)  # options are keyword-only after the data
 
 
 def test_warm_restart_without_refactoring_is_a_parameter():

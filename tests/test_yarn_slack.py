@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from studies.yarn_slack import answer, summarize, verdict, yarn_point
 
@@ -40,3 +41,41 @@ def test_summary_and_trend_recover_a_known_limit():
     assert ans.slope_lnN > 0  # rising towards 0.9 ...
     (line,) = verdict(answer(summ, ["gaussian"], omega=0.5))
     assert "its extrapolated limit is not 1" in line  # ... but not to 1
+
+
+def test_parts_in_separate_files_merge_by_sample(tmp_path):
+    """``--parts edges`` then ``--parts me``: two resumable files per point, merged by
+    sample into the records and the summary, the same as one combined record would
+    give (the network is the same in both parts)."""
+    from studies.yarn_slack import main
+
+    common = ["--N", "8", "--samples", "2", "--eps", "1", "--edges", "4", "--laws",
+              "gaussian", "--me-seconds", "0.3", "--m", "4", "--no-self-coupled",
+              "--out", str(tmp_path)]
+    main([*common, "--parts", "edges"])
+    first = pd.read_parquet(tmp_path / "summary.parquet")
+    assert first.n_max_entropy.iloc[0] == 0 and np.isnan(first.ratio_gaussian.iloc[0])
+    assert np.isfinite(first.edges_gaussian.iloc[0])
+    main([*common, "--parts", "me"])
+    df = pd.read_parquet(tmp_path / "yarn.parquet")
+    assert len(df) == 2 and df.order_parameter.notna().all() and df.edges_gaussian.notna().all()
+    assert len(list((tmp_path / "samples").glob("*.jsonl"))) == 2
+    summ = pd.read_parquet(tmp_path / "summary.parquet")
+    assert summ.n_max_entropy.iloc[0] == 2 and np.isfinite(summ.ratio_gaussian.iloc[0])
+    assert summ.edges_gaussian.iloc[0] == first.edges_gaussian.iloc[0]  # read back, not redone
+    from polycone.seeds import sample_seed
+
+    whole = yarn_point({"N": 8, "m": 4, "r": 2, "sigma": 0.0, "eps": 1.0, "n_edges": 4,
+                        "laws": "gaussian", "me_seconds": 0.3, "me_target": 1e-2},
+                       sample_seed(2018, 0))
+    assert whole["lam_c"] == df.lam_c.iloc[0]
+    assert whole["edges_gaussian"] == pytest.approx(df.edges_gaussian.iloc[0], rel=1e-9)
+
+
+def test_long_mode_grid():
+    from studies.yarn_slack import _args
+
+    a = _args(["--long"])
+    assert a.N == [256, 512] and a.samples == [16, 16] and len(a.eps) == 9 and a.split
+    with pytest.raises(SystemExit):
+        _args(["--long", "--quick"])
