@@ -1,6 +1,6 @@
 """Benchmark: verified random extreme rays per second.
 
-Three sections (``--section``, default all):
+Four sections (``--section``, default all):
 
 * **start**: edges per cold-solve time, the figure of merit: on ``yarn(N, 6, 2,
   seed=3)`` at ``epsilon = 1`` (own threshold), N = ``--start-N`` (default 128 and 512),
@@ -16,6 +16,8 @@ Three sections (``--section``, default all):
   build, first factorization), and the median simplex pivots. ``same_rays``: the
   start drew the warm start's rays on the draws both made.
 
+* **components**: the same yarns, CPU seconds of each part of a draw without the cone
+  check (:func:`components`: why), for the sizes where that check can take minutes.
 * **methods**: on the yarn family ``yarn(N, 6, 2, seed=3)`` at
   ``epsilon = 1`` (``lam = 2 lam_c``, own threshold), N = 32, 64, 128 (``--quick``:
   32, 64), for each cost law (``'gaussian'``, ``'exponential'``), the **old** method
@@ -114,6 +116,56 @@ def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def components(N: int, n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
+    """Per-draw CPU seconds of an edge's parts, without :func:`random_edges`'s cone
+    check: the interior-point guess, HiGHS from the start, the extremality certificate
+    (:func:`polycone.extremality.certify`), against the cold max-slack solve's CPU
+    seconds. For sizes where some rays reach below the check's floor
+    (``polycone.cone.LOCAL_FLOOR`` of ``max(T)``): :meth:`Cone.check` decides those by
+    exact rational arithmetic, which at yarn N = 512 did not finish in minutes; the
+    column ``below_floor`` counts such draws, timed here without that check."""
+    from polycone import tension_cone, threshold, yarn
+    from polycone._ipm_start import InteriorStart
+    from polycone.extremality import active_set, certify, scaled_rows
+    from polycone.slicelp import SliceLP
+
+    cpu = time.process_time
+    net = yarn(N, 6, 2, seed=3)
+    lam = 2.0 * threshold(net).lam
+    cone = tension_cone(net)
+    t = cpu()
+    _cold_seconds(net, lam)
+    cold = cpu() - t
+    rows_all, costs = scaled_rows(cone, lam), np.random.default_rng(seed)
+    C = costs.standard_normal((max(n_ipm, n_warm), cone.n_elements))
+    out = []
+    for start, n in (("ipm", n_ipm), ("warm", n_warm)):
+        lp = SliceLP(cone)
+        lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
+        guess, basis = (InteriorStart(lp) if start == "ipm" else None), None
+        for i, c in enumerate(C[:n]):
+            t0 = cpu()
+            if guess is not None:
+                guess.apply(c)
+            elif basis is not None:
+                lp.restart(basis)
+            t1 = cpu()
+            lp.set_cost(c)
+            x, iters = lp.run(strategy=4 if (guess is not None or basis is not None) else 1)
+            t2 = cpu()
+            basis = lp.basis()
+            T = lp.tensions(x)
+            T = T / T.mean()
+            res = cone.residuals(T, lam)
+            supp, act_p, act_m, _ = active_set(cone, T, lam, 1e-9, 1e-8)
+            proven = certify(rows_all, T, supp, act_p, act_m, *lp.nominated(basis), 1e-7)
+            out.append({"N": N, "start": start, "draw": i, "ipm_s": t1 - t0, "lp_s": t2 - t1,
+                        "verify_s": cpu() - t2, "iters": iters, "proven": proven,
+                        "below_floor": bool(np.any((res.local > 0) & ~res.decidable)),
+                        "cold_s": cold})
+    return pd.DataFrame(out)
+
+
 def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
     """The old-vs-new table (module docstring)."""
     from polycone import random_edges, tension_cone, threshold, yarn
@@ -179,7 +231,8 @@ def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
     ap = parser("bench_edges", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer rays, networks and sizes")
-    ap.add_argument("--section", choices=("all", "start", "methods", "warm"), default="all")
+    ap.add_argument("--section", choices=("all", "start", "components", "methods", "warm"),
+                    default="all")
     ap.add_argument("--start-N", type=integer(4), nargs="+", default=None,
                     help="yarn sizes of the start section (default 128 512; quick 32 64)")
     ap.add_argument("--ipm-rays", type=integer(1), default=None,
@@ -210,6 +263,18 @@ def main(argv: list[str] | None = None) -> None:
         print("verified edges per cold max-slack solve time (yarn m=6 r=2 seed=3, eps=1, "
               "one process):")
         _show(df.pivot(index="N", columns="start", values="edges_per_cold"), index=True)
+    if args.section in ("all", "components"):
+        df = pd.concat([components(N, args.ipm_rays or (4 if args.quick else 8),
+                                   args.warm_rays or (2 if args.quick else 3), args.seed)
+                        for N in (args.start_N or ([32] if args.quick else [128, 512]))])
+        df.to_parquet(args.out / "bench_edges_components.parquet", index=False)
+        _show(df)
+        g = df[df.draw > 0].groupby(["N", "start"])
+        tab = g[["ipm_s", "lp_s", "verify_s", "iters"]].median()
+        tab["edges_per_cold_cpu"] = g.cold_s.first() / (tab.ipm_s + tab.lp_s + tab.verify_s)
+        tab["below_floor"] = df.groupby(["N", "start"]).below_floor.sum()
+        print("CPU seconds per edge (medians over draws after the first), cone check excluded:")
+        _show(tab, index=True)
     if args.section in ("all", "methods"):
         df = methods(Ns, n, n_old, args.seed)
         df.to_parquet(args.out / "bench_edges_methods.parquet", index=False)

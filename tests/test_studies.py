@@ -195,6 +195,15 @@ def test_bench_edges_start_table_compares_on_the_same_rays():
     assert (df.ipm_ms[df.start == "ipm"] > 0).all() and (df.ipm_ms[df.start == "warm"] == 0).all()
 
 
+def test_bench_edges_components_are_timed_and_proven():
+    from studies.bench_edges import components
+
+    df = components(16, 3, 2, seed=1)
+    assert list(df.start) == ["ipm"] * 3 + ["warm"] * 2
+    assert df.proven.all() and (df.iters >= 0).all() and (df.cold_s > 0).all()
+    assert (df.ipm_s[df.start == "warm"] < df.ipm_s[df.start == "ipm"].max()).all()
+
+
 def test_bench_edges_methods_table_compares_on_the_same_rays():
     """The old-vs-new table: both methods verify every ray, only the old one
     by the dense SVD, and they agree on the rays of the shared first draws."""
