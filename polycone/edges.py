@@ -189,9 +189,12 @@ def _exponential(rng: np.random.Generator, n: int) -> np.ndarray:
 OBJECTIVES: dict[str, Objective] = {"gaussian": _gaussian, "exponential": _exponential}
 RANK_TESTS = ("basis", "svd")
 STARTS = ("auto", "ipm", "warm", "cold")
-#: ``start='auto'`` takes the interior-point guess from this many free elements on
-#: (measured, ``studies/bench_edges.py --section start``: below it the warm restart
-#: is as fast or faster).
+#: ``start='auto'`` takes the interior-point guess from this many free elements on,
+#: where most caps can bind (``lam xi_c < 2``). Measured (CPU per verified edge, yarn
+#: ``m = 6, r = 2``, 20 draws): at N = 32 (342 free) ipm/warm 0.7-1.1x; N = 64 (726)
+#: 1.0x at eps = 0.01, 1.65x at eps = 1; N = 128 (1500) 2.0x at eps = 0.1, 1.7x at
+#: eps = 10; but 0.56x (N = 64) and 0.65x (N = 128) at eps = 100, where no cap binds
+#: (``lam xi > 2`` everywhere) and the warm restart's pivots are cheap.
 AUTO_IPM_ELEMENTS = 700
 
 
@@ -244,9 +247,10 @@ def random_edges(
         the same law). A callable ``objective(rng, n_elements) -> costs`` sets another.
     start : 'auto', 'ipm', 'warm' or 'cold'
         The simplex start of each draw (above). ``'auto'`` (default): ``'ipm'`` on
-        cones of at least :data:`AUTO_IPM_ELEMENTS` free elements, else ``'warm'``
-        (measured: ``studies/bench_edges.py --section start``). A draw whose
-        interior-point solve fails starts ``'warm'``.
+        cones of at least :data:`AUTO_IPM_ELEMENTS` free elements where at least half
+        the contacts have ``lam xi_c < 2`` (caps that can bind), else ``'warm'``
+        (measured: :data:`AUTO_IPM_ELEMENTS`). A draw whose interior-point solve fails
+        starts ``'warm'``.
     keep_tensions : bool
         Keep each distinct ray's tensions (float32) in the result.
     verify : bool
@@ -355,7 +359,8 @@ class _Starter:
     def __init__(self, lp: SliceLP, start: str, refactor: bool) -> None:
         if start == "auto":
             n_free = int(np.sum(~lp.zero))
-            start = "ipm" if n_free >= AUTO_IPM_ELEMENTS else "warm"
+            binding = float(np.mean(lp.lam * lp.cone.net.xi < 2.0))
+            start = "ipm" if n_free >= AUTO_IPM_ELEMENTS and binding >= 0.5 else "warm"
         self.lp, self.start, self.refactor = lp, start, refactor
         self.guess = InteriorStart(lp) if start == "ipm" else None
         self.basis = None  # the previous draw's optimal basis (None after a failure)

@@ -245,8 +245,9 @@ def test_warm_and_cold_find_the_same_rays():
 @pytest.mark.parametrize("eps", [0.01, 1.0, 100.0])
 def test_interior_point_start_draws_the_same_rays_on_a_yarn(eps):
     """At a size where 'auto' takes the interior-point start (yarn N = 64, 780
-    elements), it draws the warm start's rays draw by draw (same costs, same LP
-    optimum), every one verified, in far fewer simplex pivots; 'auto' resolves to it."""
+    elements; not at eps = 100, where no cap binds), it draws the warm start's rays
+    draw by draw (same costs, same LP optimum), every one verified, in far fewer
+    simplex pivots."""
     from polycone.edges import AUTO_IPM_ELEMENTS
 
     net = yarn(64, 6, 2, seed=3)
@@ -255,11 +256,13 @@ def test_interior_point_start_draws_the_same_rays_on_a_yarn(eps):
     assert np.sum(~cone.forced_zeros(lam)) >= AUTO_IPM_ELEMENTS
     w = random_edges(cone, lam, 12, seed=5, start="warm", keep_tensions=False)
     a = random_edges(cone, lam, 12, seed=5, keep_tensions=False)
-    assert a.start == "ipm" and a.record()["start"] == "ipm"
+    assert a.start == ("ipm" if eps < 100 else "warm") and a.record()["start"] == a.start
     assert w.n_failed == a.n_failed == 0
     np.testing.assert_array_equal(w.ray, a.ray)
     np.testing.assert_allclose(a.slack, w.slack, rtol=1e-9)
-    assert np.median(a.iterations[1:]) < 0.5 * np.median(w.iterations[1:])
+    if a.start == "ipm":
+        assert np.median(a.iterations[1:]) < 0.5 * np.median(w.iterations[1:])
+    # at eps = 100 no cap binds (lam xi > 2): 'auto' keeps the warm restart
 
 
 def test_bad_start_name():
