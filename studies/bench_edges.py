@@ -10,7 +10,9 @@ Four sections (``--section``, default all):
   solve), all in one process. The cold solve is timed three times, between and after
   the edge runs, and its median taken, so that a change of machine load during the run
   moves both sides. ``edges_per_cold`` = verified edges per cold-solve time (whole
-  ``random_edges`` wall time: setup, interior-point guesses, simplex, verification).
+  ``random_edges`` wall time: setup, interior-point guesses, simplex, verification);
+  ``edges_per_cold_cpu`` the same in CPU seconds of the process (every part runs on
+  one thread; on a loaded machine the steadier of the two).
   The per-edge split: ``ipm_ms`` (the interior-point guess), ``lp_ms`` (HiGHS and
   the cone check), ``verify_ms`` (extremality), ``setup_s`` (everything else: model
   build, first factorization), and the median simplex pivots. ``same_rays``: the
@@ -80,6 +82,13 @@ def _cold_seconds(net, lam: float) -> float:
     return time.perf_counter() - t
 
 
+def _timed(fn, *args, **kwargs):
+    """``(result, wall seconds, CPU seconds of this process)``."""
+    t, c = time.perf_counter(), time.process_time()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t, time.process_time() - c
+
+
 def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
     """The edges-per-cold-solve table (module docstring)."""
     from polycone import random_edges, tension_cone, threshold, yarn
@@ -89,12 +98,15 @@ def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
         net = yarn(N, 6, 2, seed=3)
         lam = 2.0 * threshold(net).lam
         cone = tension_cone(net)
-        cold, runs = [_cold_seconds(net, lam)], {}
+        _, w, c = _timed(_cold_seconds, net, lam)
+        cold, cold_cpu, runs, cpu = [w], [c], {}, {}
         for start, n in (("ipm", n_ipm), ("warm", n_warm)):
-            runs[start] = random_edges(cone, lam, n, seed=seed, start=start,
-                                       keep_tensions=False)
-            cold.append(_cold_seconds(net, lam))
-        t_cold = float(np.median(cold))
+            runs[start], _, cpu[start] = _timed(random_edges, cone, lam, n, seed=seed,
+                                                start=start, keep_tensions=False)
+            _, w, c = _timed(_cold_seconds, net, lam)
+            cold.append(w)
+            cold_cpu.append(c)
+        t_cold, c_cold = float(np.median(cold)), float(np.median(cold_cpu))
         ref = runs["warm"]
         for start, r in runs.items():
             k = min(r.n, ref.n)
@@ -104,6 +116,7 @@ def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
                 "verified": int(np.sum(r.extreme)), "s_per_edge": r.seconds / r.n,
                 "cold_s": t_cold, "cold_s_all": [round(c, 4) for c in cold],
                 "edges_per_cold": int(np.sum(r.extreme)) / r.seconds * t_cold,
+                "edges_per_cold_cpu": int(np.sum(r.extreme)) / cpu[start] * c_cold,
                 "iters": float(np.median(r.iterations)),
                 "ipm_ms": 1e3 * float(np.median(r.start_time)),
                 "lp_ms": 1e3 * float(np.median(lp)),
@@ -262,7 +275,8 @@ def main(argv: list[str] | None = None) -> None:
         _show(df)
         print("verified edges per cold max-slack solve time (yarn m=6 r=2 seed=3, eps=1, "
               "one process):")
-        _show(df.pivot(index="N", columns="start", values="edges_per_cold"), index=True)
+        _show(df.pivot(index="N", columns="start", values=["edges_per_cold",
+                                                           "edges_per_cold_cpu"]), index=True)
     if args.section in ("all", "components"):
         df = pd.concat([components(N, args.ipm_rays or (4 if args.quick else 8),
                                    args.warm_rays or (2 if args.quick else 3), args.seed)
