@@ -240,8 +240,7 @@ def _show(df: pd.DataFrame, index: bool = False) -> None:
         print(df.to_string(index=index))
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the benchmark (see the module docstring)."""
+def _args(argv):
     ap = parser("bench_edges", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer rays, networks and sizes")
     ap.add_argument("--section", choices=("all", "start", "components", "methods", "warm"),
@@ -261,12 +260,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=[1e-2, 1.0, 1e2],
                     help="epsilons of the warm section")
     ap.add_argument("--seed", type=integer(0), default=7)
-    args = ap.parse_args(argv)
-    n = args.rays or (15 if args.quick else 60)
-    n_old = args.old_rays or (8 if args.quick else 20)
-    Ns = args.N or ([32, 64] if args.quick else [32, 64, 128])
-    t0 = time.perf_counter()
-    args.out.mkdir(parents=True, exist_ok=True)
+    return ap.parse_args(argv)
+
+
+def _start_sections(args) -> None:
+    """The ``start`` and ``components`` sections (module docstring)."""
     if args.section in ("all", "start"):
         df = starts(args.start_N or ([32, 64] if args.quick else [128, 512]),
                     args.ipm_rays or (8 if args.quick else 30),
@@ -289,6 +287,17 @@ def main(argv: list[str] | None = None) -> None:
         tab["below_floor"] = df.groupby(["N", "start"]).below_floor.sum()
         print("CPU seconds per edge (medians over draws after the first), cone check excluded:")
         _show(tab, index=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark (see the module docstring)."""
+    args = _args(argv)
+    n = args.rays or (15 if args.quick else 60)
+    n_old = args.old_rays or (8 if args.quick else 20)
+    Ns = args.N or ([32, 64] if args.quick else [32, 64, 128])
+    t0 = time.perf_counter()
+    args.out.mkdir(parents=True, exist_ok=True)
+    _start_sections(args)
     if args.section in ("all", "methods"):
         df = methods(Ns, n, n_old, args.seed)
         df.to_parquet(args.out / "bench_edges_methods.parquet", index=False)
