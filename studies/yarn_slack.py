@@ -29,7 +29,16 @@ sets, one colour per N. Outputs: ``yarn.parquet`` (per sample and eps),
 ``summary.parquet`` (per N, eps), ``ratio.parquet`` (the answer), ``self_coupled.parquet``
 and ``fig5.png``.
 
-Run as ``python -m studies yarn_slack [--quick]``.
+Long yarns: ``--long`` takes N = 256 and 512 (unless ``--N``) with the full mode's 16
+samples and 9 eps, and keeps the two parts of each point in separate resumable files
+(``--parts``: ``edges``, the edges and max slack; ``me``, the max-entropy chains), so
+that the edges (fast since the interior-point start of :func:`polycone.random_edges`)
+can run first and the chains, which near ``eps = 0.01`` may not converge in their
+budget, later; a part not run now is read back from its file if there and merged by
+sample. ``--no-self-coupled`` leaves Fig. 5's self-coupled sets out.
+
+Run as ``python -m studies yarn_slack [--quick]`` or
+``python -m studies yarn_slack --long [--parts edges]``.
 """
 
 from __future__ import annotations
