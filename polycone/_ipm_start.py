@@ -111,7 +111,7 @@ class InteriorStart:
         else:
             self._solver.update(q=q)
         sol = self._solver.solve()
-        if str(sol.status) not in ("Solved", "AlmostSolved"):
+        if str(sol.status) not in ("Solved", "AlmostSolved"):  # only a start: near is enough
             return None
         s, z = (np.asarray(v)[self._n_eq:] for v in (sol.s, sol.z))
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -527,3 +527,29 @@ def test_bad_law_and_rank_test_names():
         random_edges(net, lam, 2, objective="dirichlet")
     with pytest.raises(ValueError, match=r"rank_test must be one of \('basis', 'svd'\)"):
         random_edges(net, lam, 2, rank_test="qr")
+
+
+def test_interior_point_start_falls_back_when_it_has_no_guess(monkeypatch):
+    """A draw whose interior-point solve gives nothing starts from the previous basis
+    (the first one cold): the same rays, every one verified."""
+    import polycone._ipm_start as ipm_start
+
+    net = yarn(8, 6, 2, sigma=0.3, seed=5)
+    lam = 1.2 * threshold(net).lam
+    ref = random_edges(net, lam, 10, seed=3, start="warm")
+    monkeypatch.setattr(ipm_start.InteriorStart, "basis", lambda self, cost: None)
+    r = random_edges(net, lam, 10, seed=3, start="ipm")
+    assert r.n_failed == 0 and r.start == "ipm"
+    np.testing.assert_array_equal(r.ray, ref.ray)
+    np.testing.assert_array_equal(r.iterations, ref.iterations)  # the warm path itself
+
+
+def test_interior_point_start_needs_the_edge_model():
+    from polycone._ipm_start import InteriorStart
+    from polycone.slicelp import SliceLP
+
+    net = self_coupled_fiber(12, seed=2)
+    lp = SliceLP(tension_cone(net), with_slack=True)
+    lp.set_lam(1.5 * threshold(net).lam, cost=np.zeros(lp.n_col), keep_basis=False)
+    with pytest.raises(ValueError, match="without slack columns"):
+        InteriorStart(lp)
