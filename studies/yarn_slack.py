@@ -293,7 +293,8 @@ def _figure(sc: pd.DataFrame, summary: pd.DataFrame, laws: list[str], path: Path
     ax.set(xscale="log" if ax.lines[1:] else "linear", xlabel="N (yarn fibre length)",
            ylabel="edges / max entropy",
            title="the claim: ratio -> 1 as N grows?")
-    ax.legend(fontsize=6, ncol=2)
+    if ax.lines[1:]:  # no ratio without max entropy (an edges-only run)
+        ax.legend(fontsize=6, ncol=2)
     save(fig, path)
 
 
