@@ -190,11 +190,9 @@ OBJECTIVES: dict[str, Objective] = {"gaussian": _gaussian, "exponential": _expon
 RANK_TESTS = ("basis", "svd")
 STARTS = ("auto", "ipm", "warm", "cold")
 #: ``start='auto'`` takes the interior-point guess from this many free elements on,
-#: where most caps can bind (``lam xi_c < 2``). Measured (CPU per verified edge, yarn
-#: ``m = 6, r = 2``, 20 draws): at N = 32 (342 free) ipm/warm 0.7-1.1x; N = 64 (726)
-#: 1.0x at eps = 0.01, 1.65x at eps = 1; N = 128 (1500) 2.0x at eps = 0.1, 1.7x at
-#: eps = 10; but 0.56x (N = 64) and 0.65x (N = 128) at eps = 100, where no cap binds
-#: (``lam xi > 2`` everywhere) and the warm restart's pivots are cheap.
+#: where most caps can bind (``lam xi_c < 2``): below that size, and where no cap
+#: binds (the warm restart's pivots are then cheap), the warm restart was as fast or
+#: faster (measured: docs/benchmarks.md, "Random edges").
 AUTO_IPM_ELEMENTS = 700
 
 
