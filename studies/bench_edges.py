@@ -1,7 +1,25 @@
 """Benchmark: verified random extreme rays per second.
 
-Two sections (``--section``, default both):
+Four sections (``--section``, default all):
 
+* **start**: edges per cold-solve time, the figure of merit: on ``yarn(N, 6, 2,
+  seed=3)`` at ``epsilon = 1`` (own threshold), N = ``--start-N`` (default 128 and 512),
+  Gaussian costs, each simplex start of :func:`random_edges` (``'ipm'``: the
+  interior-point guess; ``'warm'``: the previous optimal basis) against one cold
+  max-slack solve of the same polytope (:func:`polycone.max_slack`, the library's
+  solve), all in one process. The cold solve is timed three times, between and after
+  the edge runs, and its median taken, so that a change of machine load during the run
+  moves both sides. ``edges_per_cold`` = verified edges per cold-solve time (whole
+  ``random_edges`` wall time: setup, interior-point guesses, simplex, verification);
+  ``edges_per_cold_cpu`` the same in CPU seconds of the process (every part runs on
+  one thread; on a loaded machine the steadier of the two).
+  The per-edge split: ``ipm_ms`` (the interior-point guess), ``lp_ms`` (HiGHS and
+  the cone check), ``verify_ms`` (extremality), ``setup_s`` (everything else: model
+  build, first factorization), and the median simplex pivots. ``same_rays``: the
+  start drew the warm start's rays on the draws both made.
+
+* **components**: the same yarns, CPU seconds of each part of a draw without the cone
+  check (:func:`components`: why), for the sizes where that check can take minutes.
 * **methods**: on the yarn family ``yarn(N, 6, 2, seed=3)`` at
   ``epsilon = 1`` (``lam = 2 lam_c``, own threshold), N = 32, 64, 128 (``--quick``:
   32, 64), for each cost law (``'gaussian'``, ``'exponential'``), the **old** method
@@ -17,8 +35,9 @@ Two sections (``--section``, default both):
   warm-started (primal simplex from the previous optimal basis) against cold (dual
   simplex from scratch); rays/s count HiGHS time only (``solve_time``).
 
-Run as ``python -m studies bench_edges [--quick] [--section methods]``; writes
-``--out/bench_edges_methods.parquet`` and ``--out/bench_edges.parquet``.
+Run as ``python -m studies bench_edges [--quick] [--section start]``; writes
+``--out/bench_edges_start.parquet``, ``--out/bench_edges_methods.parquet`` and
+``--out/bench_edges.parquet``.
 """
 
 from __future__ import annotations
@@ -55,6 +74,111 @@ def _rates(r) -> dict:
             "failed": r.n_failed, "dense": r.n_dense_rank}
 
 
+def _cold_seconds(net, lam: float) -> float:
+    from polycone import max_slack
+
+    t = time.perf_counter()
+    max_slack(net, lam)
+    return time.perf_counter() - t
+
+
+def _timed(fn, *args, **kwargs):
+    """``(result, wall seconds, CPU seconds of this process)``."""
+    t, c = time.perf_counter(), time.process_time()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t, time.process_time() - c
+
+
+def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
+    """The edges-per-cold-solve table (module docstring)."""
+    from polycone import random_edges, tension_cone, threshold, yarn
+
+    rows = []
+    for N in Ns:
+        net = yarn(N, 6, 2, seed=3)
+        lam = 2.0 * threshold(net).lam
+        cone = tension_cone(net)
+        _, w, c = _timed(_cold_seconds, net, lam)
+        cold, cold_cpu, runs, cpu = [w], [c], {}, {}
+        for start, n in (("ipm", n_ipm), ("warm", n_warm)):
+            runs[start], _, cpu[start] = _timed(random_edges, cone, lam, n, seed=seed,
+                                                start=start, keep_tensions=False)
+            _, w, c = _timed(_cold_seconds, net, lam)
+            cold.append(w)
+            cold_cpu.append(c)
+        t_cold, c_cold = float(np.median(cold)), float(np.median(cold_cpu))
+        ref = runs["warm"]
+        for start, r in runs.items():
+            k = min(r.n, ref.n)
+            lp = r.solve_time - r.start_time
+            rows.append({
+                "N": N, "n_elements": net.n_elements, "start": start, "edges": r.n,
+                "verified": int(np.sum(r.extreme)), "s_per_edge": r.seconds / r.n,
+                "cold_s": t_cold, "cold_s_all": [round(c, 4) for c in cold],
+                "edges_per_cold": int(np.sum(r.extreme)) / r.seconds * t_cold,
+                "edges_per_cold_cpu": int(np.sum(r.extreme)) / cpu[start] * c_cold,
+                "iters": float(np.median(r.iterations)),
+                "ipm_ms": 1e3 * float(np.median(r.start_time)),
+                "lp_ms": 1e3 * float(np.median(lp)),
+                "verify_ms": 1e3 * float(np.median(r.verify_time)),
+                "setup_s": r.seconds - float(np.sum(r.solve_time + r.verify_time)),
+                "failed": r.n_failed, "dense": r.n_dense_rank,
+                "same_rays": bool(np.array_equal(r.ray[:k], ref.ray[:k])
+                                  and np.allclose(r.slack[:k], ref.slack[:k], rtol=1e-9)),
+            })
+    return pd.DataFrame(rows)
+
+
+def components(N: int, n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
+    """Per-draw CPU seconds of an edge's parts, without :func:`random_edges`'s cone
+    check: the interior-point guess, HiGHS from the start, the extremality certificate
+    (:func:`polycone.extremality.certify`), against the cold max-slack solve's CPU
+    seconds. For sizes where some rays reach below the check's floor
+    (``polycone.cone.LOCAL_FLOOR`` of ``max(T)``): :meth:`Cone.check` decides those by
+    exact rational arithmetic, which at yarn N = 512 did not finish in minutes; the
+    column ``below_floor`` counts such draws, timed here without that check."""
+    from polycone import tension_cone, threshold, yarn
+    from polycone._ipm_start import InteriorStart
+    from polycone.extremality import active_set, certify, scaled_rows
+    from polycone.slicelp import SliceLP
+
+    cpu = time.process_time
+    net = yarn(N, 6, 2, seed=3)
+    lam = 2.0 * threshold(net).lam
+    cone = tension_cone(net)
+    t = cpu()
+    _cold_seconds(net, lam)
+    cold = cpu() - t
+    rows_all, costs = scaled_rows(cone, lam), np.random.default_rng(seed)
+    C = costs.standard_normal((max(n_ipm, n_warm), cone.n_elements))
+    out = []
+    for start, n in (("ipm", n_ipm), ("warm", n_warm)):
+        lp = SliceLP(cone)
+        lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
+        guess, basis = (InteriorStart(lp) if start == "ipm" else None), None
+        for i, c in enumerate(C[:n]):
+            t0 = cpu()
+            if guess is not None:
+                guess.apply(c)
+            elif basis is not None:
+                lp.restart(basis)
+            t1 = cpu()
+            lp.set_cost(c)
+            x, iters = lp.run(strategy=4 if (guess is not None or basis is not None) else 1)
+            t2 = cpu()
+            basis = lp.basis()
+            T = lp.tensions(x)
+            T = T / T.mean()
+            res = cone.residuals(T, lam)
+            supp, act_p, act_m, _ = active_set(cone, T, lam, 1e-9, 1e-8)
+            proven = certify(rows_all, T, supp, act_p, act_m, *lp.nominated(basis), 1e-7)
+            out.append({"N": N, "start": start, "draw": i, "ipm_s": t1 - t0, "lp_s": t2 - t1,
+                        "verify_s": cpu() - t2, "iters": iters, "proven": proven,
+                        "below_floor": bool(np.any((res.local > 0) & ~res.decidable)),
+                        "cold_s": cold})
+    return pd.DataFrame(out)
+
+
 def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
     """The old-vs-new table (module docstring)."""
     from polycone import random_edges, tension_cone, threshold, yarn
@@ -67,8 +191,9 @@ def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
         for law in LAWS:
             # the old method: warm draws continue from HiGHS's own state
             old = random_edges(cone, lam, n_old, seed=seed, objective=law, rank_test="svd",
-                               keep_tensions=False, refactor=False)
-            new = random_edges(cone, lam, n_new, seed=seed, objective=law, keep_tensions=False)
+                               keep_tensions=False, refactor=False, start="warm")
+            new = random_edges(cone, lam, n_new, seed=seed, objective=law, keep_tensions=False,
+                               start="warm")
             k = min(n_old, n_new)
             o, w = _rates(old), _rates(new)
             rows.append({
@@ -91,8 +216,7 @@ def warm_vs_cold(quick: bool, n: int, eps_list: list[float], seed: int) -> pd.Da
         lam_c = threshold(net).lam
         for eps in eps_list:
             lam = (1 + eps) * lam_c
-            res = {mode: random_edges(net, lam, n, seed=seed, warm=(mode == "warm"),
-                                      keep_tensions=False)
+            res = {mode: random_edges(net, lam, n, seed=seed, start=mode, keep_tensions=False)
                    for mode in ("warm", "cold")}
             w, c = res["warm"], res["cold"]
             rows.append({
@@ -116,11 +240,17 @@ def _show(df: pd.DataFrame, index: bool = False) -> None:
         print(df.to_string(index=index))
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the benchmark (see the module docstring)."""
+def _args(argv):
     ap = parser("bench_edges", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer rays, networks and sizes")
-    ap.add_argument("--section", choices=("all", "methods", "warm"), default="all")
+    ap.add_argument("--section", choices=("all", "start", "components", "methods", "warm"),
+                    default="all")
+    ap.add_argument("--start-N", type=integer(4), nargs="+", default=None,
+                    help="yarn sizes of the start section (default 128 512; quick 32 64)")
+    ap.add_argument("--ipm-rays", type=integer(1), default=None,
+                    help="rays of the interior-point start in the start section (default 30)")
+    ap.add_argument("--warm-rays", type=integer(1), default=None,
+                    help="rays of the warm start in the start section (default 10)")
     ap.add_argument("--rays", type=integer(1), default=None,
                     help="rays per mode, new method (default 60; quick 15)")
     ap.add_argument("--old-rays", type=integer(1), default=None,
@@ -130,12 +260,44 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=[1e-2, 1.0, 1e2],
                     help="epsilons of the warm section")
     ap.add_argument("--seed", type=integer(0), default=7)
-    args = ap.parse_args(argv)
+    return ap.parse_args(argv)
+
+
+def _start_sections(args) -> None:
+    """The ``start`` and ``components`` sections (module docstring)."""
+    if args.section in ("all", "start"):
+        df = starts(args.start_N or ([32, 64] if args.quick else [128, 512]),
+                    args.ipm_rays or (8 if args.quick else 30),
+                    args.warm_rays or (4 if args.quick else 10), args.seed)
+        df.to_parquet(args.out / "bench_edges_start.parquet", index=False)
+        _show(df)
+        print("verified edges per cold max-slack solve time (yarn m=6 r=2 seed=3, eps=1, "
+              "one process):")
+        _show(df.pivot(index="N", columns="start", values=["edges_per_cold",
+                                                           "edges_per_cold_cpu"]), index=True)
+    if args.section in ("all", "components"):
+        df = pd.concat([components(N, args.ipm_rays or (4 if args.quick else 8),
+                                   args.warm_rays or (2 if args.quick else 3), args.seed)
+                        for N in (args.start_N or ([32] if args.quick else [128, 512]))])
+        df.to_parquet(args.out / "bench_edges_components.parquet", index=False)
+        _show(df)
+        g = df[df.draw > 0].groupby(["N", "start"])
+        tab = g[["ipm_s", "lp_s", "verify_s", "iters"]].median()
+        tab["edges_per_cold_cpu"] = g.cold_s.first() / (tab.ipm_s + tab.lp_s + tab.verify_s)
+        tab["below_floor"] = df.groupby(["N", "start"]).below_floor.sum()
+        print("CPU seconds per edge (medians over draws after the first), cone check excluded:")
+        _show(tab, index=True)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark (see the module docstring)."""
+    args = _args(argv)
     n = args.rays or (15 if args.quick else 60)
     n_old = args.old_rays or (8 if args.quick else 20)
     Ns = args.N or ([32, 64] if args.quick else [32, 64, 128])
     t0 = time.perf_counter()
     args.out.mkdir(parents=True, exist_ok=True)
+    _start_sections(args)
     if args.section in ("all", "methods"):
         df = methods(Ns, n, n_old, args.seed)
         df.to_parquet(args.out / "bench_edges_methods.parquet", index=False)
