@@ -71,18 +71,29 @@ def max_entropy_point(params: dict, seed: np.random.SeedSequence) -> dict:
 def max_slack_curve(params: dict, seed: np.random.SeedSequence) -> dict:
     """Max slack ``N<S>/<T>`` of one self-coupled fibre at ``(1 + eps) lam_c`` (own
     threshold) for every eps of ``params['eps']`` (comma-separated), as
-    ``order_parameter_<k>``; the fibre of :func:`max_entropy_point`'s same sample."""
+    ``order_parameter_<k>``; the fibre of :func:`max_entropy_point`'s same sample. A
+    warm solve whose tensions fail the independent check (residuals ~1e-9 at N = 10^4,
+    eps = 1e-3) is solved again cold and kept, with ``check_ok_<k>`` False if that
+    fails the check too; ``max_residual`` is the largest relative residual met."""
     from ensembles.chains.store import network_fingerprint
     from ensembles.disorder.tasks import self_coupled_network
-    from polycone import MaxSlackLP, threshold
+    from polycone import LPError, MaxSlackLP, threshold
 
     net = self_coupled_network(params, seed)
     lam_c = threshold(net).lam
     lp = MaxSlackLP(net)
     out: dict = {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c,
                  "Lambda_c": net.N_mean * lam_c / 2}
+    worst = 0.0
     for k, e in enumerate(float(x) for x in str(params["eps"]).split(",")):
-        out[f"order_parameter_{k}"] = lp.solve(lam_c * (1 + e)).slack
+        try:
+            r = lp.solve(lam_c * (1 + e))
+        except LPError:
+            r = lp.solve(lam_c * (1 + e), warm=False, strict=False)
+        out[f"order_parameter_{k}"] = r.slack
+        out[f"check_ok_{k}"] = bool(r.check.ok)
+        worst = max(worst, float(r.check.max_residual))
+    out["max_residual"] = worst
     return out
 
 
