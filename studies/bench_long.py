@@ -10,11 +10,16 @@ medians. Cases (``--cases``):
 * ``setup``: the max-entropy setup at ``--setup-N`` and ``eps = 1``: threshold, polytope
   (Perron centre, zeros, move tables) and 4 chain starts, as ``MaxEntropySampler``
   does it, compilation excluded;
-* ``me``: ``max_entropy_slack`` at each ``--me-N``, ``eps = 1``, to a relative MCSE of
-  1% with R-hat < 1.01 and ESS >= 400, everything included (threshold, setup,
-  compilation from the cache, sampling), within ``--me-budget`` seconds; from the
-  chains' trace, the seconds at which R-hat < 1.01 with 1% was first met
-  (``t_rhat_mcse``) and that with ESS >= 400 too (``t_rhat_mcse_ess400``).
+* ``me``: ``max_entropy_slack`` at each ``--me-N`` and ``--me-eps`` (default 1), to a
+  relative MCSE of 1% with R-hat < 1.01 and ESS >= 400, everything included (threshold,
+  setup, compilation from the cache, sampling), within ``--me-budget`` seconds, the
+  chains on ``--me-workers`` threads (default 1); from the chains' trace, the seconds at
+  which R-hat < 1.01 with 1% was first met (``t_rhat_mcse``) and that with ESS >= 400
+  too (``t_rhat_mcse_ess400``).
+
+Every row has ``cpu_s``, the CPU seconds of the child (all its threads) over the case:
+on a shared machine wall seconds measure the load as much as the code, so a target
+in seconds is read against ``cpu_s`` (one thread) there.
 
 Run as ``python -m studies bench_long [--cases threshold setup me]``.
 """
@@ -34,10 +39,12 @@ from studies._common import integer, parser, real
 __all__ = ["case", "main"]
 
 
-def case(kind: str, N: int, seed: int, budget: float = 300.0) -> dict:
+def case(kind: str, N: int, seed: int, budget: float = 300.0, eps: float = 1.0,
+         workers: int = 1) -> dict:
     """One measurement in this process (see the module docstring)."""
     from polycone import self_coupled_fiber, threshold
 
+    c0 = time.process_time()
     t0 = time.perf_counter()
     net = self_coupled_fiber(N, seed=seed)
     build = time.perf_counter() - t0
@@ -62,16 +69,18 @@ def case(kind: str, N: int, seed: int, budget: float = 300.0) -> dict:
         from ensembles import max_entropy_slack
 
         t0 = time.perf_counter()
-        lam = 2 * threshold(net).lam
+        lam = (1 + eps) * threshold(net).lam
         r = max_entropy_slack(net, lam, target_rel_mcse=0.01, max_seconds=budget, seed=seed,
-                              workers=1)
+                              workers=workers)
         seconds = time.perf_counter() - t0
-        row |= {"seconds": seconds, "converged": bool(r.converged), "value": r.value,
+        row |= {"eps": eps, "workers": workers, "seconds": seconds,
+                "converged": bool(r.converged), "value": r.value,
                 "mcse": r.mcse, "rel_mcse": r.rel_mcse, "rhat": r.rhat, "ess": r.ess,
                 "kernel": r.kernel, "sampling_s": r.seconds_sampling,
                 **_first_met(r.trace, seconds - r.seconds_sampling)}
     else:
         raise ValueError(f"case must be 'threshold', 'setup' or 'me', got {kind!r}")
+    row["cpu_s"] = time.process_time() - c0
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return row
 
@@ -87,10 +96,12 @@ def _first_met(trace: pd.DataFrame, before: float) -> dict:
     return out
 
 
-def _child(kind: str, N: int, seed: int, budget: float) -> dict:
+def _child(kind: str, N: int, seed: int, budget: float, eps: float = 1.0,
+           workers: int = 1) -> dict:
     code = ("import json, sys; from threadpoolctl import threadpool_limits\n"
             "from studies.bench_long import case\n"
-            f"with threadpool_limits(1): r = case({kind!r}, {N}, {seed}, {budget})\n"
+            f"with threadpool_limits(1): r = case({kind!r}, {N}, {seed}, {budget}, {eps!r}, "
+            f"{workers})\n"
             "print('RESULT ' + json.dumps(r))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=budget + 3600)
@@ -112,27 +123,40 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--me-N", type=integer(8, even=True), nargs="+", default=[20_000])
     ap.add_argument("--me-budget", type=real(1), default=300.0,
                     help="sampling seconds allowed per max-entropy case (default 300)")
+    ap.add_argument("--me-eps", type=real(0, open_min=True), nargs="+", default=[1.0],
+                    help="eps of the max-entropy cases, relative to the own threshold "
+                         "(default 1)")
+    ap.add_argument("--me-workers", type=integer(1), default=1,
+                    help="chain threads of the max-entropy cases (default 1)")
+    ap.add_argument("--seeds", type=integer(1), nargs="+", default=None,
+                    help="fibre seeds (default 1 .. --repeats)")
     ap.add_argument("--repeats", type=integer(1), default=3)
     args = ap.parse_args(argv)
     rows = []
     plan = {"threshold": args.threshold_N, "setup": args.setup_N, "me": args.me_N}
+    seeds = args.seeds or list(range(1, args.repeats + 1))
     for kind in args.cases:
         for N in plan[kind]:
-            for seed in range(1, args.repeats + 1):
-                rows.append(_child(kind, N, seed, args.me_budget))
-                print(json.dumps(rows[-1]), flush=True)
+            for eps in (args.me_eps if kind == "me" else [1.0]):
+                for seed in seeds:
+                    rows.append(_child(kind, N, seed, args.me_budget, eps, args.me_workers))
+                    print(json.dumps(rows[-1]), flush=True)
     df = pd.DataFrame(rows)
-    agg = {"seconds": "median", "peak_rss_mb": "max", "build_s": "median"}
+    if "eps" not in df:
+        df["eps"] = 1.0
+    df["eps"] = df["eps"].fillna(1.0)
+    agg = {"seconds": "median", "cpu_s": "median", "peak_rss_mb": "max", "build_s": "median"}
     for col, how in (("certified", "all"), ("converged", "sum"), ("rel_bracket", "max"),
                      ("rhat", "max"), ("rel_mcse", "max"), ("ess", "min"),
                      ("t_rhat_mcse", "median"), ("t_rhat_mcse_ess400", "median")):
         if col in df:
             agg[col] = how
-    table = df.groupby(["case", "N"], sort=False).agg(agg)
-    table["runs"] = df.groupby(["case", "N"], sort=False).size()
+    table = df.groupby(["case", "N", "eps"], sort=False).agg(agg)
+    table["runs"] = df.groupby(["case", "N", "eps"], sort=False).size()
     with pd.option_context("display.width", 200, "display.precision", 4):
         print(table.to_string())
-    print("medians over", args.repeats, "fibres (seeds 1..); peak_rss_mb: the largest child's")
+    print(f"medians over {len(seeds)} fibres (seeds {seeds}); converged: how many; "
+          "peak_rss_mb: the largest child's; cpu_s: CPU seconds of the child")
 
 
 if __name__ == "__main__":
