@@ -10,9 +10,10 @@ i))`` (:mod:`polycone.seeds`).
 
 Resumable: every (scenario, N, eps) point is one :func:`ensembles.run_ensemble` file in
 ``--out/samples``; fibres are added in rounds of ``--round`` over the whole eps grid
-(the first round at every eps, then the next), so that a run stopped at any time leaves
-a balanced table, and running again continues where it stopped. ``--collect`` runs
-nothing and analyses what is on disk (points with fewer than 2 fibres left out).
+(the first round at every eps and in both scenarios, then the next), so that a run
+stopped at any time leaves a balanced table, and running again continues where it
+stopped. ``--collect`` runs nothing and analyses what is on disk (a local exponent
+needs 2 fibres finished at every eps of its size).
 
 Analysis, per scenario:
 
@@ -108,25 +109,36 @@ def _run_point(args, fn, params: dict, n: int, path: Path) -> pd.DataFrame:
                         desc=path.stem, progress=False)
 
 
-def collect_size(args, N: int, n_total: int, scenario: str, timings: dict) -> None:
-    """Run (or resume) one size and scenario to ``n_total`` fibres, in rounds."""
+def collect_round(args, N: int, n: int, scenario: str, timings: dict) -> None:
+    """Run (or resume) one size and scenario to ``n`` fibres at every eps."""
     samples = args.out / "samples"
+    t0 = time.perf_counter()
+    if scenario == "max_slack":
+        _run_point(args, max_slack_curve, {"N": N, "eps": _eps_text(args.eps)}, n,
+                   samples / f"max_slack_N{N}.jsonl")
+    else:
+        for e in args.eps:
+            p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
+                 "threads": 1}
+            _run_point(args, max_entropy_point, p, n,
+                       samples / f"max_entropy_N{N}_eps{e:g}.jsonl")
+    key = f"{scenario} N={N}"
+    timings[key] = timings.get(key, 0.0) + time.perf_counter() - t0
+    print(f"{key}: {n} fibres at every eps; {timings[key]:.0f} wall s (all runs)", flush=True)
+
+
+def collect_size(args, N: int, n_total: int) -> None:
+    """Run (or resume) one size to ``n_total`` fibres: rounds of ``args.round`` fibres,
+    each round over every scenario and eps, so that a stopped run leaves a balanced
+    table; the wall seconds per scenario go to ``pieces/<scenario>_N<N>.json``."""
     for n in range(min(args.round, n_total), n_total + args.round, args.round):
         n = min(n, n_total)
-        t0 = time.perf_counter()
-        if scenario == "max_slack":
-            _run_point(args, max_slack_curve, {"N": N, "eps": _eps_text(args.eps)}, n,
-                       samples / f"max_slack_N{N}.jsonl")
-        else:
-            for e in args.eps:
-                p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
-                     "threads": 1}
-                _run_point(args, max_entropy_point, p, n,
-                           samples / f"max_entropy_N{N}_eps{e:g}.jsonl")
-        key = f"{scenario} N={N}"
-        timings[key] = timings.get(key, 0.0) + time.perf_counter() - t0
-        print(f"{key}: {n} of {n_total} fibres at every eps; {timings[key]:.0f} wall s "
-              "(all runs)", flush=True)
+        for sc in args.scenarios:
+            # one file per size and scenario: runs of other sizes may go on beside
+            path = args.out / "pieces" / f"{sc}_N{N}.json"
+            t = json.loads(path.read_text()) if path.exists() else {}
+            collect_round(args, N, n, sc, t)
+            path.write_text(json.dumps(t, indent=1))
         if n == n_total:
             break
 
@@ -294,7 +306,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=list(EPS),
                     help="eps grid (default 1e-3 .. 1, nine points)")
     ap.add_argument("--scenarios", nargs="+", choices=("max_entropy", "max_slack"),
-                    default=["max_slack", "max_entropy"])
+                    default=["max_entropy", "max_slack"])
     ap.add_argument("--round", type=integer(1), default=4,
                     help="fibres added at every eps before the next (default 4)")
     ap.add_argument("--target", type=real(0, 1, open_min=True, open_max=True), default=1e-2,
@@ -321,12 +333,7 @@ def main(argv: list[str] | None = None) -> None:
     (args.out / "pieces").mkdir(exist_ok=True)
     if not args.collect:
         for N, n in zip(args.N, fibres, strict=True):
-            for sc in args.scenarios:
-                # one file per size and scenario: runs of other sizes may go on beside
-                path = args.out / "pieces" / f"{sc}_N{N}.json"
-                t = json.loads(path.read_text()) if path.exists() else {}
-                collect_size(args, N, n, sc, t)
-                path.write_text(json.dumps(t, indent=1))
+            collect_size(args, N, n)
     timings = {}
     for path in sorted((args.out / "pieces").glob("*.json")):
         timings.update(json.loads(path.read_text()))
