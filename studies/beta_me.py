@@ -117,7 +117,7 @@ def collect_round(args, N: int, n: int, scenario: str, timings: dict) -> None:
         _run_point(args, max_slack_curve, {"N": N, "eps": _eps_text(args.eps)}, n,
                    samples / f"max_slack_N{N}.jsonl")
     else:
-        for e in args.eps:
+        for e in sorted(args.eps, reverse=True):  # the fast points (and the window) first
             p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
                  "threads": 1}
             _run_point(args, max_entropy_point, p, n,
@@ -172,19 +172,25 @@ def read_curves(out: Path) -> pd.DataFrame:
 
 
 def _local(curves: pd.DataFrame, seed: int) -> pd.DataFrame:
-    """Local exponents per scenario and N (fibres on every eps of that N only)."""
+    """Local exponents per scenario, N and window of three consecutive eps, over the
+    fibres finished at all three (at least 2), with the slope the mean-field max-slack
+    curve has over the same window (what max slack tends to as N -> infinity)."""
     from ensembles.disorder.exponents import local_exponents
+    from studies.beta import _mean_field_slope
 
     rows = []
     for (sc, N), g in curves.groupby(["scenario", "N"]):
         g = g[np.isfinite(g.order_parameter)]
-        # the fibres finished at every eps of this size, so that the mean is of one set
-        full = g.groupby("sample").epsilon.nunique()
-        g = g[g["sample"].isin(full.index[full == g.epsilon.nunique()])]
-        if g["sample"].nunique() < 2 or g.epsilon.nunique() < 3:
-            continue
-        loc = local_exponents(g, points=3, seed=seed, columns=_COLUMNS)
-        rows.append(loc.assign(scenario=sc, N=int(N)))
+        grid = np.sort(g.epsilon.unique())
+        for i in range(grid.size - 2):
+            w = g[g.epsilon.isin(grid[i:i + 3])]
+            have = w.groupby("sample").epsilon.nunique()
+            w = w[w["sample"].isin(have.index[have == 3])]
+            if w["sample"].nunique() < 2:
+                continue
+            loc = local_exponents(w, points=3, seed=seed, columns=_COLUMNS)
+            rows.append(loc.assign(scenario=sc, N=int(N),
+                                   mean_field_max_slack=_mean_field_slope(grid[i:i + 3])))
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
 
 
@@ -366,7 +372,7 @@ def report(out: Path, seed: int, x_min: float, eps_fit_max: float, timings: dict
         print(means.to_string(index=False))
         if len(local):
             print(local[["scenario", "N", "eps_lo", "eps_hi", "epsilon", "beta", "se",
-                         "se_mc", "n_samples"]].to_string(index=False))
+                         "se_mc", "n_samples", "mean_field_max_slack"]].to_string(index=False))
         if len(limits):
             print(limits.to_string(index=False))
     print(json.dumps({k: v for k, v in summary.items() if k != "settings"}, indent=1,
