@@ -171,7 +171,7 @@ def read_curves(out: Path) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
-def _local(curves: pd.DataFrame, seed: int) -> pd.DataFrame:
+def _local(curves: pd.DataFrame, seed: int, mean_field: bool = True) -> pd.DataFrame:
     """Local exponents per scenario, N and window of three consecutive eps, over the
     fibres finished at all three (at least 2), with the slope the mean-field max-slack
     curve has over the same window (what max slack tends to as N -> infinity)."""
@@ -189,8 +189,8 @@ def _local(curves: pd.DataFrame, seed: int) -> pd.DataFrame:
             if w["sample"].nunique() < 2:
                 continue
             loc = local_exponents(w, points=3, seed=seed, columns=_COLUMNS)
-            rows.append(loc.assign(scenario=sc, N=int(N),
-                                   mean_field_max_slack=_mean_field_slope(grid[i:i + 3])))
+            mf = _mean_field_slope(grid[i:i + 3]) if mean_field else np.nan
+            rows.append(loc.assign(scenario=sc, N=int(N), mean_field_max_slack=mf))
     return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame()
 
 
@@ -244,19 +244,21 @@ def _eps_to_zero(local: pd.DataFrame, x_min: float, eps_max: float) -> dict:
 
 
 def analyse(curves: pd.DataFrame, seed: int = 2018, x_min: float = 3.0,
-            eps_fit_max: float = 0.1) -> tuple[dict, pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+            eps_fit_max: float = 0.1, mean_field: bool = True, collapse: bool = True
+            ) -> tuple[dict, pd.DataFrame, pd.DataFrame, pd.DataFrame]:
     """Local exponents, their limits and the collapse (see the module docstring):
-    ``(summary, local, limits, collapsed)``."""
+    ``(summary, local, limits, collapsed)``. ``mean_field``: add the mean-field
+    max-slack slope of each window (eigen-solves: slow); ``collapse``: fit the collapse."""
     from studies.beta import _collapse
 
-    local = _local(curves, seed)
+    local = _local(curves, seed, mean_field)
     limits = _limits(local, x_min) if len(local) else pd.DataFrame()
     summary: dict = {}
     colls = []
     for sc, g in curves.groupby("scenario"):
         g = g[np.isfinite(g.order_parameter)]
-        fit, frame = (_collapse(g, THEORY[sc]) if g.N.nunique() >= 2 else
-                      ({"note": "one size: no collapse"}, pd.DataFrame()))
+        fit, frame = (_collapse(g, THEORY[sc]) if g.N.nunique() >= 2 and collapse else
+                      ({"note": "one size (or not asked): no collapse"}, pd.DataFrame()))
         colls.append(frame.assign(scenario=sc))
         summary[sc] = {"collapse": fit, "fibres_per_N": g.groupby("N")["sample"].nunique()
                        .to_dict(), "theory": THEORY[sc]}
