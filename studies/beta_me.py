@@ -181,7 +181,9 @@ def _local(curves: pd.DataFrame, seed: int, mean_field: bool = True) -> pd.DataF
     rows = []
     for (sc, N), g in curves.groupby(["scenario", "N"]):
         g = g[np.isfinite(g.order_parameter)]
-        grid = np.sort(g.epsilon.unique())
+        # consecutive on the scenario's whole grid (every size), not on the eps this
+        # size has so far: a gap must not make a wide window
+        grid = np.sort(curves.epsilon[curves.scenario == sc].unique())
         for i in range(grid.size - 2):
             w = g[g.epsilon.isin(grid[i:i + 3])]
             have = w.groupby("sample").epsilon.nunique()

@@ -67,3 +67,12 @@ def test_too_few_fibres_give_no_exponent():
     curves = _curves({"max_entropy": {1000: 0.7}}, n_fibres=1)
     summary, local, limits, _ = analyse(curves, mean_field=False, collapse=False)
     assert len(local) == 0 and len(limits) == 0
+
+
+def test_a_gap_in_one_size_makes_no_wide_window():
+    curves = _curves({"max_entropy": {1000: 0.7, 10_000: 0.7}})
+    # N = 10^4 has only the first and the last two eps so far
+    keep = (curves.N == 1000) | curves.epsilon.isin([EPS[0], EPS[-2], EPS[-1]])
+    _, local, _, _ = analyse(curves[keep], mean_field=False, collapse=False)
+    assert not (local.N == 10_000).any()
+    assert (local.N == 1000).sum() == len(EPS) - 2
