@@ -15,6 +15,7 @@ STUDIES = {
     "max_entropy": "max-entropy N<S>/<T> vs epsilon by Gibbs hit-and-run (paper Fig. 5)",
     "bench_sampler": "effective samples per second against hopsy",
     "bench_moves": "yarn mixing by move set: ESS per sweep and cost per sweep",
+    "bench_critical": "yarn max-entropy chains near the threshold to R-hat, ESS and MCSE",
     "bench_tree": "segment-tree Gibbs layout against blocks on long self-coupled fibres",
     "fss": "finite-size scaling of thresholds; critical exponents beta with errors",
     "error_time": "error reached against wall seconds, every estimator",

@@ -201,6 +201,31 @@ class MaxEntropySampler:
             out.append(z[-1])
         return np.array(out)
 
+    def augment(self, k: int, pilot: int, *, n_dense: int | None = None) -> None:
+        """Add the ``k`` leading principal axes of a pilot run as dense Gibbs steps.
+
+        Every chain runs ``pilot`` draws first (not kept; they are its warm-up); the
+        axes of their last 80%, pooled, become fixed dense directions and each later
+        draw adds ``n_dense`` exact steps along them (default ``k``):
+        :mod:`ensembles.chains.augmented`, where the measurements near the threshold
+        are summarised (they did not pay there). Call before the first :meth:`run`,
+        on a sampler without a chain file; the time is added to ``seconds_setup``.
+        """
+        from ensembles.chains.augmented import AugmentedKernel, principal_axes
+
+        if self.n_draws or self.file is not None:
+            raise ValueError("augment: call it before the first run, without a chain file")
+        if not isinstance(self.kernel, GibbsKernel):
+            raise ValueError("augment needs a Gibbs kernel ('scan', 'blocks' or 'tree')")
+        if not (isinstance(pilot, int | np.integer) and pilot >= 5):
+            raise ValueError(f"pilot must be an integer >= 5 (draws per chain), got {pilot!r}")
+        t0 = time.perf_counter()
+        Z = np.array([self.kernel.advance(st, int(pilot), self.thin, True)[1]
+                      for st in self.states])
+        axes = principal_axes(self.poly, Z[:, int(pilot) // 5:], k)
+        self.kernel = AugmentedKernel(self.kernel, axes, n_dense)
+        self.seconds_setup += time.perf_counter() - t0
+
     def _header(self) -> dict[str, Any]:
         from ensembles.chains.store import network_fingerprint
 
@@ -260,7 +285,7 @@ class MaxEntropySampler:
             target_rel_mcse: float | None = None, *, check_every: float = 2.0,
             min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
             min_ess: float = 400.0, confirm_fraction: float | None = 0.5,
-            progress: bool = False) -> bool:
+            progress: bool = False, clock: Literal["wall", "cpu"] = "wall") -> bool:
         """Draw more: until ``seconds`` of sampling, ``draws`` more draws per chain, or the
         order parameter's relative MCSE is ``<= target_rel_mcse`` with ``rhat < rhat_tol``
         (the nested R-hat in the many-chain mode) and ``ess >= min_ess`` (whichever comes
@@ -278,6 +303,10 @@ class MaxEntropySampler:
         too, and otherwise looks for a new first pass. ``confirm_fraction=0`` asks for
         two consecutive passing checks; None restores the first-pass rule (biased; for
         comparisons only).
+
+        ``clock``: what ``seconds`` and ``check_every`` count, wall seconds (``'wall'``)
+        or CPU seconds of the process (``'cpu'``, ``time.process_time``: a budget that a
+        loaded machine does not shorten; with one worker thread).
         """
         if seconds is None and draws is None and target_rel_mcse is None:
             raise ValueError("run: give seconds, draws or target_rel_mcse")
@@ -286,6 +315,9 @@ class MaxEntropySampler:
         if confirm_fraction is not None and not (np.isfinite(confirm_fraction)
                                                  and confirm_fraction >= 0):
             raise ValueError(f"confirm_fraction must be >= 0 or None, got {confirm_fraction!r}")
+        if clock not in ("wall", "cpu"):
+            raise ValueError(f"clock must be 'wall' or 'cpu', got {clock!r}")
+        now = time.perf_counter if clock == "wall" else time.process_time
         from concurrent.futures import ThreadPoolExecutor
 
         from .._progress import tqdm
@@ -293,7 +325,7 @@ class MaxEntropySampler:
         self._criteria = (rhat_tol, min_ess, target_rel_mcse)
         goal = math.inf if draws is None else self.n_draws + int(draws)
         budget = math.inf if seconds is None else float(seconds)
-        block, t0, converged = max(4, min_draws), time.perf_counter(), False
+        block, t0, converged = max(4, min_draws), now(), False
         confirm_at: int | None = None  # draws per chain of the confirming check, once armed
         bar = tqdm(total=None if draws is None else int(draws), disable=not progress,
                    unit="draw", desc="max entropy")
@@ -302,14 +334,14 @@ class MaxEntropySampler:
                 n = int(min(block, goal - self.n_draws))
                 if confirm_at is not None:
                     n = int(min(n, max(confirm_at - self.n_draws, 1)))
-                t1 = time.perf_counter()
+                t1, w1 = now(), time.perf_counter()
                 self._advance(n, pool)
-                dt = time.perf_counter() - t1
-                self.seconds_sampling += dt
+                dt = now() - t1
+                self.seconds_sampling += time.perf_counter() - w1
                 bar.update(n)
                 n_trace = len(self.trace)
                 passed = self._check(warmup_fraction, rhat_tol, min_ess, target_rel_mcse,
-                                     time.perf_counter() - t0)
+                                     now() - t0)
                 self._save(len(self.trace) > n_trace)
                 if confirm_fraction is None:
                     converged = passed
@@ -319,7 +351,7 @@ class MaxEntropySampler:
                                          self.n_draws + 1)
                 elif self.n_draws >= confirm_at:
                     converged, confirm_at = passed, None
-                elapsed = time.perf_counter() - t0
+                elapsed = now() - t0
                 if converged or elapsed >= budget:
                     break
                 # aim the next block at check_every seconds, within the remaining budget

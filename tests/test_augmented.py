@@ -1,0 +1,130 @@
+"""Augmented Gibbs chains (cycle sweeps plus dense line steps): exact, and reproducible.
+
+References: exact rejection draws on small yarns (``tests/test_polytope.py``) and the
+simplex of ``tests/test_stopping.py`` (exact mean 21/2). The dense steps are tested on
+their own too (one cycle step per draw, many dense steps), so that a wrong chord or a
+wrong step law would show.
+"""
+
+import numpy as np
+import pytest
+
+from ensembles import MaxEntropySampler
+from ensembles.chains.augmented import AugmentedKernel, DenseDirections, principal_axes
+from ensembles.chains.kernels import GibbsKernel
+from polycone import tension_polytope, threshold, yarn
+from tests.test_polytope import compare, order_parameter, rejection_draws
+from tests.test_stopping import EXACT, eight
+
+
+@pytest.fixture(scope="module")
+def small():
+    """A two-fibre yarn locking below ``lam xi = 2`` (lam_c = 2/3), so that caps bind."""
+    net = yarn(8, 2, 1, seed=2)
+    lam = 1.5 * threshold(net).lam
+    poly = tension_polytope(net, lam)
+    cone, T_exact = rejection_draws(net, lam, 20_000, seed=21)
+    return poly, cone, T_exact
+
+
+def _check_against_exact(poly, cone, T_exact, s, label, discard=400):
+    T = s.chains(discard=discard, coords="tension")
+    R_ex = order_parameter(cone, T_exact, poly.lam)
+    R = poly.order_parameter(s.chains(discard=discard))
+    compare(f"{label} N<S>/<T>", R, R_ex)
+    q = np.quantile(R_ex, 0.8)
+    compare(f"{label} 1[R > q80]", (R > q).astype(float), (R_ex > q).astype(float))
+    for e in np.flatnonzero(T_exact.std(axis=0) > 1e-9):
+        compare(f"{label} T[{e}]/<T>", T[:, :, e], T_exact[:, e])
+
+
+def test_pilot_axes_chain_matches_rejection(small):
+    poly, cone, T_exact = small
+    s = MaxEntropySampler(poly, n_chains=4, seed=31, keep_every=1, workers=1)
+    s.augment(3, 200)
+    assert isinstance(s.kernel, AugmentedKernel) and s.kernel.directions.k == 3
+    s.run(draws=4000)
+    _check_against_exact(poly, cone, T_exact, s, "augmented")
+
+
+def test_dense_steps_alone_match_rejection(small):
+    """One cycle step per draw and 3 dense steps along random fixed directions: the
+    dense steps do most of the mixing, so their chord and law must be right."""
+    poly, cone, T_exact = small
+    s = MaxEntropySampler(poly, n_chains=4, seed=32, keep_every=1, workers=1, thin=1)
+    rng = np.random.default_rng(5)
+    dirs = DenseDirections(poly, rng.standard_normal((6, poly.dim)))
+    s.kernel = AugmentedKernel(s.kernel, dirs, n_dense=3)
+    s.run(draws=20_000)
+    # every state stays in the polytope (a chord too long would leave it)
+    assert s.counters()["n_out_of_range"] == 0
+    depth = [poly.depth_of(z) for z in s.chains(discard=0)[:, ::50].reshape(-1, poly.n_var)]
+    assert min(depth) >= -1e-12
+    _check_against_exact(poly, cone, T_exact, s, "dense", discard=2000)
+
+
+def test_simplex_exact_mean():
+    poly = tension_polytope(eight(), 4.0)
+    s = MaxEntropySampler(poly, n_chains=4, seed=7, keep_every=0, workers=1)
+    s.augment(2, 50, n_dense=4)
+    s.run(draws=20_000)
+    o = s.observable()
+    assert o.rhat < 1.01
+    assert abs(o.mean - EXACT) < 4.5 * o.mcse, (o.mean, o.mcse)
+
+
+def test_reproducible_by_seed_and_in_pieces(small):
+    poly = small[0]
+
+    def run(seed, pieces):
+        s = MaxEntropySampler(poly, n_chains=2, seed=seed, keep_every=1, workers=1)
+        s.augment(2, 20)
+        for n in pieces:
+            s.run(draws=n)
+        return s.order_parameter_draws(), s.chains(discard=0)
+
+    R1, Z1 = run(3, [60])
+    R2, Z2 = run(3, [7, 23, 30])
+    np.testing.assert_array_equal(R1, R2)
+    np.testing.assert_array_equal(Z1, Z2)
+    R3, _ = run(4, [60])
+    assert not np.array_equal(R1, R3)
+
+
+def test_principal_axes_of_a_known_covariance(small):
+    """Draws spread along one known direction that keeps ``sum T`` (so the rescaling to
+    ``<T> = 1`` leaves it alone): the first axis is that direction."""
+    poly = small[0]
+    rng = np.random.default_rng(0)
+    g = np.asarray(poly.tension_map().sum(axis=0)).ravel()
+    u = rng.standard_normal(poly.dim)
+    u -= (u @ g) / (g @ g) * g
+    u /= np.linalg.norm(u)
+    w = poly.to_w(poly.center) + np.outer(rng.standard_normal(500), u) * 1e-2 \
+        + rng.standard_normal((500, poly.dim)) * 1e-4
+    z = poly.to_z(w)
+    ax = principal_axes(poly, z, 2)
+    assert abs(ax.w[0] @ u) > 0.99
+    assert ax.values[0] > 100 * ax.values[1]
+    np.testing.assert_allclose(ax.dT, poly.tensions(ax.dz), atol=1e-12)
+
+
+def test_bad_input(small):
+    poly = small[0]
+    s = MaxEntropySampler(poly, n_chains=2, seed=1)
+    with pytest.raises(ValueError, match="k .number of axes"):
+        s.augment(0, 20)
+    with pytest.raises(ValueError, match="pilot must be"):
+        s.augment(2, 2)
+    with pytest.raises(ValueError, match="shape"):
+        DenseDirections(poly, np.ones((2, poly.dim + 1)))
+    with pytest.raises(ValueError, match="non-zero"):
+        DenseDirections(poly, np.zeros((1, poly.dim)))
+    kern = GibbsKernel(poly, 1.0)
+    with pytest.raises(ValueError, match="n_dense"):
+        AugmentedKernel(kern, DenseDirections(poly, np.ones((1, poly.dim))), n_dense=-1)
+    s.run(draws=10)
+    with pytest.raises(ValueError, match="before the first run"):
+        s.augment(2, 20)
+    with pytest.raises(ValueError, match="clock"):
+        s.run(draws=10, clock="gpu")
