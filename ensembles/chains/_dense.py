@@ -17,8 +17,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ensembles.chains._chord import IMPROPER_CHORD, N_EMPTY, N_INF, N_OOB, OK, STATUS
-from ensembles.chains._chord import truncated_exponential
+from ensembles.chains._chord import (
+    IMPROPER_CHORD,
+    N_EMPTY,
+    N_INF,
+    N_OOB,
+    OK,
+    STATUS,
+    truncated_exponential,
+)
 from ensembles.chains._gibbs import gibbs_advance, gibbs_refresh
 
 __all__ = ["augmented_advance", "dense_chord"]
