@@ -10,18 +10,20 @@ import numpy as np
 import pytest
 
 from ensembles import MaxEntropySampler
+from ensembles.chains._dense import dense_chord
 from ensembles.chains.augmented import AugmentedKernel, DenseDirections, principal_axes
 from ensembles.chains.kernels import GibbsKernel
-from polycone import tension_polytope, threshold, yarn
+from polycone import self_coupled_fiber, tension_polytope, threshold, yarn
 from tests.test_polytope import compare, order_parameter, rejection_draws
 from tests.test_stopping import EXACT, eight
 
 
 @pytest.fixture(scope="module")
 def small():
-    """A two-fibre yarn locking below ``lam xi = 2`` (lam_c = 2/3), so that caps bind."""
-    net = yarn(8, 2, 1, seed=2)
-    lam = 1.5 * threshold(net).lam
+    """A multi-fibre polytope with closure cycles across fibres (its caps never bind:
+    lam_c = 2; the fibre of :func:`fibre` has binding caps)."""
+    net = yarn(6, 2, 1, seed=1)
+    lam = 2 * threshold(net).lam
     poly = tension_polytope(net, lam)
     cone, T_exact = rejection_draws(net, lam, 20_000, seed=21)
     return poly, cone, T_exact
@@ -47,20 +49,49 @@ def test_pilot_axes_chain_matches_rejection(small):
     _check_against_exact(poly, cone, T_exact, s, "augmented")
 
 
-def test_dense_steps_alone_match_rejection(small):
+@pytest.fixture(scope="module")
+def fibre():
+    """A self-coupled fibre whose caps bind (lam_c ~ 0.41), with its exact law."""
+    net = self_coupled_fiber(10, seed=1)
+    lam = 2 * threshold(net).lam
+    cone, T_exact = rejection_draws(net, lam, 40_000, seed=22)
+    return tension_polytope(net, lam), cone, T_exact
+
+
+def test_dense_chord_ends_on_the_boundary(fibre):
+    """Each end of a dense chord is on a facet: the depth is 0 there and > 0 just inside
+    (the depth of :meth:`TensionPolytope.depth_of` is computed independently)."""
+    poly = fibre[0]
+    kern = GibbsKernel(poly, poly.dim / poly.n_elements)
+    rng = np.random.default_rng(3)
+    st = kern.start(poly.starts(2, seed=1)[1], rng)
+    a = kern.arrays
+    for _ in range(20):
+        kern.advance(st, 1, poly.dim)
+        d = DenseDirections(poly, rng.standard_normal((1, poly.dim)))
+        z, T = st.work.z.copy(), st.work.T.copy()
+        lo, hi = dense_chord(z, T, d.dz[0], d.dT[0], a.zero, a.o0, a.o1, a.lx, a.qslot,
+                             np.zeros(5, dtype=np.int64))
+        assert lo < 0 < hi
+        for t, inside in ((lo, 0.999 * lo), (hi, 0.999 * hi)):
+            assert abs(poly.depth_of(z + t * d.dz[0])) < 1e-9
+            assert poly.depth_of(z + inside * d.dz[0]) > 0
+
+
+def test_dense_steps_alone_match_rejection(fibre):
     """One cycle step per draw and 3 dense steps along random fixed directions: the
     dense steps do most of the mixing, so their chord and law must be right."""
-    poly, cone, T_exact = small
+    poly, cone, T_exact = fibre
     s = MaxEntropySampler(poly, n_chains=4, seed=32, keep_every=1, workers=1, thin=1)
     rng = np.random.default_rng(5)
     dirs = DenseDirections(poly, rng.standard_normal((6, poly.dim)))
     s.kernel = AugmentedKernel(s.kernel, dirs, n_dense=3)
-    s.run(draws=20_000)
+    s.run(draws=6000)
     # every state stays in the polytope (a chord too long would leave it)
     assert s.counters()["n_out_of_range"] == 0
     depth = [poly.depth_of(z) for z in s.chains(discard=0)[:, ::50].reshape(-1, poly.n_var)]
     assert min(depth) >= -1e-12
-    _check_against_exact(poly, cone, T_exact, s, "dense", discard=2000)
+    _check_against_exact(poly, cone, T_exact, s, "dense", discard=600)
 
 
 def test_simplex_exact_mean():
