@@ -46,13 +46,14 @@ GROUPS: dict[str, list[str]] = {
     "Mean-field theory": ["theory"],
     "Strength and failure": ["failure"],
     "Benchmarks": ["bench_threshold", "bench_edges", "bench_sampler", "bench_moves",
-                   "bench_tree", "bench_long", "bench_theory"],
+                   "bench_critical", "bench_tree", "bench_long", "bench_theory"],
 }
 
 #: example commands of the studies without ``--quick`` (as {doc}`/benchmarks` runs them)
 EXAMPLES: dict[str, str] = {
     "bench_sampler": "polycone bench_sampler --N 200 --seconds 20 --hopsy-rounding none",
     "bench_moves": "polycone bench_moves --N 32 64 128 --draws 3000 2000 1200",
+    "bench_critical": "polycone bench_critical --cases 64:0.01:60 --samples 4",
     "bench_tree": "polycone bench_tree --N 1000 10000 --steps 1000000 --repeats 3",
     "bench_long": "polycone bench_long --cases threshold setup",
 }

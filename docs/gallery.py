@@ -143,6 +143,16 @@ STUDIES: dict[str, dict] = {
         "commands": ["python -m studies bench_moves --N 32 64 128 --draws 3000 2000 1200"],
         "text": "ESS per sweep and cost per sweep of each move set (see {doc}`/benchmarks`).",
     },
+    "bench_critical": {
+        "title": "Benchmark: yarn chains near the threshold",
+        "files": ["bench_critical_N64.log", "bench_critical_N128.log"],
+        "commands": ["python -m studies bench_critical --cases 64:0.01:60 --samples 4 "
+                     "--samplers default augmented",
+                     "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
+                     "--samplers default augmented"],
+        "text": "Convergence within a CPU budget near the threshold, the sampler against its "
+                "augmented variant (see {doc}`/benchmarks`).",
+    },
     "bench_sampler": {
         "title": "Benchmark: the sampler against hopsy",
         "files": ["bench_sampler_N200_N1000.log", "bench_sampler_N2000.log",
