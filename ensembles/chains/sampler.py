@@ -207,8 +207,9 @@ class MaxEntropySampler:
         Every chain runs ``pilot`` draws first (not kept; they are its warm-up); the
         axes of their last 80%, pooled, become fixed dense directions and each later
         draw adds ``n_dense`` exact steps along them (default ``k``):
-        :mod:`ensembles.chains.augmented`, where the measurements near the threshold
-        are summarised (they did not pay there). Call before the first :meth:`run`,
+        :mod:`ensembles.chains.augmented` (near the threshold of a yarn, where a few
+        long modes are slow: ``docs/explanation/sampling.md``). Call before the first
+        :meth:`run`,
         on a sampler without a chain file; the time is added to ``seconds_setup``.
         """
         from ensembles.chains.augmented import AugmentedKernel, principal_axes
