@@ -3,7 +3,8 @@
 ``kernels``: the kernel protocol (``start`` / ``advance`` / ``counters``) and its
 kernels (Gibbs scan, blocks and tree; coordinate hit-and-run), over the private numba
 engines ``_gibbs`` (with ``_segtree``), ``_hitrun_engine`` and their shared chord draw
-``_chord``; ``polyhedra``: numba-free checks of ``{G x <= h}`` (row normalisation,
+``_chord``; ``augmented``: Gibbs chains with dense steps along a pilot's principal
+axes (engine ``_dense``); ``polyhedra``: numba-free checks of ``{G x <= h}`` (row normalisation,
 Chebyshev centre, boundedness, integrability); ``hitrun``: the public hit-and-run
 sampler on ``{G x <= h}``; ``sampler``: :class:`MaxEntropySampler` and
 :func:`max_entropy_slack`; ``results``: what they return; ``store``: chain files;
@@ -27,6 +28,7 @@ _LAZY = {
     "polyhedra": {"ChebyshevCenter", "chebyshev_center"},
     "hitrun": {"HitRunResult", "sample_exponential", "sample_uniform"},
     "kernels": {"ChainState", "CoordinateKernel", "GibbsKernel", "Kernel", "make_kernel"},
+    "augmented": {"AugmentedKernel", "DenseDirections", "principal_axes"},
     "sampler": {"MaxEntropyResult", "MaxEntropySampler", "Observable", "max_entropy_slack"},
 }
 
