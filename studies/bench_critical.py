@@ -1,7 +1,8 @@
 """Benchmark: max-entropy chains on yarns near the threshold, to a convergence target.
 
 Cases (``--cases``, ``N:eps:budget`` in CPU seconds; the defaults are the targets):
-``yarn(N, 6, 2, seed=1000 + s)``, s = 0 .. ``--samples`` - 1, at ``lam = (1 + eps)
+``yarn(N, 6, 2, seed=1000 + s)``, s = 0 .. ``--samples`` - 1 (``--first-seed``
+moves the 1000), at ``lam = (1 + eps)
 lam_c`` of each sample's own threshold. Each run is 4 chains on one core until R-hat <
 1.01, ESS >= 400 and a relative MCSE <= 1% of ``N<S>/<T>`` (confirmed by the sampler's
 second check), or until the budget. The budget counts **CPU seconds of this process**
@@ -102,7 +103,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--cases", type=_case, nargs="+",
                     default=[f"{N}:{eps:g}:{b:g}" for N, eps, b in CASES],
                     help="N:eps:budget (CPU seconds), default the five targets")
-    ap.add_argument("--samples", type=integer(1), default=8, help="seeds 1000 .. 1000 + n - 1")
+    ap.add_argument("--samples", type=integer(1), default=8,
+                    help="samples per case: seeds first-seed .. first-seed + n - 1")
+    ap.add_argument("--first-seed", type=integer(1000), default=1000,
+                    help="first network seed (default 1000; chain seeds count from 0 there)")
     ap.add_argument("--samplers", nargs="+", choices=SAMPLERS, default=["default", "augmented"])
     ap.add_argument("--axes", type=integer(1), default=8, help="principal axes (augmented)")
     ap.add_argument("--pilot", type=integer(5), default=500, help="pilot draws per chain")
@@ -115,13 +119,14 @@ def main(argv: list[str] | None = None) -> None:
     rows = []
     for N, eps, budget in cases:
         for s in range(args.samples):
-            net = yarn(N, 6, 2, seed=1000 + s)
+            net = yarn(N, 6, 2, seed=args.first_seed + s)
             t0 = time.process_time()
             lam = (1 + eps) * threshold(net).lam
             t_th = time.process_time() - t0
             for name in args.samplers:
-                rec = run_one(net, lam, name, budget, s, axes=args.axes, pilot=args.pilot)
-                rows.append({"N": N, "eps": eps, "budget": budget, "seed": 1000 + s,
+                rec = run_one(net, lam, name, budget, args.first_seed - 1000 + s,
+                              axes=args.axes, pilot=args.pilot)
+                rows.append({"N": N, "eps": eps, "budget": budget, "seed": args.first_seed + s,
                              "threshold_seconds": t_th, **rec})
                 print({k: (round(v, 4) if isinstance(v, float) else v)
                        for k, v in rows[-1].items()}, flush=True)
