@@ -145,10 +145,13 @@ STUDIES: dict[str, dict] = {
     },
     "bench_critical": {
         "title": "Benchmark: yarn chains near the threshold",
-        "files": ["bench_critical_N64.log", "bench_critical_N128.log",
+        "files": ["bench_critical_N64.log", "bench_critical_N64_seeds1004.log",
+                  "bench_critical_N128.log",
                   "bench_critical_N128_axes24.log"],
         "commands": ["python -m studies bench_critical --cases 64:0.01:60 --samples 4 "
                      "--samplers default augmented",
+                     "python -m studies bench_critical --cases 64:0.01:60 --samples 4 "
+                     "--first-seed 1004 --samplers default augmented",
                      "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
                      "--samplers default augmented",
                      "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
