@@ -147,6 +147,7 @@ STUDIES: dict[str, dict] = {
         "title": "Benchmark: yarn chains near the threshold",
         "files": ["bench_critical_N64.log", "bench_critical_N64_seeds1004.log",
                   "bench_critical_N128.log", "bench_critical_N128_seeds1002.log",
+                  "bench_critical_N128_seeds1004.log",
                   "bench_critical_N128_axes24.log"],
         "commands": ["python -m studies bench_critical --cases 64:0.01:60 --samples 4 "
                      "--samplers default augmented",
@@ -156,6 +157,8 @@ STUDIES: dict[str, dict] = {
                      "--samplers default augmented",
                      "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
                      "--first-seed 1002 --samplers default augmented",
+                     "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
+                     "--first-seed 1004 --samplers default augmented",
                      "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
                      "--samplers augmented --axes 24"],
         "text": "Convergence within a CPU budget near the threshold, the sampler against its "
