@@ -144,6 +144,27 @@ STUDIES: dict[str, dict] = {
                      "--seed 3"],
         "text": "ESS per sweep and cost per sweep of each move set (see {doc}`/benchmarks`).",
     },
+    "bench_critical": {
+        "title": "Benchmark: yarn chains near the threshold",
+        "files": ["bench_critical_N64.log", "bench_critical_N64_seeds1004.log",
+                  "bench_critical_N128.log", "bench_critical_N128_seeds1002.log",
+                  "bench_critical_N128_seeds1004.log",
+                  "bench_critical_N128_axes24.log"],
+        "commands": ["python -m studies bench_critical --cases 64:0.01:60 --samples 4 "
+                     "--samplers default augmented",
+                     "python -m studies bench_critical --cases 64:0.01:60 --samples 4 "
+                     "--first-seed 1004 --samplers default augmented",
+                     "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
+                     "--samplers default augmented",
+                     "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
+                     "--first-seed 1002 --samplers default augmented",
+                     "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
+                     "--first-seed 1004 --samplers default augmented",
+                     "python -m studies bench_critical --cases 128:0.01:60 --samples 2 "
+                     "--samplers augmented --axes 24"],
+        "text": "Convergence within a CPU budget near the threshold, the sampler against its "
+                "augmented variant (see {doc}`/benchmarks`).",
+    },
     "bench_sampler": {
         "title": "Benchmark: the sampler against hopsy",
         "files": ["bench_sampler_N200_N1000.log", "bench_sampler_N2000.log",
