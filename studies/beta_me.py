@@ -91,7 +91,7 @@ def max_slack_curve(params: dict, seed: np.random.SeedSequence) -> dict:
             r = lp.solve(lam_c * (1 + e))
         except LPError:
             r = lp.solve(lam_c * (1 + e), warm=False, strict=False)
-        out[f"order_parameter_{k}"] = r.slack
+        out[f"order_parameter_{k}"] = r.order_parameter
         out[f"check_ok_{k}"] = bool(r.check.ok)
         worst = max(worst, float(r.check.max_residual))
     out["max_residual"] = worst

@@ -107,7 +107,7 @@ def _edges_part(net, lam: float, params: dict, seed: np.random.SeedSequence) -> 
     from polycone import MaxSlackLP, random_edges
     from polycone.seeds import child_seed
 
-    out = {"max_slack": MaxSlackLP(net).solve(lam).slack}
+    out = {"max_slack": MaxSlackLP(net).solve(lam).order_parameter}
     for k, law in enumerate(params["laws"].split(",")):
         e = random_edges(net, lam, params["n_edges"], seed=child_seed(child_seed(seed, 1), k),
                          objective=law, keep_tensions=False)
@@ -236,7 +236,7 @@ def _self_coupled(args, eps: np.ndarray) -> pd.DataFrame:
         lam_c, lp = threshold(net).lam, MaxSlackLP(net)
         for e in eps:
             try:
-                value, note = lp.solve((1 + e) * lam_c, warm=False).slack, ""
+                value, note = lp.solve((1 + e) * lam_c, warm=False).order_parameter, ""
             except LPError as exc:  # an answer that fails the independent check is no point
                 value, note = np.nan, str(exc)[:160]
             rows.append({"scenario": "max_slack", "sample": s, "eps": float(e),

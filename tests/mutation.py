@@ -30,10 +30,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: name -> (module file, qualified functions, test files)
 TARGETS = {
-    "lp": ("polycone/lp.py",
-           ["ViolationLP.infeasibility_bound", "_Bracket.add", "_Bracket.closed",
-            "_Bracket.next_lam", "_Search._classify"],
+    "lp": ("polycone/lpsearch.py",
+           ["_Bracket.add", "_Bracket.closed", "_Bracket.next_lam", "_Search._classify"],
            ["tests/test_farkas_proof.py", "tests/test_lp.py"]),
+    "violation": ("polycone/violation.py", ["ViolationLP.infeasibility_bound"],
+                  ["tests/test_farkas_proof.py", "tests/test_lp.py"]),
     "perron": ("polycone/perron.py",
                ["perron_root", "_cw", "_polish", "_dominant", "PerronOperator.caps"],
                ["tests/test_perron.py"]),
