@@ -157,6 +157,11 @@ COLUMNS: dict[str, str] = {
     "x": "abscissa of a collapse", "y": "ordinate of a collapse",
     "X": "x N^b (collapse coordinates)", "Y": "y N^a (collapse coordinates)",
     "paper": "the paper's value", "source": "where a row's number comes from",
+    "beta_model_se": "the window (model) part of beta's error",
+    "beta_total_se": "beta's total error (statistical and window parts)",
+    "A": "amplitude of a power law A eps^beta", "chi2_red": "chi2 per degree of freedom",
+    "n_points": "points in a fit", "samples": "disorder samples used in a fit",
+    "samples_dropped": "samples dropped from a fit", "fit_max": "upper end of a fit window",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

@@ -256,7 +256,7 @@ def main(argv: list[str] | None = None) -> None:
         s = pd.read_parquet(args.threshold / "summary.parquet")
         first = s.label.iloc[0]
         med = s[(s.label == first) & (s.statistic == "median") & (s.N >= 16)]
-        yarn = pd.DataFrame({"N": med.N, "median": med.value, "median_se": med.error})
+        yarn = pd.DataFrame({"N": med.N, "median": med.N_lam_c, "median_se": med.N_lam_c_se})
         ext["yarn"] = {**_fit_extrapolation(yarn, "median", theory.N_lambda_c(), omega),
                        "omega_from": "self-coupled width" if omega is not None else "fitted"}
     save_table(per_n, args.out / "fss.parquet")
