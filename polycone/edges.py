@@ -304,8 +304,7 @@ def random_edges(
     >>> edges.tensions.shape  # one verified extreme ray per row, mean tension 1
     (5, 396)
     """
-    t0 = time.perf_counter()
-    n = int(n)
+    t0, n = time.perf_counter(), int(n)
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n!r}")
     if rank_test not in RANK_TESTS:

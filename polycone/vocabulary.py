@@ -162,6 +162,12 @@ COLUMNS: dict[str, str] = {
     "A": "amplitude of a power law A eps^beta", "chi2_red": "chi2 per degree of freedom",
     "n_points": "points in a fit", "samples": "disorder samples used in a fit",
     "samples_dropped": "samples dropped from a fit", "fit_max": "upper end of a fit window",
+    "start": "how a random edge's simplex started ('ipm', 'warm' or 'cold')",
+    "sizes": "the sizes N a limit is taken over", "largest_N": "the largest of them",
+    "beta_largest_N": "the local exponent at the largest N",
+    "beta_inf": "the N -> infinity limit of a local exponent",
+    "chi2": "chi2 of a fit", "dof": "degrees of freedom of a fit",
+    "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

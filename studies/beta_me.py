@@ -56,7 +56,7 @@ SIZES = {1000: 16, 10_000: 16, 100_000: 8, 1_000_000: 4}
 NU = 2.0
 #: what theory (or the paper) says, per scenario
 THEORY = {"max_entropy": 0.75, "max_slack": 0.5}
-_COLUMNS = ("sample", "epsilon", "order_parameter", "order_parameter_se")
+_COLUMNS = ("sample", "eps", "order_parameter", "order_parameter_se")
 
 
 def max_entropy_point(params: dict, seed: np.random.SeedSequence) -> dict:
@@ -158,13 +158,13 @@ def read_curves(out: Path) -> pd.DataFrame:
             cols = [f"order_parameter_{k}" for k in range(len(eps))]
             long = df.melt(id_vars=["sample", "N", "seconds"], value_vars=cols, var_name="k",
                            value_name="order_parameter")
-            long["epsilon"] = np.asarray(eps)[long.k.str.rsplit("_", n=1).str[1].astype(int)]
+            long["eps"] = np.asarray(eps)[long.k.str.rsplit("_", n=1).str[1].astype(int)]
             frames.append(long.drop(columns="k").assign(order_parameter_se=0.0,
                                                         scenario="max_slack"))
         else:
             keep = ["sample", "N", "eps", "order_parameter", "order_parameter_se", "seconds",
                     "converged"]
-            frames.append(df[[c for c in keep if c in df]].rename(columns={"eps": "epsilon"})
+            frames.append(df[[c for c in keep if c in df]]
                           .assign(scenario="max_entropy"))
     if not frames:
         return pd.DataFrame(columns=["scenario", "N", *_COLUMNS, "seconds"])
@@ -183,10 +183,10 @@ def _local(curves: pd.DataFrame, seed: int, mean_field: bool = True) -> pd.DataF
         g = g[np.isfinite(g.order_parameter)]
         # consecutive on the scenario's whole grid (every size), not on the eps this
         # size has so far: a gap must not make a wide window
-        grid = np.sort(curves.epsilon[curves.scenario == sc].unique())
+        grid = np.sort(curves.eps[curves.scenario == sc].unique())
         for i in range(grid.size - 2):
-            w = g[g.epsilon.isin(grid[i:i + 3])]
-            have = w.groupby("sample").epsilon.nunique()
+            w = g[g.eps.isin(grid[i:i + 3])]
+            have = w.groupby("sample").eps.nunique()
             w = w[w["sample"].isin(have.index[have == 3])]
             if w["sample"].nunique() < 2:
                 continue
@@ -206,8 +206,8 @@ def _limits(local: pd.DataFrame, x_min: float) -> pd.DataFrame:
 
     rows = []
     for (sc, lo, hi), g in local.groupby(["scenario", "eps_lo", "eps_hi"]):
-        row = {"scenario": sc, "eps_lo": lo, "eps_hi": hi, "epsilon": g.epsilon.iloc[0]}
-        g = g[g.epsilon * g.N ** (1 / NU) >= x_min]
+        row = {"scenario": sc, "eps_lo": lo, "eps_hi": hi, "eps": g.eps.iloc[0]}
+        g = g[g.eps * g.N ** (1 / NU) >= x_min]
         err = _err(g)
         row["sizes"] = len(g)
         if len(g):
@@ -225,11 +225,11 @@ def _eps_to_zero(local: pd.DataFrame, x_min: float, eps_max: float) -> dict:
     """``beta = beta_0 + c1 eps + c2 N^(-1/nu)`` (weighted least squares) over the local
     exponents in the scaling region with eps <= ``eps_max``; the error is scaled by
     sqrt(chi2/dof) when that is above 1."""
-    g = local[(local.epsilon * local.N ** (1 / NU) >= x_min) & (local.epsilon <= eps_max)]
+    g = local[(local.eps * local.N ** (1 / NU) >= x_min) & (local.eps <= eps_max)]
     err = _err(g)
     g, err = g[err > 0], err[err > 0]
     sizes = g.N.nunique()
-    cols = [np.ones(len(g)), g.epsilon.to_numpy()] + (
+    cols = [np.ones(len(g)), g.eps.to_numpy()] + (
         [g.N.to_numpy(float) ** (-1 / NU)] if sizes >= 2 else [])
     if len(g) <= len(cols):
         return {"note": f"{len(g)} local exponents in the region: too few to fit"}
@@ -275,13 +275,13 @@ def _figure(local: pd.DataFrame, limits: pd.DataFrame, coll: pd.DataFrame, summa
     fig, axes = figure(3, (17, 5), style=None)
     for sc, mk in (("max_entropy", "o"), ("max_slack", "s")):
         for N, g in local[local.scenario == sc].groupby("N") if len(local) else []:
-            axes[0].errorbar(g.epsilon, g.beta, yerr=_err(g), marker=mk, ms=3, capsize=2,
+            axes[0].errorbar(g.eps, g.beta, yerr=_err(g), marker=mk, ms=3, capsize=2,
                              ls="-" if sc == "max_entropy" else ":",
                              label=f"{sc.replace('_', ' ')} N={int(N):.0e}")
         lim = limits[limits.scenario == sc] if len(limits) else limits
         if len(lim) and "beta_inf" in lim:
             ok = lim.beta_inf.notna()
-            axes[1].errorbar(lim.epsilon[ok], lim.beta_inf[ok], yerr=lim.beta_inf_se[ok],
+            axes[1].errorbar(lim.eps[ok], lim.beta_inf[ok], yerr=lim.beta_inf_se[ok],
                              marker=mk, capsize=3, label=f"{sc.replace('_', ' ')}: N -> inf")
         c = coll[coll.scenario == sc] if len(coll) else coll
         for N, h in c.groupby("N") if len(c) else []:
@@ -357,9 +357,9 @@ def report(out: Path, seed: int, x_min: float, eps_fit_max: float, timings: dict
         print("no finished points yet")
         return {}
     summary, local, limits, coll = analyse(curves, seed, x_min, eps_fit_max)
-    means = (curves.groupby(["scenario", "N", "epsilon"])
+    means = (curves.groupby(["scenario", "N", "eps"])
              .agg(mean=("order_parameter", "mean"), sd=("order_parameter", "std"),
-                  fibres=("order_parameter", "size"), seconds=("seconds", "sum"))
+                  n_samples=("order_parameter", "size"), seconds=("seconds", "sum"))
              .reset_index())
     means.to_csv(out / "curves.csv", index=False, float_format="%.6g")
     for name, t in (("local", local), ("limits", limits)):
@@ -375,7 +375,7 @@ def report(out: Path, seed: int, x_min: float, eps_fit_max: float, timings: dict
     with pd.option_context("display.width", 200, "display.precision", 4):
         print(means.to_string(index=False))
         if len(local):
-            print(local[["scenario", "N", "eps_lo", "eps_hi", "epsilon", "beta", "se",
+            print(local[["scenario", "N", "eps_lo", "eps_hi", "eps", "beta", "se",
                          "se_mc", "n_samples", "mean_field_max_slack"]].to_string(index=False))
         if len(limits):
             print(limits.to_string(index=False))

@@ -42,7 +42,8 @@ DOCTEST_MODULES = ("polycone.networks", "polycone.builders", "polycone.netfiles"
                    "polycone.slicelp", "polycone.extremality", "ensembles.chains.sampler",
                    "ensembles.chains.diagnostics", "ensembles.chains.kernels",
                    "ensembles.chains.polyhedra", "ensembles.chains.hitrun",
-                   "ensembles.chains.results", "ensembles.disorder.runner",
+                   "ensembles.chains.results", "ensembles.chains.augmented",
+                   "ensembles.disorder.runner",
                    "ensembles.disorder.fitting", "ensembles.disorder.quenched",
                    "ensembles.disorder.scaling", "ensembles.disorder.exponents")
 

@@ -17,7 +17,7 @@ def _curves(beta_of_N, n_fibres=4, seed=0, c=0.0):
                 a = rng.uniform(0.5, 2.0)
                 for e in EPS:
                     y = a * e**beta * (1 + c * e)
-                    rows.append({"scenario": sc, "N": N, "sample": i, "epsilon": e,
+                    rows.append({"scenario": sc, "N": N, "sample": i, "eps": e,
                                  "order_parameter": y, "order_parameter_se": 1e-3 * y,
                                  "seconds": 1.0})
     return pd.DataFrame(rows)
@@ -51,7 +51,7 @@ def test_limits_follow_the_size_correction():
     assert summary["max_entropy"]["eps_to_zero"]["beta_0"] == pytest.approx(0.75, abs=1e-6)
     # the scaling region: at N = 1000 only windows with eps N^(1/2) >= 3 (eps >= 0.095)
     used = limits[limits.sizes == 3]
-    assert (used.epsilon * 1000 ** 0.5 >= 3).all()
+    assert (used.eps * 1000 ** 0.5 >= 3).all()
 
 
 def test_eps_correction_is_fitted_out():
@@ -72,7 +72,7 @@ def test_too_few_fibres_give_no_exponent():
 def test_a_gap_in_one_size_makes_no_wide_window():
     curves = _curves({"max_entropy": {1000: 0.7, 10_000: 0.7}})
     # N = 10^4 has only the first and the last two eps so far
-    keep = (curves.N == 1000) | curves.epsilon.isin([EPS[0], EPS[-2], EPS[-1]])
+    keep = (curves.N == 1000) | curves.eps.isin([EPS[0], EPS[-2], EPS[-1]])
     _, local, _, _ = analyse(curves[keep], mean_field=False, collapse=False)
     assert not (local.N == 10_000).any()
     assert (local.N == 1000).sum() == len(EPS) - 2

@@ -48,6 +48,20 @@ class DenseDirections:
         Element tension changes per unit step (zero on forced zeros).
     g : array, (k,)
         ``d sum T / dt`` of each direction.
+
+    Examples
+    --------
+    :func:`principal_axes` returns one:
+
+    >>> from ensembles import DenseDirections, MaxEntropySampler, principal_axes
+    >>> from polycone import tension_polytope, threshold, yarn
+    >>> net = yarn(6, 2, 1, seed=1)
+    >>> poly = tension_polytope(net, 2 * threshold(net).lam)
+    >>> s = MaxEntropySampler(poly, n_chains=2, seed=0, workers=1)
+    >>> _ = s.run(draws=100)
+    >>> d = principal_axes(poly, s.chains(), 3)
+    >>> isinstance(d, DenseDirections), d.k
+    (True, 3)
     """
 
     def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None) -> None:
@@ -76,6 +90,21 @@ def principal_axes(poly, z: np.ndarray, k: int) -> DenseDirections:
     of a cone draw is an independent Gamma variable and not a mode of the slice), taken
     to cycle coordinates and pooled; the axes are the eigenvectors of their covariance
     with the largest eigenvalues, and ``values`` those eigenvalues.
+
+    Examples
+    --------
+    The two leading axes of a few draws, largest variance first:
+
+    >>> import numpy as np
+    >>> from ensembles import MaxEntropySampler, principal_axes
+    >>> from polycone import tension_polytope, threshold, yarn
+    >>> net = yarn(6, 2, 1, seed=1)
+    >>> poly = tension_polytope(net, 2 * threshold(net).lam)
+    >>> s = MaxEntropySampler(poly, n_chains=2, seed=0, workers=1)
+    >>> _ = s.run(draws=200)
+    >>> axes = principal_axes(poly, s.chains(), 2)
+    >>> axes.k, bool(np.all(np.diff(axes.values) <= 0))
+    (2, True)
     """
     if not (isinstance(k, int | np.integer) and not isinstance(k, bool) and k >= 1):
         raise ValueError(f"k (number of axes) must be an integer >= 1, got {k!r}")
@@ -104,6 +133,19 @@ class AugmentedKernel(Kernel):
 
     Chain states are the base kernel's, so a chain can switch from the base kernel to
     this one (after a pilot) and chain files store and restore them alike.
+
+    Examples
+    --------
+    :meth:`ensembles.MaxEntropySampler.augment` builds one from a pilot run:
+
+    >>> from ensembles import AugmentedKernel, MaxEntropySampler
+    >>> from polycone import tension_polytope, threshold, yarn
+    >>> net = yarn(6, 2, 1, seed=1)
+    >>> s = MaxEntropySampler(tension_polytope(net, 2 * threshold(net).lam),
+    ...                       n_chains=2, seed=0, workers=1)
+    >>> s.augment(3, 50)
+    >>> isinstance(s.kernel, AugmentedKernel), s.kernel.directions.k
+    (True, 3)
     """
 
     def __init__(self, base: GibbsKernel, directions: DenseDirections,
