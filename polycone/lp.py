@@ -63,11 +63,11 @@ def threshold(
       :math:`\min_i (Ax)_i/x_i \le \rho \le \max_i (Ax)_i/x_i` of any positive vector
       :math:`x`, and the result is resolved when that bracket is within ``rtol``.
     * **Interior point** (``method='ipm'``; any network, taken by ``'auto'`` on
-      mid-sized ones). The LP search's violation LP solved by Clarabel's sparse
-      interior-point method (:mod:`polycone.ipm`), about O(N) per solve on yarns; its
-      optimal face gives the root, its duals a Farkas proof verified from the
-      matrices, and its tensions a state that passes the cone check. Where it cannot
-      prove the root, the LP search takes over.
+      networks of 2000 elements or more). The LP search's violation LP solved by
+      Clarabel's sparse interior-point method (:mod:`polycone.ipm`); its optimal face
+      gives the root, its duals a Farkas proof verified from the matrices, and its
+      tensions a state that passes the cone check. Where it cannot prove the root, the
+      LP search takes over, warm from what the interior point found.
 
     Parameters
     ----------
@@ -93,9 +93,9 @@ def threshold(
         Use the pencil (default); False gives the LP bracket alone (``rtol``-accurate).
     method : {'auto', 'lp', 'perron', 'ipm'}
         ``'auto'`` (default) takes the Perron route wherever it applies, the
-        interior-point route (:mod:`polycone.ipm`: Clarabel, about O(N) per solve on
-        yarns) on other networks of ``IPM_MIN_ELEMENTS`` to ``IPM_MAX_ELEMENTS``
-        elements (where it was measured faster) when no HiGHS ``options`` or
+        interior-point route (:mod:`polycone.ipm`: Clarabel) on other networks of
+        ``IPM_MIN_ELEMENTS`` elements or more (where it was measured faster on yarns;
+        ``IPM_MAX_ELEMENTS`` is unbounded) when no HiGHS ``options`` or
         ``time_limit`` are given, and the HiGHS LP search elsewhere; ``'lp'``,
         ``'perron'`` and ``'ipm'`` force one (``'perron'`` raises ValueError where it
         does not apply). Where the interior-point route cannot prove the threshold
