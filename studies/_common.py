@@ -42,12 +42,13 @@ class StudyParser(argparse.ArgumentParser):
         return ns
 
 
-def parser(name: str, doc: str | None, out: bool = True) -> StudyParser:
+def parser(name: str, doc: str | None, out: bool = True, seed: int = SEED) -> StudyParser:
     """The parser of ``python -m studies <name>`` (``PROG <name>``), with the module
     docstring as help and the flags every study has:
 
     * ``--out``: the output folder, default ``results/<name>`` (``out=False``: none);
-    * ``--seed``: the root seed, default :data:`SEED` in every study;
+    * ``--seed``: the root seed, default :data:`SEED` in every study (``seed``: only for
+      a benchmark whose documented runs used another, so that they reproduce);
     * ``--fresh``: delete the resumable samples (``*.jsonl``) of an earlier run in
       ``--out`` and start again (by default a run resumes them);
     * ``--no-progress``: no progress bars (``TQDM_DISABLE``, workers included);
@@ -57,14 +58,14 @@ def parser(name: str, doc: str | None, out: bool = True) -> StudyParser:
 
     A study adds its ``--quick`` (with what it gives up) and its other flags.
     """
-    # "resolve": a study that still adds a flag of its own (say --seed) replaces the common one
-    ap = StudyParser(prog=f"{PROG} {name}", description=doc, conflict_handler="resolve",
+    ap = StudyParser(prog=f"{PROG} {name}", description=doc,
                      formatter_class=argparse.RawDescriptionHelpFormatter)
     if out:
         ap.add_argument("--out", type=Path, default=Path("results") / name,
                         help=f"output folder (default results/{name})")
-    ap.add_argument("--seed", type=integer(0), default=SEED,
-                    help=f"root seed (default {SEED}, the same in every study)")
+    same = " the same in every study" if seed == SEED else " that of the documented runs"
+    ap.add_argument("--seed", type=integer(0), default=seed,
+                    help=f"root seed (default {seed},{same})")
     if out:
         ap.add_argument("--fresh", action="store_true",
                         help="delete the resumable samples of an earlier run in --out first")

@@ -241,7 +241,7 @@ def _show(df: pd.DataFrame, index: bool = False) -> None:
 
 
 def _args(argv):
-    ap = parser("bench_edges", __doc__)
+    ap = parser("bench_edges", __doc__, seed=7)
     ap.add_argument("--quick", action="store_true", help="fewer rays, networks and sizes")
     ap.add_argument("--section", choices=("all", "start", "components", "methods", "warm"),
                     default="all")
@@ -259,7 +259,6 @@ def _args(argv):
                     help="yarn sizes of the methods section (default 32 64 128; quick 32 64)")
     ap.add_argument("--eps", type=real(0, open_min=True), nargs="+", default=[1e-2, 1.0, 1e2],
                     help="epsilons of the warm section")
-    ap.add_argument("--seed", type=integer(0), default=7)
     return ap.parse_args(argv)
 
 

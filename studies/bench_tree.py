@@ -126,14 +126,13 @@ def bench_parallel(N: int, eps: float = 1.0, n_chains: int = 2, steps: int = 100
 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
-    ap = parser("bench_tree", __doc__)
+    ap = parser("bench_tree", __doc__, seed=1)
     ap.add_argument("--N", type=integer(4, even=True), nargs="+", default=[1000, 4000, 10000])
     ap.add_argument("--eps", type=real(0, open_min=True), default=1.0)
     ap.add_argument("--chains", type=integer(1), default=2)
     ap.add_argument("--steps", type=integer(1), default=100_000,
                     help="steps per chain per repeat (whole sweeps; default 100000)")
     ap.add_argument("--repeats", type=integer(1), default=5)
-    ap.add_argument("--seed", type=integer(0), default=1)
     ap.add_argument("--kernels", nargs="+", choices=("blocks", "tree"),
                     default=["blocks", "tree"])
     ap.add_argument("--leaf", type=integer(1), default=None,

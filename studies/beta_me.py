@@ -327,7 +327,6 @@ def main(argv: list[str] | None = None) -> None:
                     help="scaling region eps N^(1/nu) >= x-min (default 3)")
     ap.add_argument("--eps-fit-max", type=real(0, open_min=True), default=0.1,
                     help="largest eps of the eps -> 0 fit (default 0.1)")
-    ap.add_argument("--seed", type=integer(0), default=2018, help="root seed")
     ap.add_argument("--workers", type=integer(1), default=1,
                     help="processes (default 1: one chain thread each)")
     ap.add_argument("--collect", action="store_true", help="analyse what is on disk only")

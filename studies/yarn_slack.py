@@ -328,7 +328,6 @@ def _args(argv):
                     help="leave Fig. 5's self-coupled sets out")
     ap.add_argument("--m", type=integer(2, even=True), default=6)
     ap.add_argument("--r", type=integer(1), default=2)
-    ap.add_argument("--seed", type=integer(0), default=2018)
     ap.add_argument("--workers", type=integer(1), default=None, help="processes")
     ap.add_argument("--scheduler", default=None, help="Dask scheduler address")
     a = ap.parse_args(argv)

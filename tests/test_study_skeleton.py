@@ -12,9 +12,9 @@ from studies import _common
 from studies.__main__ import STUDIES
 
 ROOT = Path(__file__).resolve().parents[1]
-#: Studies that other helpers are editing today: they drop their own --seed at the merge.
-NOT_YET = {"bench_yarn_lp", "bench_tree", "bench_long", "bench_edges", "yarn_slack",
-           "bench_critical", "beta_me"}
+#: Benchmarks that keep the default seed of their documented runs (``parser(seed=...)``),
+#: so that those runs reproduce; they take the common flag all the same.
+OWN_SEED = {"bench_tree": 1, "bench_edges": 7}
 
 
 def _flags_added(path: Path) -> list[str]:
@@ -27,13 +27,11 @@ def _flags_added(path: Path) -> list[str]:
 def test_no_study_adds_a_common_flag_of_its_own():
     common = {"--seed", "--fresh", "--no-progress", "--blas-threads", "--out"}
     for name in STUDIES:
-        if name in NOT_YET:
-            continue
         own = set(_flags_added(ROOT / "studies" / f"{name}.py")) & common
         assert not own, f"{name} adds {own} itself"
 
 
-@pytest.mark.parametrize("name", sorted(set(STUDIES) - NOT_YET))
+@pytest.mark.parametrize("name", sorted(STUDIES))
 def test_every_study_has_the_common_flags_and_the_one_seed(name, monkeypatch):
     """Each study's parser, caught as its main builds it, has the common flags."""
     import importlib
@@ -51,7 +49,8 @@ def test_every_study_has_the_common_flags_and_the_one_seed(name, monkeypatch):
     with pytest.raises(Stop):
         importlib.import_module(f"studies.{name}").main([])
     acts = seen["actions"]
-    assert acts["seed"].default == _common.SEED == 2018
+    assert _common.SEED == 2018
+    assert acts["seed"].default == OWN_SEED.get(name, _common.SEED)
     assert {"progress", "blas_threads"} <= set(acts)
     if "out" in acts:
         assert "fresh" in acts and acts["out"].default == Path("results") / name
