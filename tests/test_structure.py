@@ -26,16 +26,15 @@ MAX_LINES = 700
 #: function should be split.
 MAX_FUNCTION_LINES = 60
 
-#: Modules allowed above MAX_LINES: only modules that other work is editing today, each
-#: marked as such; none may be added.
+#: Modules allowed above MAX_LINES, each with what is left to do; none may be added.
 LONG_MODULES: dict[str, str] = {
-    "polycone.polytope": "owned by the polytope work in progress; split at its merge",
+    "polycone.polytope": "not split yet (the polytope's matrices and its chain starts)",
 }
 
 #: Functions allowed above MAX_FUNCTION_LINES, ``module:qualified name``: as LONG_MODULES.
 LONG_FUNCTIONS: dict[str, str] = {
-    "polycone.violation:ViolationLP.exact_proof": "owned by the LP work in progress",
-    "polycone.cycles:closure_cycles": "owned by the cycles work in progress",
+    "polycone.violation:ViolationLP.exact_proof": "not split yet",
+    "polycone.cycles:closure_cycles": "not split yet",
 }
 
 

@@ -15,7 +15,8 @@ from polycone import vocabulary as V
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: Studies that other helpers are editing today: they move to save_table at the merge.
+#: Studies whose tables are not yet written through save_table (some of their columns,
+#: such as the benchmarks' rates, are not in the vocabulary yet): still to do.
 NOT_YET = {"bench_yarn_lp.py", "bench_tree.py", "bench_long.py", "bench_edges.py",
            "yarn_slack.py", "bench_critical.py", "beta_me.py"}
 
