@@ -17,8 +17,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Studies whose tables are not yet written through save_table (some of their columns,
 #: such as the benchmarks' rates, are not in the vocabulary yet): still to do.
-NOT_YET = {"bench_yarn_lp.py", "bench_tree.py", "bench_long.py", "bench_edges.py",
-           "yarn_slack.py", "bench_critical.py", "beta_me.py"}
+NOT_YET = {
+    "bench_yarn_lp.py",
+    "bench_tree.py",
+    "bench_long.py",
+    "bench_edges.py",
+    "yarn_slack.py",
+    "bench_critical.py",
+    "beta_me.py",
+}
 
 
 def _assert_vocabulary(names, where):
