@@ -348,10 +348,10 @@ def main(argv: list[str] | None = None) -> None:
         if not (args.out / "samples").is_dir():
             ap.error(f"argument --collect: no folder {args.out / 'samples'} to analyse")
         run(args.out, [], args.seed, args.method, args.common_seeds, args.workers,
-            args.profile_N)
+            args.profile_N, progress=args.progress)
         return
     run(args.out, grid(cells, Ns, samples, args.samples_large, args.huge), args.seed,
-        args.method, args.common_seeds, args.workers, args.profile_N)
+        args.method, args.common_seeds, args.workers, args.profile_N, progress=args.progress)
 
 
 def run(out: Path, points: list[dict], seed: int, method: str, common: bool,

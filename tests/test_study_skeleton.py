@@ -90,3 +90,18 @@ def test_report_ends_with_the_code_version(capsys, tmp_path):
     out = capsys.readouterr().out.splitlines()
     assert out[0] == "t" and out[-2] == "note"
     assert out[-1].startswith(f"wrote {tmp_path} in ") and f"(code {code_version()})" in out[-1]
+
+
+def test_no_progress_silences_a_bar_asked_for_explicitly(monkeypatch, capsys):
+    """``--no-progress`` sets TQDM_DISABLE; a library bar made with ``disable=False`` (a
+    study passing ``progress=True`` on) must stay silent too, which tqdm alone does not do."""
+    from ensembles._progress import tqdm
+
+    monkeypatch.setenv("TQDM_DISABLE", "1")
+    with tqdm(total=3, disable=False, desc="bar") as bar:
+        off = bar.disable  # close() sets it, so read it inside
+    assert off and "bar" not in capsys.readouterr().err
+    monkeypatch.setenv("TQDM_DISABLE", "0")
+    with tqdm(total=3, disable=False, desc="bar") as bar:
+        off = bar.disable
+    assert not off
