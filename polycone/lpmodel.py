@@ -162,7 +162,8 @@ class LPLimitReached(_StatusError):
     ...     lp.solve()
     ... except LPLimitReached as err:
     ...     print(str(err).split(" (attempts")[0])
-    ...     print(*err.solve.attempts, sep="\n")
+    ...     for attempt in err.solve.attempts:
+    ...         print(attempt)
     the LP stopped at its time limit before an optimum (option time_limit)
     dual simplex: limit reached
     cold dual simplex: limit reached
