@@ -489,7 +489,8 @@ class LPModel:
 
     def solve(self, *, backend: str | None = None, strategy: int | None = None,
               crossover: bool = True, accept: tuple[str, ...] = ("optimal",),
-              where: str = "", hints: dict[str, str] | None = None) -> LPSolve:
+              where: str = "", note: str = "", hints: dict[str, str] | None = None
+              ) -> LPSolve:
         """Solve, retrying by :data:`RETRIES` where an attempt has no verdict.
 
         Parameters
@@ -505,9 +506,11 @@ class LPModel:
         accept : tuple of str
             Statuses returned rather than raised (``'infeasible'`` for a caller to whom
             infeasibility is an answer).
-        where, hints : str, dict
-            Appended to an error message: the context (``'at lam = 0.5; network:
-            ...'``), and per status a hint (``{'infeasible': ' (below threshold?)'}``).
+        where, note, hints : str, str, dict
+            For an error message ``"the <what><where> <status in words><hint><note>"``:
+            where the LP was solved (``' at lam = 0.5'``), what follows (``';
+            network: ...'``), and per status a hint (``{'infeasible': ' (below the
+            threshold?)'}``).
 
         Raises
         ------
@@ -542,8 +545,7 @@ class LPModel:
                       attempts=tuple(attempts), x=x)
         self.last = rec
         if status not in accept:
-            msg = f"the {self.what} {words}{(hints or {}).get(status, '')}"
-            msg += f" {where}" if where else ""
+            msg = f"the {self.what}{where} {words}{(hints or {}).get(status, '')}{note}"
             if rec.n_retries:
                 msg += f" (attempts: {'; '.join(attempts)})"
             raise _ERRORS[status](msg, rec)

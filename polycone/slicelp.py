@@ -12,10 +12,12 @@ Numerics
   every matrix entry is at most 1 in magnitude from ``lam xi ~ 1e-3`` (near threshold at
   ``N = 4000``) to ``lam xi ~ 1e4`` (``epsilon = 1e6``); the objective is divided by its
   largest coefficient.
-* HiGHS tolerances (primal and dual feasibility ``1e-10``, on the scaled rows where
-  tensions are ``O(1)``) are chosen below the independent check's ``1e-9`` (relative to
-  each contact's largest tension, :meth:`Cone.check`), which every returned state must
-  pass; presolve is off so that bases carry over between solves.
+* The model is an :class:`polycone.lpmodel.LPModel`: its tolerances (primal and dual
+  feasibility ``1e-10``, on the scaled rows where tensions are ``O(1)``) are below the
+  independent check's ``1e-9`` (relative to each contact's largest tension,
+  :meth:`Cone.check`), which every returned state must pass; presolve is off so that
+  bases carry over between solves; a solve without a verdict is retried by the
+  layer's one rule (cold dual simplex, then interior point with crossover).
 * Elements that every cone member has at zero (:meth:`Cone.forced_zeros`) are fixed to
   zero, and returned tensions below ``zero_rtol * max(T)`` are set to zero: a solver
   tolerance would otherwise seed spurious tension that contacts with ``lam xi`` near 2
@@ -27,10 +29,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.sparse as sp
 
-from ._highs import new_highs, set_options
 from .cone import CERT_RTOL, Cone, ConeCheck
 from .lp import LPError
+from .lpmodel import LPModel, LPSolve
 from .networks import ContactNetwork
 
 __all__ = ["POLISH_RTOL", "ZERO_RTOL", "SliceLP", "as_net"]
@@ -40,16 +43,6 @@ ZERO_RTOL = 1e-9
 #: Free tensions below this fraction of ``max(T)`` are fixed at zero when polishing an
 #: answer that fails the independent check (:meth:`SliceLP.solve_checked`).
 POLISH_RTOL = 1e-8
-
-
-def _default_options() -> dict:
-    return {
-        "output_flag": False,
-        "presolve": "off",  # keeps bases valid between solves (warm starts)
-        "primal_feasibility_tolerance": 1e-10,
-        "dual_feasibility_tolerance": 1e-10,
-        "simplex_strategy": 1,  # dual simplex for cold solves
-    }
 
 
 class SliceLP:
@@ -66,8 +59,9 @@ class SliceLP:
     with_slack : bool
         Add the slack columns (the max-slack LP); without them the caps are plain rows.
     options : dict, optional
-        HiGHS options overriding the defaults (feasibility tolerances 1e-10, presolve
-        off, dual simplex).
+        HiGHS options overriding the defaults (:data:`polycone.lpmodel.DEFAULT_OPTIONS`:
+        feasibility tolerances 1e-10, presolve off, dual simplex); an unknown option
+        or a refused value raises ValueError naming it.
     time_limit : float, optional
         Seconds per solve; hitting it raises :class:`LPError`.
 
@@ -122,20 +116,33 @@ class SliceLP:
         self._cap_contact = np.where((self._index >= nc) & (self._index < 3 * nc) &
                                      (col_of < ne), self._index % nc, -1)
         self.n_row, self.n_col = n_row, n_col
-        self._row_lower = np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf), [ne]])
-        self._row_upper = np.concatenate([np.zeros(nc), np.zeros(2 * nc), [ne]])
-        self.h = new_highs()
-        opts = _default_options()
-        opts.update(options or {})
-        if time_limit is not None:
-            opts["time_limit"] = float(time_limit)
-        self.options = opts
-        set_options(self.h, opts)
+        pattern = sp.csc_array((self._v0 + self._v1, self._index, self._start),
+                               shape=(n_row, n_col))
+        self.model = LPModel(
+            np.zeros(n_col), pattern,
+            np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf), [ne]]),
+            np.concatenate([np.zeros(nc), np.zeros(2 * nc), [ne]]),
+            options=options, time_limit=time_limit, what="slice LP")
+        self.options = self.model.options
         self.lam = math.nan
         self.zero = np.zeros(ne, dtype=bool)
         self._cost = np.zeros(n_col)
         self._maximize = False
-        self.n_solves = 0
+
+    @property
+    def h(self):
+        """The HiGHS solver object of :attr:`model` (for bases set from outside)."""
+        return self.model.h
+
+    @property
+    def n_solves(self) -> int:
+        """HiGHS runs so far, retries included."""
+        return self.model.n_solves
+
+    @property
+    def last(self) -> LPSolve | None:
+        """The record of the last solve (:class:`polycone.lpmodel.LPSolve`)."""
+        return self.model.last
 
     def row_scale(self, lam: float) -> np.ndarray:
         """Per-contact divisor ``1 + lam xi_c`` of the cap rows."""
@@ -144,11 +151,9 @@ class SliceLP:
     def set_lam(self, lam: float, cost: np.ndarray | None = None,
                 maximize: bool = False, keep_basis: bool = True) -> None:
         """Pass the model at ``lam`` (forced zeros fixed), warm from the last basis."""
-        hs = self._hs
         lam = float(lam)
         if not (lam > 0 and math.isfinite(lam)):
             raise ValueError(f"lam must be finite and > 0, got {lam!r}")
-        basis = self.h.getBasis() if keep_basis and self.n_solves else None
         self.lam = lam
         self.zero = self.cone.forced_zeros(lam)
         scale = np.ones(self._v0.size)
@@ -157,38 +162,24 @@ class SliceLP:
         if cost is not None:
             self._cost = np.asarray(cost, dtype=float).copy()
         self._maximize = bool(maximize)
-        lp = hs.HighsLp()
-        lp.num_col_, lp.num_row_ = self.n_col, self.n_row
-        lp.col_cost_ = self._cost
         upper = np.full(self.n_col, np.inf)
         upper[:self.n_T][self.zero] = 0.0
-        lp.col_lower_ = np.zeros(self.n_col)
-        lp.col_upper_ = upper
-        lp.row_lower_ = self._row_lower
-        lp.row_upper_ = self._row_upper
-        lp.sense_ = hs.ObjSense.kMaximize if self._maximize else hs.ObjSense.kMinimize
-        lp.a_matrix_.format_ = hs.MatrixFormat.kColwise
-        lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = self.n_col, self.n_row
-        lp.a_matrix_.start_ = self._start
-        lp.a_matrix_.index_ = self._index
-        lp.a_matrix_.value_ = scale * (self._v0 + lam * self._v1)
-        self.h.passModel(lp)
-        if basis is not None and basis.valid:
-            self.h.setBasis(basis)
+        self.model.set_values(scale * (self._v0 + lam * self._v1), cost=self._cost,
+                              col_upper=upper, maximize=self._maximize,
+                              keep_basis=keep_basis)
 
     def set_cost(self, cost: np.ndarray) -> None:
         """New objective on the same constraints; the current basis is kept (warm)."""
-        cost = np.asarray(cost, dtype=float)
-        self._cost = cost.copy()
-        self.h.changeColsCost(self.n_col, np.arange(self.n_col, dtype=np.int32), cost)
+        self._cost = np.asarray(cost, dtype=float).copy()
+        self.model.set_costs(self._cost)
 
     def cold(self) -> None:
         """Forget the basis: the next :meth:`run` starts from scratch."""
-        self.h.clearSolver()
+        self.model.cold()
 
     def basis(self):
         """The current simplex basis (a ``highspy.HighsBasis``), e.g. for :meth:`restart`."""
-        return self.h.getBasis()
+        return self.model.basis()
 
     def restart(self, basis) -> None:
         """Warm start from ``basis`` with a fresh factorization and fresh edge weights.
@@ -198,7 +189,7 @@ class SliceLP:
         against continuing from the solver's own state after a cost change (measured
         75-85 against 115-155 microseconds, same iteration counts).
         """
-        self.h.setBasis(basis)
+        self.model.set_basis(basis)
 
     def nominated(self, basis) -> tuple[np.ndarray, np.ndarray]:
         """``(basic_T, tight_rows)`` of ``basis``: basic tension columns (bool,
@@ -211,32 +202,18 @@ class SliceLP:
     def run(self, strategy: int | None = None) -> tuple[np.ndarray, int]:
         """Solve; return the column values and the simplex iteration count.
 
-        ``strategy`` overrides the simplex strategy for this run (1 dual, 4 primal).
-        Raises :class:`LPError` (naming the network) unless HiGHS reports optimal.
+        ``strategy`` sets the simplex strategy of the first attempt (1 dual, 4 primal).
+        A solve without a verdict is retried by the layer's rule (cold dual simplex,
+        then interior point with crossover; :data:`polycone.lpmodel.RETRIES`). Raises
+        :class:`LPError` (an :class:`polycone.lpmodel.LPInfeasible` below the
+        threshold; naming the network) unless the answer is optimal.
         """
-        hs = self._hs
-        if strategy is not None:
-            self.h.setOptionValue("simplex_strategy", int(strategy))
-        status = self.h.run()
-        self.n_solves += 1
-        st = self.h.getModelStatus()
-        if status != hs.HighsStatus.kOk or st != hs.HighsModelStatus.kOptimal:
-            # a warm basis HiGHS could not use: one cold retry before giving up
-            self.h.clearSolver()
-            self.h.setOptionValue("simplex_strategy", 1)
-            self.h.run()
-            self.n_solves += 1
-            st = self.h.getModelStatus()
-        if strategy is not None:
-            self.h.setOptionValue("simplex_strategy", self.options["simplex_strategy"])
-        if st != hs.HighsModelStatus.kOptimal:
-            what = self.h.modelStatusToString(st)
-            hint = (" (the cone is {0} here: lam below the sample's threshold?)"
-                    if st == hs.HighsModelStatus.kInfeasible else "")
-            raise LPError(f"HiGHS returned '{what}' at lam = {self.lam!r}{hint}; "
-                          f"network: {self.cone.net.identity()}")
-        x = np.asarray(self.h.getSolution().col_value)
-        return x, int(self.h.getInfo().simplex_iteration_count)
+        rec = self.model.solve(
+            strategy=strategy, where=f" at lam = {self.lam!r}",
+            note=f"; network: {self.cone.net.identity()}",
+            hints={"infeasible": " (the cone is {0} here: lam below the sample's "
+                                 "threshold?)"})
+        return rec.x, rec.iterations
 
     def solve_checked(self, cert_rtol: float = CERT_RTOL, zero_rtol: float = ZERO_RTOL,
                       polish_rtol: float = POLISH_RTOL, max_polish: int = 3,
@@ -276,7 +253,7 @@ class SliceLP:
                     return x, T, chk, iters, rounds
                 fixed |= small
                 idx = np.flatnonzero(small).astype(np.int32)
-                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
+                self.model.set_col_bounds(idx, 0.0, 0.0)
                 rounds += 1
                 try:
                     x_new, it = self.run(strategy=1)
@@ -287,9 +264,7 @@ class SliceLP:
                 x, iters = x_new, iters + it
         finally:
             extra = np.flatnonzero(fixed & ~self.zero).astype(np.int32)
-            if extra.size:
-                self.h.changeColsBounds(extra.size, extra, np.zeros(extra.size),
-                                        np.full(extra.size, np.inf))
+            self.model.set_col_bounds(extra, 0.0, np.inf)
 
     def _normalized(self, x: np.ndarray, zero_rtol: float) -> np.ndarray:
         T = self.tensions(x, zero_rtol)
