@@ -42,9 +42,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from ._highs import new_highs, set_options
 from .cone import CERT_RTOL, Cone, ConeCheck, tension_cone
 from .lp import LPError, ViolationLP
+from .lpmodel import LPModel
 from .networks import ContactNetwork
 from .results import Result
 from .seeds import as_generator
@@ -72,16 +72,6 @@ ZERO_RTOL = 1e-12
 #: Tensions below this fraction of max(T) at contacts failing the check are fixed at 0
 #: when polishing.
 POLISH_RTOL = 1e-7
-
-
-def _options() -> dict:
-    return {
-        "output_flag": False,
-        "presolve": "off",  # keeps the basis valid between solves (warm starts)
-        "primal_feasibility_tolerance": 1e-10,
-        "dual_feasibility_tolerance": 1e-10,
-        "simplex_strategy": 1,  # dual simplex: stays warm when bounds tighten
-    }
 
 
 def _as_cone(net: ContactNetwork | Cone) -> Cone:
@@ -191,43 +181,31 @@ class StrengthLP:
 
     def __init__(self, net: ContactNetwork | Cone, lam: float, *, options: dict | None = None,
                  time_limit: float | None = None) -> None:
-        import highspy  # deferred: keeps `import polycone` light
-
-        self._hs = highspy
         self.cone = cone = _as_cone(net)
         self.lam = lam = _check_lam(lam)
-        nc, ne = cone.n_contacts, cone.n_elements
+        ne = cone.n_elements
         r = 1.0 / (1.0 + lam * cone.net.xi)
         G = cone.caps(lam)
         G = (G.multiply(np.concatenate([r, r])[:, None])).tocsr()
-        import scipy.sparse as sp
-
-        A = sp.vstack([cone.E, G], format="csc")
-        A.sort_indices()
         self.n_T = ne
         self.broken = np.zeros(ne, dtype=bool)
         self.zero = cone.forced_zeros(lam)
-        lp = highspy.HighsLp()
-        lp.num_col_, lp.num_row_ = ne, 3 * nc
-        lp.col_cost_ = np.ones(ne)
-        lp.col_lower_ = np.zeros(ne)
-        lp.col_upper_ = np.where(self.zero, 0.0, 1.0)
-        lp.row_lower_ = np.concatenate([np.zeros(nc), np.full(2 * nc, -np.inf)])
-        lp.row_upper_ = np.zeros(3 * nc)
-        lp.sense_ = highspy.ObjSense.kMaximize
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = ne, 3 * nc
-        lp.a_matrix_.start_ = A.indptr.astype(np.int32)
-        lp.a_matrix_.index_ = A.indices.astype(np.int32)
-        lp.a_matrix_.value_ = A.data
-        self.h = new_highs()
-        opts = _options()
-        opts.update(options or {})
-        if time_limit is not None:
-            opts["time_limit"] = float(time_limit)
-        set_options(self.h, opts)
-        self.h.passModel(lp)
-        self.n_solves = 0
+        # the layer's defaults: feasibility 1e-10, presolve off, dual simplex (stays
+        # warm when bounds tighten)
+        self.model = LPModel.from_parts(
+            np.ones(ne), [(cone.E, 0.0, 0.0), (G, -np.inf, 0.0)],
+            np.zeros(ne), np.where(self.zero, 0.0, 1.0), maximize=True, options=options,
+            time_limit=time_limit, what="strength LP")
+
+    @property
+    def h(self):
+        """The HiGHS solver object of :attr:`model`."""
+        return self.model.h
+
+    @property
+    def n_solves(self) -> int:
+        """HiGHS runs so far, retries included."""
+        return self.model.n_solves
 
     def fix_zero(self, elements: np.ndarray | list[int]) -> np.ndarray:
         """Break ``elements`` (hold them at 0) and fix the zeros that this forces.
@@ -236,14 +214,13 @@ class StrengthLP:
         self.broken[np.asarray(elements, dtype=np.int64)] = True
         zero = self.cone.forced_zeros(self.lam, fixed=self.broken)
         new = np.flatnonzero(zero & ~self.zero).astype(np.int32)
-        if new.size:
-            self.h.changeColsBounds(new.size, new, np.zeros(new.size), np.zeros(new.size))
+        self.model.set_col_bounds(new, 0.0, 0.0)
         self.zero = zero
         return new
 
     def cold(self) -> None:
         """Forget the basis: the next :meth:`solve` starts from scratch."""
-        self.h.clearSolver()
+        self.model.cold()
 
     def solve(self, *, cert_rtol: float = CERT_RTOL, strict: bool = True,
               max_polish: int = 3) -> StrengthResult:
@@ -277,7 +254,7 @@ class StrengthLP:
                 if chk.ok or rounds == max_polish or not np.any(small):
                     break
                 idx = np.flatnonzero(small).astype(np.int32)
-                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.zeros(idx.size))
+                self.model.set_col_bounds(idx, 0.0, 0.0)
                 held |= small
                 T, it = self._run()
                 # a basic column fixed at 0 may come back within the solver's tolerance
@@ -285,31 +262,20 @@ class StrengthLP:
                 T[held] = 0.0
                 iters += it
         finally:
-            idx = np.flatnonzero(held).astype(np.int32)
-            if idx.size:
-                self.h.changeColsBounds(idx.size, idx, np.zeros(idx.size), np.ones(idx.size))
+            self.model.set_col_bounds(np.flatnonzero(held), 0.0, 1.0)
         if strict and chk is not None and not chk.ok:
             raise LPError(f"strength tensions fail the independent check at lam = "
                           f"{self.lam!r}: {chk.worst}; network: {self.cone.net.identity()}")
         return self._result(T, chk, iters, t0, lp_strength)
 
     def _run(self) -> tuple[np.ndarray, int]:
-        """One HiGHS run (a cold retry if the warm one fails): cleaned tensions, iterations."""
-        hs = self._hs
-        self.h.run()
-        self.n_solves += 1
-        st = self.h.getModelStatus()
-        if st != hs.HighsModelStatus.kOptimal:
-            self.h.clearSolver()  # a warm basis HiGHS could not use: one cold retry
-            self.h.run()
-            self.n_solves += 1
-            st = self.h.getModelStatus()
-        if st != hs.HighsModelStatus.kOptimal:
-            raise LPError(f"strength LP: HiGHS returned '{self.h.modelStatusToString(st)}' "
-                          f"at lam = {self.lam!r}; network: {self.cone.net.identity()}")
-        T = np.clip(np.asarray(self.h.getSolution().col_value, dtype=float), 0.0, 1.0)
+        """One solve (the layer's retry rule where it has no verdict): cleaned tensions,
+        simplex iterations."""
+        rec = self.model.solve(where=f" at lam = {self.lam!r}",
+                               note=f"; network: {self.cone.net.identity()}")
+        T = np.clip(rec.x, 0.0, 1.0)
         T[self.zero | (T < ZERO_RTOL * float(T.max(initial=0.0)))] = 0.0
-        return T, int(self.h.getInfo().simplex_iteration_count)
+        return T, rec.iterations
 
     def _at_failing(self, T: np.ndarray, rtol: float) -> np.ndarray:
         """Elements at contacts whose balance or cap residual exceeds ``rtol``
