@@ -51,9 +51,7 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
-from polycone._highs import new_highs
 from polycone.cone import Cone, tension_cone
 from polycone.cycles import closure_cycles, closure_net, move_tables, self_loop_tables
 from polycone.networks import ContactNetwork
@@ -328,7 +326,7 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
     crossover: its point is central in the optimal face, and a vertex is not needed.
     Returns ``[T, s]``; raises :class:`PolytopeError` when HiGHS finds no optimum.
     """
-    import highspy
+    from polycone.lpmodel import LPError, LPInfeasible, LPModel, choose_backend
 
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
@@ -340,18 +338,12 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
     D, M = cone.D[act], cone.M[act]
     lx = lam * net.xi[act]
     s_col = np.concatenate([np.ones(nf), np.tile(lx, 2)]) if depth else np.zeros(nf + 2 * na)
-    A = sp.vstack([
-        sp.hstack([sp.vstack([rows_T, D - lam * M, -D - lam * M]), sp.csr_array(s_col[:, None])]),
-        sp.hstack([cone.E, sp.csr_array((nc, 1))]),
-        sp.csr_array(np.r_[np.ones(ne), 0.0][None, :]),
-    ], format="csc")
-    n_ub = nf + 2 * na
-    h = new_highs()
-    if depth and ne > ipm_above:
-        h.setOptionValue("solver", "ipm")
-        h.setOptionValue("run_crossover", "off")
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = ne + 1, A.shape[0]
+    blocks = [
+        (sp.hstack([sp.vstack([rows_T, D - lam * M, -D - lam * M]),
+                    sp.csr_array(s_col[:, None])]), -np.inf, 0.0),
+        (sp.hstack([cone.E, sp.csr_array((nc, 1))]), 0.0, 0.0),
+        (sp.csr_array(np.r_[np.ones(ne), 0.0][None, :]), float(ne), float(ne)),
+    ]
     if depth:
         cost = np.zeros(ne + 1)
         cost[-1] = -1.0
@@ -359,23 +351,18 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
     else:
         cost = np.r_[objective, 0.0]
         col_lo, col_hi = np.zeros(ne + 1), np.r_[np.where(zero, 0.0, np.inf), 0.0]
-    lp.col_cost_, lp.col_lower_, lp.col_upper_ = cost, col_lo, col_hi
-    lp.row_lower_ = np.r_[np.full(n_ub, -np.inf), np.zeros(nc), float(ne)]
-    lp.row_upper_ = np.r_[np.zeros(n_ub), np.zeros(nc), float(ne)]
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = ne + 1, A.shape[0]
-    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-    h.passModel(lp)
-    h.run()
-    st = h.getModelStatus()
-    if st == highspy.HighsModelStatus.kInfeasible:
+    lp = LPModel.from_parts(cost, blocks, col_lo, col_hi, what="polytope LP")
+    try:
+        # the depth LP wants a central point of its optimal face: no crossover
+        rec = lp.solve(backend=choose_backend(ne, ipm_above) if depth else "highs-simplex",
+                       crossover=False, where=f" at lam = {lam!r}")
+    except LPInfeasible:
         raise PolytopeError(
             f"the cone at lam = {lam!r} holds no T != 0 (LP infeasible): below the "
-            f"threshold? (network: {net.identity()})")
-    if st != highspy.HighsModelStatus.kOptimal:
-        raise PolytopeError(f"the polytope LP at lam = {lam!r} ended '{h.modelStatusToString(st)}'"
-                            f" (network: {net.identity()})")
-    return np.asarray(h.getSolution().col_value, dtype=float)
+            f"threshold? (network: {net.identity()})") from None
+    except LPError as err:
+        raise PolytopeError(f"{err} (network: {net.identity()})") from None
+    return rec.x
 
 
 def _z_of_T(poly: TensionPolytope, T: np.ndarray) -> np.ndarray:
@@ -421,6 +408,8 @@ def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
         The implicit equalities among the candidates (empty when none). Raises
         ValueError when an LP fails (an empty polyhedron, say).
     """
+    from polycone.lpmodel import LPError, LPModel
+
     A = sp.csr_array(A_ub)
     m, d = A.shape
     bounds = [(None, None)] * d if bounds is None else list(bounds)
@@ -431,11 +420,15 @@ def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
         eq = {} if A_eq is None else {
             "A_eq": sp.hstack([sp.csr_array(A_eq), sp.csr_array((A_eq.shape[0], k))],
                               format="csr"), "b_eq": b_eq}
-        res = linprog(np.r_[np.zeros(d), -np.ones(k)], A_ub=sp.hstack([A, S], format="csr"),
-                      b_ub=b_ub, bounds=bounds + [(0.0, 1.0)] * k, method="highs", **eq)
-        if res.status != 0:
-            raise ValueError(f"implicit-equality LP failed: {res.message}")
-        freed = res.x[d:] > eq_tol
+        lp = LPModel.from_linprog(np.r_[np.zeros(d), -np.ones(k)],
+                                  A_ub=sp.hstack([A, S], format="csr"), b_ub=b_ub,
+                                  bounds=bounds + [(0.0, 1.0)] * k,
+                                  what="implicit-equality LP", **eq)
+        try:
+            x = lp.solve().x
+        except LPError as err:
+            raise ValueError(str(err)) from None
+        freed = x[d:] > eq_tol
         if not np.any(freed):
             break
         cand = cand[~freed]
