@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
+from polycone.lpmodel import LPError, LPModel, LPSolve
 from polycone.polytope import implicit_equalities
 
 __all__ = [
@@ -27,6 +27,16 @@ __all__ = [
     "check_integrable",
     "normalized_rows",
 ]
+
+
+def _solve(c, what: str, accept: tuple[str, ...], **linprog_form) -> LPSolve:
+    """One LP in :func:`scipy.optimize.linprog`'s form on the library's LP layer
+    (:class:`polycone.lpmodel.LPModel`: its tolerances and retry rule); a status not in
+    ``accept`` raises ValueError in words."""
+    try:
+        return LPModel.from_linprog(c, what=what, **linprog_form).solve(accept=accept)
+    except LPError as err:
+        raise ValueError(str(err)) from None
 
 
 def as_csr(G, name: str = "G") -> sp.csr_array:
@@ -152,16 +162,16 @@ def chebyshev_center(
     cost = np.zeros(d + 1)
     cost[-1] = -1.0
     bounds = [(None, None)] * d + [(0.0, None)]
-    res = linprog(cost, A_ub=A_ub, b_ub=hn, bounds=bounds, method="highs")
+    res = _solve(cost, "Chebyshev-centre LP", ("optimal", "infeasible", "unbounded"),
+                 A_ub=A_ub, b_ub=hn, bounds=bounds)
     capped = False
-    if res.status == 3:  # unbounded: arbitrarily large balls fit
+    if res.status == "unbounded":  # arbitrarily large balls fit
         bounds[-1] = (0.0, max_radius)
-        res = linprog(cost, A_ub=A_ub, b_ub=hn, bounds=bounds, method="highs")
+        res = _solve(cost, "Chebyshev-centre LP", ("optimal", "infeasible"), A_ub=A_ub,
+                     b_ub=hn, bounds=bounds)
         capped = True
-    if res.status == 2:
+    if res.status == "infeasible":
         raise ValueError("the polyhedron {G x <= h} is empty (Chebyshev LP infeasible)")
-    if res.status != 0:
-        raise ValueError(f"Chebyshev-centre LP failed: {res.message}")
     radius = float(res.x[-1])
     if radius < min_radius:
         eq = keep[implicit_equalities(Gn, hn, eq_tol=eq_tol)]
@@ -182,17 +192,13 @@ def chebyshev_center(
 def check_integrable(Gn: sp.csr_array, c: np.ndarray, tol: float) -> None:
     """Raise if ``exp(-c x)`` grows along a recession direction of P."""
     d = Gn.shape[1]
-    res = linprog(
-        c,
-        A_ub=Gn,
-        b_ub=np.zeros(Gn.shape[0]),
-        bounds=[(-1.0, 1.0)] * d,
-        method="highs",
-    )
-    if res.status == 0 and res.fun < -tol:
+    # u = 0 is feasible and the box bounds u: always optimal
+    res = _solve(c, "integrability LP", ("optimal",), A_ub=Gn, b_ub=np.zeros(Gn.shape[0]),
+                 bounds=[(-1.0, 1.0)] * d)
+    if res.lp_objective < -tol:
         raise ValueError(
             f"c: exp(-c . x) is not integrable on P, it grows along the recession "
-            f"direction u (|u|_inf <= 1) with c . u = {res.fun:.3g} < 0"
+            f"direction u (|u|_inf <= 1) with c . u = {res.lp_objective:.3g} < 0"
         )
 
 
@@ -204,16 +210,10 @@ def check_bounded(Gn: sp.csr_array, max_dense: int) -> None:
     A_ub = sp.hstack([-sp.eye_array(m), sp.csr_array(np.ones((m, 1)))], format="csr")
     cost = np.zeros(m + 1)
     cost[-1] = -1.0
-    res = linprog(
-        cost,
-        A_ub=A_ub,
-        b_ub=np.zeros(m),
-        A_eq=A_eq,
-        b_eq=np.zeros(d),
-        bounds=[(0.0, 1.0)] * m + [(None, None)],
-        method="highs",
-    )
-    if res.status != 0 or res.x[-1] <= 1e-12:
+    # w = 0, s = 0 is feasible and s <= w_i <= 1 bounds it: an optimum exists
+    res = _solve(cost, "Stiemke LP", ("optimal",), A_ub=A_ub, b_ub=np.zeros(m),
+                 A_eq=A_eq, b_eq=np.zeros(d), bounds=[(0.0, 1.0)] * m + [(None, None)])
+    if res.x[-1] <= 1e-12:
         raise ValueError(
             "the polyhedron {G x <= h} is unbounded (it contains a ray); the uniform "
             "target needs a bounded polytope, see sample_exponential for cones"
