@@ -49,21 +49,43 @@ def set_options(h, options: dict) -> None:
     Raises
     ------
     ValueError
-        Naming the option and the value HiGHS refused.
+        Naming the option and the value HiGHS refused, why (no such option, or the
+        type it takes) and where HiGHS lists its options.
+
+    Examples
+    --------
+    >>> from polycone._highs import new_highs, set_options
+    >>> h = new_highs()
+    >>> set_options(h, {"presolve": "off", "time_limit": 10.0})
+    >>> try:
+    ...     set_options(h, {"primal_feasibilty_tolerance": 1e-9})
+    ... except ValueError as err:
+    ...     print(str(err).split(";")[0])
+    HiGHS option 'primal_feasibilty_tolerance' = 1e-09 refused: no such HiGHS option (misspelt?)
     """
     import highspy
 
     for name, value in options.items():
         if h.setOptionValue(name, value) != highspy.HighsStatus.kOk:
-            known = name in _option_names(h)
-            why = ("a value out of its type or range" if known
-                   else "no such HiGHS option (misspelt?)")
-            raise ValueError(f"HiGHS option {name!r} = {value!r} refused: {why}")
+            raise ValueError(f"HiGHS option {name!r} = {value!r} refused: "
+                             f"{_why_refused(h, name)}")
 
 
-def _option_names(h) -> set[str]:
-    """Names of the options ``h`` knows (empty if this highspy cannot list them)."""
-    try:
-        return {k for k in dir(h.getOptions()) if not k.startswith("_")}
-    except Exception:  # noqa: BLE001 - only used to word the error message
-        return set()
+#: Where HiGHS lists its options, their types and ranges.
+OPTIONS_URL = "https://ergo-code.github.io/HiGHS/stable/options/definitions/"
+
+_TYPES = {"kBool": "a bool", "kInt": "an int", "kDouble": "a float", "kString": "a string"}
+
+
+def _why_refused(h, name: str) -> str:
+    """Why HiGHS refused option ``name``: unknown, or its value's type or range."""
+    import highspy
+
+    status, kind = h.getOptionType(name)
+    if status != highspy.HighsStatus.kOk:
+        return f"no such HiGHS option (misspelt?); the options are listed at {OPTIONS_URL}"
+    kind = _TYPES.get(getattr(kind, "name", ""), "another type")
+    current = h.getOptionValue(name)
+    current = current[1] if isinstance(current, tuple) else current
+    return (f"it takes {kind} in HiGHS's range for it (now {current!r}; types and "
+            f"ranges at {OPTIONS_URL})")
