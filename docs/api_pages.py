@@ -83,6 +83,12 @@ GROUPS: dict[str, tuple[str, list[str]]] = {
         "({doc}`/howto/blends_failure`).",
         ["strength", "StrengthResult", "StrengthLP", "progressive_failure",
          "FailureResult", "break_element"]),
+    "Linear programs": (
+        "The one LP model layer every LP of the library is built and solved by: "
+        "checked options, default tolerances, the retry rule, statuses in words "
+        "({doc}`/explanation/lp_layer`).",
+        ["LPModel", "LPSolve", "LPInfeasible", "LPUnbounded", "LPLimitReached",
+         "LPSolverFailed"]),
     "Files": (
         "Networks to and from CSV files ({doc}`/howto/network_files`, "
         "{doc}`/reference/formats`).",

@@ -11,7 +11,9 @@ polytope in transfer coordinates with its cycle basis and move tables
 (:mod:`polycone.polytope`, sampled by :mod:`ensembles.chains`), a plain baseline
 (:mod:`polycone.naive`), the mean-field theory (:mod:`polycone.theory`) and ways of
 rewriting a network without changing it (:mod:`polycone.transforms`, for metamorphic
-tests). Importing this package loads neither numba, dask nor seaborn.
+tests). The slice, strength and polytope LPs are built and solved by one LP layer
+(:mod:`polycone.lpmodel`).
+Importing this package loads neither numba, dask nor seaborn.
 """
 
 from ._version import version as __version__
@@ -37,6 +39,14 @@ from .failure import (
 )
 from .ipm import IPMUnresolved, ipm_threshold
 from .lp import LPError, ThresholdResult, threshold
+from .lpmodel import (
+    LPInfeasible,
+    LPLimitReached,
+    LPModel,
+    LPSolve,
+    LPSolverFailed,
+    LPUnbounded,
+)
 from .maxslack import MaxSlackLP, MaxSlackResult, max_slack, slack_bound
 from .naive import NaiveThresholdResult, naive_threshold
 from .netfiles import read_network, write_network
@@ -64,6 +74,12 @@ __all__ = [
     "FiberType",
     "IPMUnresolved",
     "LPError",
+    "LPInfeasible",
+    "LPLimitReached",
+    "LPModel",
+    "LPSolve",
+    "LPSolverFailed",
+    "LPUnbounded",
     "MaxSlackLP",
     "MaxSlackResult",
     "NaiveThresholdResult",

@@ -1,4 +1,10 @@
-"""One LP model layer: every HiGHS LP of the library is built, solved and checked here.
+"""One LP model layer: the library's HiGHS LPs are built, solved and checked here.
+
+The slice LP (:class:`polycone.SliceLP`: max slack and random edges), the strength LP
+(:class:`polycone.StrengthLP`), the polytope's depth, vertex and implicit-equality LPs
+(:mod:`polycone.polytope`) and the polyhedra checks (:mod:`ensembles.chains.polyhedra`)
+use it; the threshold's violation LP (:mod:`polycone.violation`) still builds its own
+model.
 
 An :class:`LPModel` is built once from sparse data (costs, column bounds, row bounds and
 a CSC matrix; :meth:`LPModel.from_parts` stacks the row blocks callers build,
