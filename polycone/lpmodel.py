@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from ._highs import new_highs, set_options
 from .results import Result
@@ -269,7 +270,7 @@ def choose_backend(n_col: int, ipm_above: int | None) -> str:
     return "highs-ipm" if ipm_above is not None and n_col > ipm_above else "highs-simplex"
 
 
-def _as_bounds(v, n: int, default: float, name: str) -> np.ndarray:
+def _as_vector(v, n: int, default: float, name: str) -> np.ndarray:
     """``v`` as a float vector of length ``n`` (a scalar or None broadcast)."""
     a = np.full(n, default, dtype=float) if v is None else np.asarray(v, dtype=float)
     a = np.broadcast_to(a, (n,)) if a.ndim == 0 else a
@@ -320,7 +321,8 @@ class LPModel:
     ([0.75, 0.25], 1.25)
     """
 
-    def __init__(self, cost, A, row_lower, row_upper, col_lower=None, col_upper=None, *,
+    def __init__(self, cost: ArrayLike, A, row_lower: ArrayLike, row_upper: ArrayLike,
+                 col_lower: ArrayLike | None = None, col_upper: ArrayLike | None = None, *,
                  maximize: bool = False, options: dict | None = None,
                  time_limit: float | None = None, backend: str | None = None,
                  what: str = "LP") -> None:
@@ -335,11 +337,11 @@ class LPModel:
         self._start = A.indptr.astype(np.int32)
         self._index = A.indices.astype(np.int32)
         self._value = np.asarray(A.data, dtype=float)
-        self._cost = _as_bounds(cost, self.n_col, 0.0, "cost")
-        self._col_lower = _as_bounds(col_lower, self.n_col, 0.0, "col_lower")
-        self._col_upper = _as_bounds(col_upper, self.n_col, np.inf, "col_upper")
-        self._row_lower = _as_bounds(row_lower, self.n_row, -np.inf, "row_lower")
-        self._row_upper = _as_bounds(row_upper, self.n_row, np.inf, "row_upper")
+        self._cost = _as_vector(cost, self.n_col, 0.0, "cost")
+        self._col_lower = _as_vector(col_lower, self.n_col, 0.0, "col_lower")
+        self._col_upper = _as_vector(col_upper, self.n_col, np.inf, "col_upper")
+        self._row_lower = _as_vector(row_lower, self.n_row, -np.inf, "row_lower")
+        self._row_upper = _as_vector(row_upper, self.n_row, np.inf, "row_upper")
         self.maximize = bool(maximize)
         self.options = {**DEFAULT_OPTIONS, **(options or {})}
         if time_limit is not None:
@@ -356,7 +358,8 @@ class LPModel:
     # -- building ---------------------------------------------------------------------
 
     @classmethod
-    def from_parts(cls, cost, blocks, col_lower=None, col_upper=None, **kwargs) -> LPModel:
+    def from_parts(cls, cost: ArrayLike, blocks: list[tuple], col_lower: ArrayLike | None = None,
+                   col_upper: ArrayLike | None = None, **kwargs) -> LPModel:
         """A model whose rows are ``blocks``, stacked: each ``(matrix, lower, upper)``.
 
         Examples
@@ -379,7 +382,8 @@ class LPModel:
                    np.concatenate(hi), col_lower, col_upper, **kwargs)
 
     @classmethod
-    def from_linprog(cls, c, A_ub=None, b_ub=None, A_eq=None, b_eq=None, bounds=None,
+    def from_linprog(cls, c: ArrayLike, A_ub=None, b_ub: ArrayLike | None = None, A_eq=None,
+                     b_eq: ArrayLike | None = None, bounds: list | tuple | None = None,
                      **kwargs) -> LPModel:
         """``min c . x  s.t.  A_ub x <= b_ub, A_eq x = b_eq, bounds`` in the form of
         :func:`scipy.optimize.linprog` (``bounds``: one ``(lo, hi)`` pair or one per
@@ -435,16 +439,16 @@ class LPModel:
         set_options(self.h, options)
         self.options.update(options)
 
-    def set_costs(self, cost, maximize: bool | None = None) -> None:
+    def set_costs(self, cost: ArrayLike, maximize: bool | None = None) -> None:
         """New objective; the basis is kept."""
-        self._cost = _as_bounds(cost, self.n_col, 0.0, "cost")
+        self._cost = _as_vector(cost, self.n_col, 0.0, "cost")
         self.h.changeColsCost(self.n_col, np.arange(self.n_col, dtype=np.int32), self._cost)
         if maximize is not None and bool(maximize) != self.maximize:
             self.maximize = bool(maximize)
             self.h.changeObjectiveSense(self._hs.ObjSense.kMaximize if self.maximize
                                         else self._hs.ObjSense.kMinimize)
 
-    def set_col_bounds(self, cols, lower, upper) -> None:
+    def set_col_bounds(self, cols: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> None:
         """New bounds of columns ``cols``; the basis is kept."""
         idx = np.asarray(cols, dtype=np.int32).ravel()
         if idx.size == 0:
@@ -454,9 +458,10 @@ class LPModel:
         self._col_lower[idx], self._col_upper[idx] = lo, hi
         self.h.changeColsBounds(idx.size, idx, lo, hi)
 
-    def set_values(self, value=None, *, cost=None, col_lower=None, col_upper=None,
-                   row_lower=None, row_upper=None, maximize: bool | None = None,
-                   keep_basis: bool = True) -> None:
+    def set_values(self, value: ArrayLike | None = None, *, cost: ArrayLike | None = None,
+                   col_lower: ArrayLike | None = None, col_upper: ArrayLike | None = None,
+                   row_lower: ArrayLike | None = None, row_upper: ArrayLike | None = None,
+                   maximize: bool | None = None, keep_basis: bool = True) -> None:
         """Pass new matrix values on the same pattern (and any new costs or bounds);
         with ``keep_basis`` the last basis is set again, so the next solve is warm."""
         basis = self.h.getBasis() if keep_basis and self.n_solves else None
@@ -471,7 +476,7 @@ class LPModel:
                            ("_row_lower", row_lower, self.n_row),
                            ("_row_upper", row_upper, self.n_row)):
             if v is not None:
-                setattr(self, name, _as_bounds(v, n, 0.0, name[1:]))
+                setattr(self, name, _as_vector(v, n, 0.0, name[1:]))
         if maximize is not None:
             self.maximize = bool(maximize)
         self._pass()
@@ -494,9 +499,9 @@ class LPModel:
     # -- solving ------------------------------------------------------------------------
 
     def solve(self, *, backend: str | None = None, strategy: int | None = None,
-              crossover: bool = True, accept: tuple[str, ...] = ("optimal",),
-              where: str = "", note: str = "", hints: dict[str, str] | None = None
-              ) -> LPSolve:
+              crossover: bool = True, presolve: bool | None = None,
+              accept: tuple[str, ...] = ("optimal",), where: str = "", note: str = "",
+              hints: dict[str, str] | None = None) -> LPSolve:
         """Solve, retrying by :data:`RETRIES` where an attempt has no verdict.
 
         Parameters
@@ -509,6 +514,9 @@ class LPModel:
             option ``simplex_strategy``).
         crossover : bool
             With ``'highs-ipm'``: cross over to a vertex (False: the interior point).
+        presolve : bool, optional
+            HiGHS's presolve for this solve's attempts (default the option
+            ``presolve``, off; on pays for some cold solves, never for warm ones).
         accept : tuple of str
             Statuses returned rather than raised (``'infeasible'`` for a caller to whom
             infeasibility is an answer).
@@ -533,16 +541,18 @@ class LPModel:
         for k, (be, strat, cross) in enumerate(plan):
             if k:
                 self.h.clearSolver()  # every retry is cold
-            warm = bool(self.h.getBasis().valid)
-            status, words, simplex_it, ipm = self._attempt(be, strat, cross)
+            warm = be == "highs-simplex" and bool(self.h.getBasis().valid)
+            status, words, simplex_it, ipm = self._attempt(be, strat, cross, presolve)
             it, ipm_it = it + simplex_it, ipm_it + ipm
             how = names[k] or ("warm " if warm else "") + _describe(be, strat, cross)
             attempts.append(f"{how}: {_SHORT[status]}")
-            verdict = status in ("infeasible", "unbounded") and be == "highs-simplex" \
-                and not warm
+            verdict = (status in ("infeasible", "unbounded") and be == "highs-simplex"
+                       and not warm)
             if status == "optimal" or verdict:
                 break
         self.n_solves += len(attempts)
+        if presolve is not None:
+            set_options(self.h, {"presolve": self.options["presolve"]})
         x = np.asarray(self.h.getSolution().col_value, dtype=float)
         obj = float(self.h.getInfo().objective_function_value) if status == "optimal" \
             else float("nan")
@@ -557,14 +567,16 @@ class LPModel:
             raise _ERRORS[status](msg, rec)
         return rec
 
-    def _attempt(self, backend: str, strategy: int, crossover: bool
-                 ) -> tuple[str, str, int, int]:
+    def _attempt(self, backend: str, strategy: int, crossover: bool,
+                 presolve: bool | None = None) -> tuple[str, str, int, int]:
         """One HiGHS run with the back end's options: (status, in words, simplex and
         crossover iterations, interior-point iterations)."""
         if backend == "highs-simplex":
             opts = {"solver": "simplex", "simplex_strategy": int(strategy)}
         else:
             opts = {"solver": "ipm", "run_crossover": "on" if crossover else "off"}
+        if presolve is not None:
+            opts["presolve"] = "on" if presolve else "off"
         set_options(self.h, opts)
         self.h.run()
         info = self.h.getInfo()

@@ -98,12 +98,12 @@ def test_a_failed_first_attempt_is_retried_cold(monkeypatch):
     want = _toy().solve()
     real, calls = LPModel._attempt, []
 
-    def planted(self, backend, strategy, crossover):
+    def planted(self, backend, strategy, crossover, presolve=None):
         calls.append((backend, strategy))
         if len(calls) == 1:
             self.h.run()
             return "failed", "ended without an answer (planted)", 7, 0
-        return real(self, backend, strategy, crossover)
+        return real(self, backend, strategy, crossover, presolve)
 
     monkeypatch.setattr(LPModel, "_attempt", planted)
     lp = _toy(options={"simplex_strategy": 4})
@@ -252,10 +252,13 @@ def test_interior_point_backend_agrees_with_simplex():
         if s.status != "optimal":
             continue
         lp.cold()
-        for cross in (True, False):
-            t = lp.solve(backend="highs-ipm", crossover=cross)
-            assert t.backend == "highs-ipm" and t.ipm_iterations > 0
+        for cross, pre in ((True, None), (False, True)):
+            t = lp.solve(backend="highs-ipm", crossover=cross, presolve=pre)
+            # (presolve may solve a small LP outright: no interior-point iteration)
+            assert t.backend == "highs-ipm" and (t.ipm_iterations > 0 or pre)
+            assert t.attempts[0].startswith("interior point")
             assert t.lp_objective == pytest.approx(s.lp_objective, abs=1e-7)
+            assert lp.h.getOptionValue("presolve")[1] == "off"  # the model's, restored
 
 
 # ------------------------------------------------------------------ warm changes
