@@ -56,6 +56,7 @@ __all__ = [
     "BACKENDS",
     "DEFAULT_OPTIONS",
     "FEASIBILITY_TOL",
+    "HIGHS_DEFAULTS",
     "RETRIES",
     "LPInfeasible",
     "LPLimitReached",
@@ -78,6 +79,14 @@ DEFAULT_OPTIONS: dict = {
     "dual_feasibility_tolerance": FEASIBILITY_TOL,
     "simplex_strategy": 1,  # dual simplex: stays warm when bounds tighten
 }
+
+#: HiGHS's own presolve and tolerances (1e-7), for LPs whose answers are starting
+#: points, never returned states: the polytope's depth and vertex LPs, whose points
+#: start the samplers' chains. Those draws are pinned bit for bit, and the layer's
+#: 1e-10 moves the start (another optimal point of a degenerate LP, or the same one
+#: to round-off).
+HIGHS_DEFAULTS: dict = {"presolve": "choose", "primal_feasibility_tolerance": 1e-7,
+                        "dual_feasibility_tolerance": 1e-7}
 
 #: The back ends a solve can name.
 BACKENDS = ("highs-simplex", "highs-ipm")

@@ -326,7 +326,7 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
     crossover: its point is central in the optimal face, and a vertex is not needed.
     Returns ``[T, s]``; raises :class:`PolytopeError` when HiGHS finds no optimum.
     """
-    from polycone.lpmodel import LPError, LPInfeasible, LPModel, choose_backend
+    from polycone.lpmodel import HIGHS_DEFAULTS, LPError, LPInfeasible, LPModel, choose_backend
 
     net = cone.net
     ne, nc = cone.n_elements, cone.n_contacts
@@ -351,7 +351,10 @@ def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
     else:
         cost = np.r_[objective, 0.0]
         col_lo, col_hi = np.zeros(ne + 1), np.r_[np.where(zero, 0.0, np.inf), 0.0]
-    lp = LPModel.from_parts(cost, blocks, col_lo, col_hi, what="polytope LP")
+    # HiGHS's own tolerances: the point starts chains (pinned draws), it is no state the
+    # library returns (HIGHS_DEFAULTS)
+    lp = LPModel.from_parts(cost, blocks, col_lo, col_hi, options=HIGHS_DEFAULTS,
+                            what="polytope LP")
     try:
         # the depth LP wants a central point of its optimal face: no crossover
         rec = lp.solve(backend=choose_backend(ne, ipm_above) if depth else "highs-simplex",
