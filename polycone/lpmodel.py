@@ -18,7 +18,8 @@ a CSC matrix; :meth:`LPModel.from_parts` stacks the row blocks callers build,
   tension; a vertex within ``1e-7`` of feasibility would not, so the solver's tolerance
   sits below the check's (the callers scale their rows so that entries are at most 1 and
   the values ``O(1)``, where absolute and relative tolerances agree). Presolve is off:
-  bases carry over between solves (warm starts), and a one-shot LP loses little;
+  bases carry over between solves (warm starts), and a one-shot LP loses little. The
+  polytope's chain-start LPs keep HiGHS's own (:data:`HIGHS_DEFAULTS`);
 * **one retry rule** (:data:`RETRIES`): a solve that ends without a verdict (a warm basis
   HiGHS could not use, an iteration or time limit, numerical trouble, an interior-point
   run that ended unknown) is retried cold by the dual simplex, then by the interior
