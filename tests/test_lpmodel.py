@@ -296,3 +296,18 @@ def test_from_parts_and_bounds_are_checked():
     with pytest.raises(ValueError, match="bounds must be one"):
         LPModel.from_linprog(np.ones(2), A_ub=np.ones((1, 2)), b_ub=[1.0],
                              bounds=[(0, 1)] * 3)
+
+
+def test_no_hand_built_lp_outside_the_layer():
+    """HiGHS models are passed and scipy's linprog called only by the layer itself, the
+    naive reference method (an independent solve on purpose) and the violation LP
+    (still to move onto the layer)."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    call = re.compile(r"\.passModel\(|(?<![\w.])linprog\(|highspy\.Highs\(\)")
+    found = sorted(str(p.relative_to(root)) for pkg in ("polycone", "ensembles", "studies")
+                   for p in (root / pkg).rglob("*.py") if call.search(p.read_text()))
+    assert found == ["polycone/_highs.py", "polycone/lpmodel.py", "polycone/naive.py",
+                     "polycone/violation.py"]
