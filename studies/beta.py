@@ -126,7 +126,7 @@ def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
            "nu": 1 / res.b, "beta_from_collapse": res.a / res.b,
            "beta_from_collapse_se": abs(res.a / res.b) * np.hypot(res.a_se / res.a,
                                                                   res.b_se / res.b)}
-    return fit, collapsed_frame(N, x, y, s, res.a, res.b)
+    return fit, collapsed_frame(N, x, y, s, a=res.a, b=res.b)
 
 
 def _fixed_effects(g: pd.DataFrame, lo: float, hi: float, seed: int) -> dict:

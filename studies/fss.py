@@ -108,7 +108,7 @@ def _slack_collapse(Ns: list[int], samples: int, eps: np.ndarray, seed: int
                    mean.se.to_numpy(), a0=0.25, b0=0.5)
     frame = collapsed_frame(mean.N.to_numpy(), mean.eps.to_numpy(),
                             mean.order_parameter.to_numpy(),
-                            mean.se.to_numpy(), res.a, res.b)
+                            mean.se.to_numpy(), a=res.a, b=res.b)
     fit = {"a": res.a, "a_se": res.a_se, "b": res.b, "b_se": res.b_se, "S": res.S,
            "beta_from_collapse": res.a / res.b if res.b else float("nan"), "sizes": Ns,
            "samples": samples}

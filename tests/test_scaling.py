@@ -96,7 +96,7 @@ def scaled_data(rng: np.random.Generator, n_per: int = 50, rel: float = 0.02):
 
 def test_collapse_recovers_exponents_within_errors():
     N, x, y, se = scaled_data(np.random.default_rng(24))
-    r = collapse(N, x, y, se, 0.2, 0.4, n_boot=20, seed=3)
+    r = collapse(N, x, y, se, a0=0.2, b0=0.4, n_boot=20, seed=3)
     print(f"a = {r.a:.4f} +- {r.a_se:.4f} (curvature) +- {r.a_boot_se:.4f} (bootstrap); "
           f"b = {r.b:.4f} +- {r.b_se:.4f} +- {r.b_boot_se:.4f}; S = {r.S:.3f} "
           f"over {r.n_terms:.1f} terms")
@@ -105,17 +105,17 @@ def test_collapse_recovers_exponents_within_errors():
     assert 0.7 < r.S < 1.6  # consistent with the errors
     assert r.boot.shape == (20, 2)
     # the truth collapses far better than a wrong exponent
-    assert collapse_quality(N, x, y, se, A_TRUE, B_EXP)[0] < 0.5 * collapse_quality(
-        N, x, y, se, A_TRUE, B_EXP + 0.1)[0]
+    assert collapse_quality(N, x, y, se, a=A_TRUE, b=B_EXP)[0] < 0.5 * collapse_quality(
+        N, x, y, se, a=A_TRUE, b=B_EXP + 0.1)[0]
     df = r.frame(N, x, y, se)
     assert np.allclose(df.Y, y * N**r.a) and np.allclose(df.X, x * N**r.b)
-    assert list(collapsed_frame(N, x, y, se, 0.1, 0.2).columns) == [
+    assert list(collapsed_frame(N, x, y, se, a=0.1, b=0.2).columns) == [
         "N", "x", "y", "se", "X", "Y", "Y_se"]
 
 
 def test_collapse_with_one_exponent_fixed():
     N, x, y, se = scaled_data(np.random.default_rng(25))
-    r = collapse(N, x, y, se, A_TRUE, 0.4, fit_a=False)
+    r = collapse(N, x, y, se, a0=A_TRUE, b0=0.4, fit_a=False)
     print(f"b alone: {r.b:.4f} +- {r.b_se:.4f}")
     assert r.a == A_TRUE and np.isnan(r.a_se) and r.params == ("b",)
     assert abs(r.b - B_EXP) < 4 * r.b_se
@@ -131,9 +131,9 @@ def test_collapse_with_one_exponent_fixed():
         (lambda: extrapolate(SIZES[:2], np.ones(2), np.ones(2)), "fewer than the 3"),
         (lambda: extrapolate(SIZES, np.ones(9), np.ones(9), model="exp"), "model must be"),
         (lambda: fit_width(np.r_[0.0, SIZES], np.ones(10), np.ones(10)), "N must be"),
-        (lambda: collapse(np.full(5, 8.0), np.arange(1, 6), np.ones(5), np.ones(5), 0, 0),
+        (lambda: collapse(np.full(5, 8.0), np.arange(1, 6), np.ones(5), np.ones(5), a0=0, b0=0),
          "need >= 2 sizes"),
-        (lambda: collapse(*scaled_data(np.random.default_rng(0)), 0.2, 0.4, n_boot=5),
+        (lambda: collapse(*scaled_data(np.random.default_rng(0)), a0=0.2, b0=0.4, n_boot=5),
          "explicit seed"),
         (lambda: threshold_widths([8, 8], [1.0, np.nan], seed=0), "NaN"),
     ],

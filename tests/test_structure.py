@@ -209,3 +209,72 @@ def test_function_sizes():
     assert not unexplained, f"functions over {MAX_FUNCTION_LINES} code lines: {unexplained}"
     stale = sorted(set(LONG_FUNCTIONS) - set(long))
     assert not stale, f"exceptions no longer needed: {stale}"
+
+
+#: Positional parameters (``self`` not counted) a public function may take: the data,
+#: as ``threshold(net, *, ...)`` or ``max_slack(net, lam, *, ...)``; options are
+#: keyword-only.
+MAX_POSITIONAL = 3
+
+#: Public names that take more, ``package:name``, each with why: every one of its
+#: positional parameters is data (arrays of one row per point, or the task and its
+#: grid), or what is left to do. None may be added.
+MANY_POSITIONAL: dict[str, str] = {
+    "ensembles.disorder:collapse": "data: N, x, y, se (one row per point)",
+    "ensembles.disorder:collapse_quality": "data: N, x, y, se (one row per point)",
+    "ensembles.disorder:collapsed_frame": "data: N, x, y, se (one row per point)",
+    "ensembles.disorder:CollapseResult.frame": "data: N, x, y, se (one row per point)",
+    "ensembles.disorder:extrapolate": "data N, value, se, and the model (documented so)",
+    "ensembles.disorder:run_ensemble": "the task, its parameters, how many, which seed",
+    "ensembles.chains:sample_uniform": "data: G, h, x0, and the draws (documented so)",
+    "ensembles.chains:sample_exponential": "data: G, h, c, x0, and the draws",
+    "polycone:SliceLP.__init__": "not keyword-only yet (options, time_limit)",
+    "polycone:SliceLP.set_lam": "not keyword-only yet (cost, maximize, keep_basis)",
+    "polycone:SliceLP.solve_checked": "not keyword-only yet (its tolerances)",
+    "polycone:edge_rank": "not keyword-only yet (its tolerances)",
+    "ensembles.chains:AugmentedKernel.advance": "not keyword-only yet (thin, store_z, push)",
+    "ensembles.chains:CoordinateKernel.__init__": "not keyword-only yet (its tolerances)",
+    "ensembles.chains:CoordinateKernel.advance": "not keyword-only yet (thin, store_z)",
+    "ensembles.chains:GibbsKernel.__init__": "not keyword-only yet (block, moves, tree)",
+    "ensembles.chains:GibbsKernel.advance": "not keyword-only yet (thin, store_z, push)",
+    "ensembles.chains:Kernel.advance": "not keyword-only yet (thin, store_z)",
+    "ensembles.chains:MaxEntropySampler.__init__": "not keyword-only yet (n_chains, seed)",
+    "ensembles.chains:MaxEntropySampler.observable": "not keyword-only yet (thin, bins)",
+    "ensembles.chains:make_kernel": "not keyword-only yet (beta, block, moves)",
+    "ensembles.chains:max_entropy_slack": "not keyword-only yet (its targets, seed)",
+}
+
+
+def _positional_counts() -> dict[str, int]:
+    """``package:name -> positional parameters`` of every function and method (public,
+    or ``__init__`` of a class that is not a dataclass) of a name the packages export."""
+    import dataclasses
+    import importlib
+    import inspect
+
+    out: dict[str, int] = {}
+    for pkg in ("polycone", "ensembles.chains", "ensembles.disorder"):
+        mod = importlib.import_module(pkg)
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            funcs = [(name, obj)] if inspect.isfunction(obj) else []
+            if inspect.isclass(obj):
+                funcs = [(f"{name}.{n}", f) for n, f in vars(obj).items()
+                         if inspect.isfunction(f) and (not n.startswith("_") or (
+                             n == "__init__" and not dataclasses.is_dataclass(obj)))]
+            for qual, f in funcs:
+                kinds = (inspect.Parameter.POSITIONAL_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+                out[f"{pkg}:{qual}"] = sum(
+                    1 for p in inspect.signature(f).parameters.values()
+                    if p.kind in kinds and p.name not in ("self", "cls"))
+    return out
+
+
+def test_options_are_keyword_only():
+    counts = _positional_counts()
+    assert counts["polycone:threshold"] == 1 and counts["polycone:max_slack"] == 2
+    many = {k: n for k, n in counts.items() if n > MAX_POSITIONAL}
+    unexplained = {k: n for k, n in many.items() if k not in MANY_POSITIONAL}
+    assert not unexplained, f"public names with > {MAX_POSITIONAL} positional: {unexplained}"
+    stale = sorted(set(MANY_POSITIONAL) - set(many))
+    assert not stale, f"exceptions no longer needed: {stale}"

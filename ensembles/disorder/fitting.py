@@ -358,9 +358,9 @@ def window_scan(
     epsilon: np.ndarray,
     y: np.ndarray,
     se: np.ndarray,
+    *,
     lows: Sequence[float] | None = None,
     highs: Sequence[float] | None = None,
-    *,
     omega: Omega = None,
     min_points: int = 3,
 ) -> pd.DataFrame:

@@ -435,7 +435,7 @@ def _quality_terms(Nv, xv, yv, sv, sizes, a: float, b: float,
 
 
 def collapse_quality(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
-                     a: float, b: float, *, bandwidth: float = 0.02) -> tuple[float, float]:
+                     *, a: float, b: float, bandwidth: float = 0.02) -> tuple[float, float]:
     """Houdayer-Hartmann ``S`` of ``y N^a`` against ``x N^b``, and the number of
     terms it averages (points covered by another size, fractional near the
     ends of a size's range).
@@ -458,7 +458,7 @@ def collapse_quality(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray
 
 
 def collapsed_frame(N: np.ndarray, x: np.ndarray, y: np.ndarray, se: np.ndarray,
-                    a: float, b: float) -> pd.DataFrame:
+                    *, a: float, b: float) -> pd.DataFrame:
     """Data in collapse coordinates, for plotting: N, x, y, se, X = x N^b,
     Y = y N^a, Y_se = se N^a.
 
@@ -512,7 +512,7 @@ class CollapseResult:
 
     def frame(self, N: np.ndarray, x: np.ndarray, y: np.ndarray,
               se: np.ndarray) -> pd.DataFrame:
-        return collapsed_frame(N, x, y, se, self.a, self.b)
+        return collapsed_frame(N, x, y, se, a=self.a, b=self.b)
 
 
 def collapse(
@@ -520,9 +520,9 @@ def collapse(
     x: np.ndarray,
     y: np.ndarray,
     se: np.ndarray,
+    *,
     a0: float,
     b0: float,
-    *,
     fit_a: bool = True,
     fit_b: bool = True,
     min_overlap: float = 0.3,
@@ -592,7 +592,7 @@ def collapse(
         boot = _bootstrap_exponents(data, objective, q, step, n_boot, seed)
     bse = np.std(boot, axis=0, ddof=1) if n_boot > 1 else np.full(2, np.nan)
     bse[[i for i in range(2) if i not in free]] = np.nan
-    S, n_terms = collapse_quality(*data[:4], *p, bandwidth=bandwidth)
+    S, n_terms = collapse_quality(*data[:4], a=p[0], b=p[1], bandwidth=bandwidth)
     return CollapseResult(
         a=float(p[0]), a_se=float(se_full[0]), b=float(p[1]), b_se=float(se_full[1]),
         S=S, n_terms=n_terms, covariance=cov, params=tuple("ab"[i] for i in free),
