@@ -81,10 +81,23 @@ def closure_cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarra
         else:
             adj[head[e]].append(int(e))
             adj[tail[e]].append(int(e))
-    # breadth-first spanning forest: short tree paths, hence short cycles
-    parent_edge = np.full(nf + 1, -1)
-    depth = np.full(nf + 1, -1)
-    in_tree = np.zeros(active.size, dtype=bool)
+    parent_edge, depth, in_tree = _bfs_forest(adj, head, tail, roots, active.size)
+    for e in edges:
+        if head[e] == tail[e] or in_tree[e]:
+            continue
+        cycles.append(_fundamental_cycle(int(e), head, tail, parent_edge, depth))
+        keys.append(int(e))
+    return cycles, np.array(keys, dtype=np.int64)
+
+
+def _bfs_forest(adj: list[list[int]], head: np.ndarray, tail: np.ndarray, roots: list[int],
+                n_edges: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Breadth-first spanning forest of the multigraph ``adj`` (node -> its edges), roots
+    tried in the order given: ``(parent_edge, depth, in_tree)`` per node, node, edge
+    (breadth first: short tree paths, hence short cycles)."""
+    parent_edge = np.full(len(adj), -1)
+    depth = np.full(len(adj), -1)
+    in_tree = np.zeros(n_edges, dtype=bool)
     for root in roots:
         if depth[root] >= 0 or not adj[root]:
             continue
@@ -99,33 +112,34 @@ def closure_cycles(net: ContactNetwork, active: np.ndarray, var_fiber: np.ndarra
                     parent_edge[u] = e
                     in_tree[e] = True
                     queue.append(u)
+    return parent_edge, depth, in_tree
+
+
+def _fundamental_cycle(e: int, head: np.ndarray, tail: np.ndarray, parent_edge: np.ndarray,
+                       depth: np.ndarray) -> dict[int, int]:
+    """The cycle that non-tree edge ``e`` closes in the forest, as ``{edge: +-1}``: flow
+    +1 along ``e`` from tail to head, then back from head to tail along the tree (an edge
+    traversed from p to q carries +1 if it points p -> q: tail p, head q)."""
 
     def up(v: int) -> tuple[int, int]:
-        e = parent_edge[v]
-        return int(e), int(tail[e] if head[e] == v else head[e])
+        pe = parent_edge[v]
+        return int(pe), int(tail[pe] if head[pe] == v else head[pe])
 
-    for e in edges:
-        if head[e] == tail[e] or in_tree[e]:
-            continue
-        # flow +1 along e from tail to head, then back from head to tail along the tree:
-        # an edge traversed from p to q carries +1 if it points p -> q (tail p, head q)
-        cyc = {int(e): 1}
-        a, b = int(head[e]), int(tail[e])  # walk a (from head) and b (to tail) up to the LCA
-        path_a, path_b = [], []
-        while a != b:
-            if depth[a] >= depth[b]:
-                pe, pa = up(a)
-                path_a.append((pe, a, pa))  # traversed a -> pa
-                a = pa
-            else:
-                pe, pb = up(b)
-                path_b.append((pe, pb, b))  # traversed pb -> b (towards the tail)
-                b = pb
-        for pe, p, q in path_a + path_b:
-            cyc[pe] = 1 if (tail[pe] == p and head[pe] == q) else -1
-        cycles.append(cyc)
-        keys.append(int(e))
-    return cycles, np.array(keys, dtype=np.int64)
+    cyc = {e: 1}
+    a, b = int(head[e]), int(tail[e])  # walk a (from head) and b (to tail) up to the LCA
+    path_a, path_b = [], []
+    while a != b:
+        if depth[a] >= depth[b]:
+            pe, pa = up(a)
+            path_a.append((pe, a, pa))  # traversed a -> pa
+            a = pa
+        else:
+            pe, pb = up(b)
+            path_b.append((pe, pb, b))  # traversed pb -> b (towards the tail)
+            b = pb
+    for pe, p, q in path_a + path_b:
+        cyc[pe] = 1 if (tail[pe] == p and head[pe] == q) else -1
+    return cyc
 
 
 def cycle_runs(cyc: dict[int, int], var_pos: np.ndarray, var_sgn: np.ndarray,

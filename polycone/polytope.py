@@ -38,8 +38,9 @@ Contents: :func:`tension_polytope` builds a :class:`TensionPolytope` (with a str
 interior point by LP, chain starts spread towards LP vertices, and the move tables the
 samplers of :mod:`ensembles.chains` use, from the cycles of :mod:`polycone.cycles`);
 :func:`implicit_equalities` finds the inequalities that hold with equality on a whole
-polyhedron (shared with :func:`ensembles.chains.polyhedra.chebyshev_center`). No numba
-here.
+polyhedron (shared with :func:`ensembles.chains.polyhedra.chebyshev_center`). The LPs over
+the slice (depth, vertices, implicit equalities) are in :mod:`polycone.polytope_lp`, which
+this module re-exports them from. No numba here.
 """
 
 from __future__ import annotations
@@ -51,12 +52,17 @@ from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import linprog
 
-from polycone._highs import new_highs
 from polycone.cone import Cone, tension_cone
 from polycone.cycles import closure_cycles, closure_net, move_tables, self_loop_tables
 from polycone.networks import ContactNetwork
+from polycone.polytope_lp import (
+    PolytopeError,
+    _cone_lp,
+    _implicit_equality_names,
+    _implicit_equality_rows,
+    implicit_equalities,
+)
 from polycone.seeds import as_generator
 
 __all__ = ["PolytopeError", "TensionPolytope", "implicit_equalities", "tension_polytope"]
@@ -68,24 +74,6 @@ THIN_TOL = 1e-9
 #: Depth-LP value at or below which dead branches are looked for (interior-point solves
 #: of a degenerate polytope end a few 1e-9 either side of 0).
 DEAD_TOL = 1e-7
-
-
-class PolytopeError(ValueError):
-    """The tension polytope is empty, not full-dimensional, or too thin to sample.
-
-    Examples
-    --------
-    Below the threshold the cone is {0} and the slice is empty:
-
-    >>> from polycone import PolytopeError, self_coupled_fiber, tension_polytope
-    >>> from polycone import threshold
-    >>> net = self_coupled_fiber(100, seed=1)
-    >>> try:
-    ...     tension_polytope(net, 0.5 * threshold(net).lam)
-    ... except PolytopeError as err:
-    ...     print(type(err).__name__)
-    PolytopeError
-    """
 
 
 # --------------------------------------------------------------------------- polytope
@@ -317,67 +305,6 @@ class TensionPolytope:
         return np.array(out)
 
 
-def _cone_lp(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray, *,
-             objective: np.ndarray | None = None, depth: bool = True,
-             s_max: float = 1.0, ipm_above: int = 1500) -> np.ndarray:
-    """Solve an LP over the cone in T space with ``sum T = n_elements`` (HiGHS).
-
-    ``depth=True``: maximize ``s`` with ``T_e >= s`` (non-zero elements) and
-    ``S_c^+- >= s lam xi_c`` (active contacts); else minimize ``objective . T`` (a vertex).
-    Above ``ipm_above`` elements the depth LP runs HiGHS' interior-point solver without
-    crossover: its point is central in the optimal face, and a vertex is not needed.
-    Returns ``[T, s]``; raises :class:`PolytopeError` when HiGHS finds no optimum.
-    """
-    import highspy
-
-    net = cone.net
-    ne, nc = cone.n_elements, cone.n_contacts
-    act = active[:nc]
-    free = ~zero
-    nf = int(free.sum())
-    na = int(act.sum())
-    rows_T = sp.csr_array((-np.ones(nf), (np.arange(nf), np.flatnonzero(free))), shape=(nf, ne))
-    D, M = cone.D[act], cone.M[act]
-    lx = lam * net.xi[act]
-    s_col = np.concatenate([np.ones(nf), np.tile(lx, 2)]) if depth else np.zeros(nf + 2 * na)
-    A = sp.vstack([
-        sp.hstack([sp.vstack([rows_T, D - lam * M, -D - lam * M]), sp.csr_array(s_col[:, None])]),
-        sp.hstack([cone.E, sp.csr_array((nc, 1))]),
-        sp.csr_array(np.r_[np.ones(ne), 0.0][None, :]),
-    ], format="csc")
-    n_ub = nf + 2 * na
-    h = new_highs()
-    if depth and ne > ipm_above:
-        h.setOptionValue("solver", "ipm")
-        h.setOptionValue("run_crossover", "off")
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = ne + 1, A.shape[0]
-    if depth:
-        cost = np.zeros(ne + 1)
-        cost[-1] = -1.0
-        col_lo, col_hi = np.r_[np.zeros(ne), -s_max], np.r_[np.where(zero, 0.0, np.inf), s_max]
-    else:
-        cost = np.r_[objective, 0.0]
-        col_lo, col_hi = np.zeros(ne + 1), np.r_[np.where(zero, 0.0, np.inf), 0.0]
-    lp.col_cost_, lp.col_lower_, lp.col_upper_ = cost, col_lo, col_hi
-    lp.row_lower_ = np.r_[np.full(n_ub, -np.inf), np.zeros(nc), float(ne)]
-    lp.row_upper_ = np.r_[np.zeros(n_ub), np.zeros(nc), float(ne)]
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.num_col_, lp.a_matrix_.num_row_ = ne + 1, A.shape[0]
-    lp.a_matrix_.start_, lp.a_matrix_.index_, lp.a_matrix_.value_ = A.indptr, A.indices, A.data
-    h.passModel(lp)
-    h.run()
-    st = h.getModelStatus()
-    if st == highspy.HighsModelStatus.kInfeasible:
-        raise PolytopeError(
-            f"the cone at lam = {lam!r} holds no T != 0 (LP infeasible): below the "
-            f"threshold? (network: {net.identity()})")
-    if st != highspy.HighsModelStatus.kOptimal:
-        raise PolytopeError(f"the polytope LP at lam = {lam!r} ended '{h.modelStatusToString(st)}'"
-                            f" (network: {net.identity()})")
-    return np.asarray(h.getSolution().col_value, dtype=float)
-
-
 def _z_of_T(poly: TensionPolytope, T: np.ndarray) -> np.ndarray:
     """Transfer variables of tensions ``T``, projected onto the closure subspace."""
     net = poly.cone.net
@@ -402,95 +329,6 @@ def _depth(poly: TensionPolytope, z: np.ndarray) -> float:
     S = poly.lam * (poly.cone.M @ T) - np.abs(z[: poly.cone.n_contacts])
     return float(min(np.min(T[~poly.zero], initial=np.inf),
                      np.min((S / lx)[act], initial=np.inf)) / scale)
-
-
-def implicit_equalities(A_ub, b_ub, *, A_eq=None, b_eq=None, bounds=None,
-                        eq_tol: float = 1e-9, candidates=None) -> np.ndarray:
-    """Rows of ``A_ub x <= b_ub`` that hold with equality on the whole polyhedron.
-
-    The polyhedron is ``{A_ub x <= b_ub, A_eq x = b_eq, bounds}`` (``bounds`` as for
-    :func:`scipy.optimize.linprog`, default free). Repeatedly maximizes the sum of the
-    candidate rows' slacks, each capped at 1 (so rows should be scaled alike), and drops
-    the rows whose slack is above ``eq_tol``, until an LP frees no new row.
-    ``candidates`` (row indices, default all) limits the rows tested; the others are
-    constraints only.
-
-    Returns
-    -------
-    ndarray of int
-        The implicit equalities among the candidates (empty when none). Raises
-        ValueError when an LP fails (an empty polyhedron, say).
-    """
-    A = sp.csr_array(A_ub)
-    m, d = A.shape
-    bounds = [(None, None)] * d if bounds is None else list(bounds)
-    cand = np.arange(m) if candidates is None else np.asarray(candidates, dtype=np.int64)
-    while cand.size:
-        k = cand.size
-        S = sp.csr_array((np.ones(k), (cand, np.arange(k))), shape=(m, k))
-        eq = {} if A_eq is None else {
-            "A_eq": sp.hstack([sp.csr_array(A_eq), sp.csr_array((A_eq.shape[0], k))],
-                              format="csr"), "b_eq": b_eq}
-        res = linprog(np.r_[np.zeros(d), -np.ones(k)], A_ub=sp.hstack([A, S], format="csr"),
-                      b_ub=b_ub, bounds=bounds + [(0.0, 1.0)] * k, method="highs", **eq)
-        if res.status != 0:
-            raise ValueError(f"implicit-equality LP failed: {res.message}")
-        freed = res.x[d:] > eq_tol
-        if not np.any(freed):
-            break
-        cand = cand[~freed]
-    return cand
-
-
-def _implicit_equality_rows(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                           eq_tol: float, elements: np.ndarray | None = None,
-                           ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """Constraints that hold with equality on the whole slice, by kind.
-
-    Returns ``(elements, cap_plus, cap_minus)``: elements (not in ``zero``) whose
-    ``T >= 0`` is tight everywhere, and active contacts whose ``+`` / ``-`` cap is; None
-    when an LP fails (reported as a thin polytope instead). With ``elements`` given, only
-    their ``T >= 0`` rows are tested (no caps): far fewer LPs.
-    """
-    net = cone.net
-    ne, nc = cone.n_elements, cone.n_contacts
-    act = np.flatnonzero(active[:nc])
-    free = np.flatnonzero(~zero)
-    neg_T = sp.csr_array((-np.ones(free.size), (np.arange(free.size), free)),
-                         shape=(free.size, ne))
-    rows = [neg_T, (cone.D[act] - lam * cone.M[act]), (-cone.D[act] - lam * cone.M[act])]
-    scale = np.r_[np.ones(free.size), np.tile(lam * net.xi[act], 2)]
-    A = sp.csr_array(sp.diags_array(1.0 / scale) @ sp.vstack(rows, format="csr"))
-    A_eq = sp.vstack([cone.E, sp.csr_array(np.ones((1, ne)))], format="csr")
-    bounds = [(0.0, 0.0) if zero[e] else (0.0, None) for e in range(ne)]
-    cand = None if elements is None else np.searchsorted(free, elements)
-    try:
-        eq = implicit_equalities(A, np.zeros(A.shape[0]), A_eq=A_eq,
-                                 b_eq=np.r_[np.zeros(nc), float(ne)], bounds=bounds,
-                                 eq_tol=eq_tol, candidates=cand)
-    except ValueError:
-        return None
-    k = eq[eq >= free.size] - free.size
-    return free[eq[eq < free.size]], act[k[k < act.size]], act[k[k >= act.size] - act.size]
-
-
-def _implicit_equality_names(cone: Cone, lam: float, zero: np.ndarray, active: np.ndarray,
-                             eq_tol: float) -> list[str]:
-    """Names of the constraints that hold with equality on the whole slice."""
-    rows = _implicit_equality_rows(cone, lam, zero, active, eq_tol)
-    if rows is None:
-        return []  # reported as a thin polytope instead
-    els, plus, minus = rows
-    live = ~zero
-    live[els] = False
-    loaded = (cone.M @ live.astype(float)) > 0  # T_m,c > 0 somewhere: a locked contact
-
-    def cap(sign: str, c: int) -> str:
-        why = "locked: |delta_c| = lam xi_c T_m,c on the whole cone" if loaded[c] else "T_m = 0"
-        return f"cap {sign} at contact {c} ({why})"
-
-    return ([f"T >= 0 at element {e}" for e in els] + [cap("+", c) for c in plus]
-            + [cap("-", c) for c in minus])
 
 
 def tension_polytope(

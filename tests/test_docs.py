@@ -36,8 +36,8 @@ def test_site_builds_with_warnings_as_errors(tmp_path):
 #: Modules whose docstrings have Examples sections (each run as a doctest, < 2 s apiece).
 DOCTEST_MODULES = ("polycone.networks", "polycone.builders", "polycone.netfiles",
                    "polycone.results", "polycone.lp", "polycone.maxslack",
-                   "polycone.edges",
-                   "polycone.polytope", "polycone.failure", "polycone.cone", "polycone.naive",
+                   "polycone.edges", "polycone.polytope", "polycone.polytope_lp",
+                   "polycone.failure", "polycone.cone", "polycone.naive",
                    "polycone.transforms", "polycone.thresholds", "polycone.ipm",
                    "polycone.slicelp", "polycone.extremality", "ensembles.chains.sampler",
                    "ensembles.chains.diagnostics", "ensembles.chains.kernels",

@@ -27,14 +27,11 @@ MAX_LINES = 700
 MAX_FUNCTION_LINES = 60
 
 #: Modules allowed above MAX_LINES, each with what is left to do; none may be added.
-LONG_MODULES: dict[str, str] = {
-    "polycone.polytope": "not split yet (the polytope's matrices and its chain starts)",
-}
+LONG_MODULES: dict[str, str] = {}
 
 #: Functions allowed above MAX_FUNCTION_LINES, ``module:qualified name``: as LONG_MODULES.
 LONG_FUNCTIONS: dict[str, str] = {
     "polycone.violation:ViolationLP.exact_proof": "not split yet",
-    "polycone.cycles:closure_cycles": "not split yet",
 }
 
 
