@@ -2,7 +2,8 @@
 
 Every result record of the package (:class:`~polycone.MaxSlackResult`,
 :class:`~polycone.StrengthResult`, :class:`~polycone.FailureResult`,
-:class:`~polycone.NaiveThresholdResult`, :class:`ensembles.chains.MaxEntropyResult`)
+:class:`~polycone.NaiveThresholdResult`, :class:`~polycone.ThresholdResult`,
+:class:`ensembles.chains.MaxEntropyResult`, :class:`ensembles.chains.HitRunResult`)
 derives from :class:`Result` and so has
 
 * ``status``: one lower-case word from the class's :attr:`Result.MESSAGES`;

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .cone import ConeCheck
+from .results import Result
 
 __all__ = ["LPError", "ThresholdResult"]
 
@@ -30,8 +31,11 @@ class LPError(RuntimeError):
 
 
 @dataclass(frozen=True)
-class ThresholdResult:
-    """Outcome of :func:`threshold`.
+class ThresholdResult(Result):
+    """Outcome of :func:`threshold` (a :class:`~polycone.results.Result`).
+
+    ``success`` is True when the status is an answer *and* it is proven (``resolved``);
+    ``message`` says which, with the bracket when it is open.
 
     Attributes
     ----------
@@ -83,6 +87,8 @@ class ThresholdResult:
     >>> r = threshold(net)
     >>> r.status, r.resolved, r.proof, r.T.shape
     ('locked', True, ..., (204,))
+    >>> r.success, r.message
+    (True, 'the cone holds a non-zero state at lam: the threshold, proven')
     >>> bool(r.lower <= r.lam <= r.lower * (1 + 1e-9)), round(net.N_mean * r.lam, 4)
     (True, 8.0329)
     """
@@ -104,14 +110,29 @@ class ThresholdResult:
     trials: list[tuple[float, str]] = field(default_factory=list, repr=False)
     meta: dict = field(default_factory=dict, repr=False)
 
-    def record(self) -> dict:
-        """A flat record in the shared vocabulary (``lam_c``, ``n_solves``, ``seconds``,
-        ``seed`` where the network's seed is an int), plus this result's own fields."""
-        rec = {"lam_c": self.lam, "lower": self.lower, "status": self.status,
-               "resolved": self.resolved, "proof": self.proof, "exact": self.exact,
-               "method": self.method,
-               "n_solves": self.n_solves, "n_unproven": self.n_unproven,
-               "seconds": self.seconds, "network": self.network}
+    MESSAGES = {"locked": "the cone holds a non-zero state at lam: the threshold",
+                "never_locks": "the cone is {0} at every lam: the network never locks"}
+    SUCCESS = frozenset(MESSAGES)
+
+    @property
+    def success(self) -> bool:
+        """The status is an answer and it is proven (``resolved``)."""
+        return self.status in self.SUCCESS and self.resolved
+
+    @property
+    def message(self) -> str:
+        """The status in words, and whether (how far) it is proven."""
+        text = self.MESSAGES.get(self.status, self.status)
+        if self.resolved:
+            return f"{text}, proven"
+        return (f"{text}, not proven: lam_c is in [{self.lower!r}, {self.lam!r}] "
+                f"(proof {self.proof!r})")
+
+    def _fields(self) -> dict:
+        """``lam_c`` and the bracket's proof, ``seed`` where the network's seed is an int."""
+        rec = {"lam_c": self.lam, "lower": self.lower, "resolved": self.resolved,
+               "proof": self.proof, "exact": self.exact, "method": self.method,
+               "n_unproven": self.n_unproven, "network": self.network}
         seed = self.meta.get("seed")
         if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
             rec["seed"] = int(seed)

@@ -87,6 +87,8 @@ COLUMNS: dict[str, str] = {
     "n_dead_elements": "dead elements removed", "n_dead_contacts": "dead contacts removed",
     "n_empty_chords": "empty chords", "n_out_of_range": "out-of-range points",
     "n_infinite_chords": "chords unbounded on one side", "trace": "error-time trace (JSON)",
+    "law": "the law a sampler draws from ('uniform', 'exponential')",
+    "n_out_of_bounds": "steps that met a slack below -oob_tol (hit-and-run)",
     # -- network parameters ---------------------------------------------------------------
     "N": "mean fibre length (elements per fibre)", "m": "fibres per yarn cross-section",
     "r": "contacts per element pair", "sigma": "log-normal width of xi",

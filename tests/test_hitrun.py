@@ -368,7 +368,7 @@ def test_slack_refresh_keeps_drift_small():
     res = sample_uniform(G, h, None, 2000, 2, method="random", thin=10, seed=22, refresh_every=50)
     assert np.all(res.max_drift < 1e-12) and np.all(res.max_drift > 0.0)
     assert np.all(res.n_out_of_bounds == 0)
-    assert np.all(res.mean_chord > 0.0) and res.wall_seconds > 0.0
+    assert np.all(res.mean_chord > 0.0) and res.seconds > 0.0
 
 
 # ------------------------------------------------------------------ start point and errors

@@ -36,6 +36,7 @@ with the ``'generic'`` kernel), and the truncated exponential it draws from in
 from __future__ import annotations
 
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
@@ -64,6 +65,7 @@ from ensembles.chains.polyhedra import (
     check_integrable,
     normalized_rows,
 )
+from polycone.results import Result
 from polycone.seeds import child_seed, root_seed
 
 __all__ = [
@@ -143,16 +145,20 @@ def _run(prob: _Problem, st: ChainState, n_out: int, thin: int, random_dir: bool
 
 
 @dataclass(frozen=True)
-class HitRunResult:
-    """Draws and bookkeeping of a hit-and-run run.
+class HitRunResult(Result):
+    """Draws and bookkeeping of a hit-and-run run (a :class:`~polycone.results.Result`).
+
+    ``status`` is ``'sampled'`` when no step met a slack below ``-oob_tol`` (every draw
+    is in P to that tolerance), else ``'out_of_bounds'``; ``n_solves`` is 0.
 
     Attributes
     ----------
     draws : ndarray
         ``(n_chains, n_draws, d)`` points, or ``(n_chains, n_draws, ...)`` values
         of the functional.
-    target, method : str
-        ``'uniform'`` or ``'exponential'``; ``'coordinate'`` or ``'random'``.
+    law, method : str
+        ``'uniform'`` or ``'exponential'``; ``'coordinate'`` or ``'random'``
+        (``target`` is the deprecated name of ``law``).
     thin, burn : int
         Steps per stored draw; stored draws discarded first (each ``thin`` steps).
     n_steps : ndarray of int, shape (n_chains,)
@@ -168,8 +174,9 @@ class HitRunResult:
     min_slack, max_drift : ndarray
         Smallest slack met (distance to a facet) and largest difference between
         tracked and recomputed slack.
-    wall_seconds, sampling_seconds : float
-        Whole call, and time inside the kernels.
+    seconds, sampling_seconds : float
+        Whole call, and time inside the kernels (``wall_seconds`` is the deprecated
+        name of ``seconds``).
     seed_entropy : int or tuple of int
         Entropy of the root ``SeedSequence`` (pass it back as ``seed`` to rerun).
     spawn_keys : tuple of tuple of int
@@ -186,14 +193,21 @@ class HitRunResult:
     >>> G = np.array([[1.0, 0], [-1, 0], [0, 1], [0, -1]])
     >>> h = np.array([1.0, 0, 1, 0])
     >>> res = sample_uniform(G, h, n_draws=1000, n_chains=4, seed=0)
-    >>> res.draws.shape, res.n_chains, res.n_draws, res.target, res.method
+    >>> res.draws.shape, res.n_chains, res.n_draws, res.law, res.method
     ((4, 1000, 2), 4, 1000, 'uniform', 'coordinate')
+    >>> res.status, res.success, res.record()["n_steps"]
+    ('sampled', True, 4000)
     >>> res.n_steps.tolist(), int(res.n_out_of_bounds.sum())
     ([1000, 1000, 1000, 1000], 0)
     """
 
+    MESSAGES = {"sampled": "every step stayed inside P (to oob_tol)",
+                "out_of_bounds": "some steps met a slack below -oob_tol: draws may leave P"}
+    SUCCESS = frozenset({"sampled"})
+    n_solves = 0
+
     draws: np.ndarray
-    target: str
+    law: str
     method: str
     thin: int
     burn: int
@@ -204,13 +218,40 @@ class HitRunResult:
     n_out_of_bounds: np.ndarray
     min_slack: np.ndarray
     max_drift: np.ndarray
-    wall_seconds: float
+    seconds: float
     sampling_seconds: float
     seed_entropy: int | tuple
     spawn_keys: tuple
     x_last: np.ndarray
     rounding: np.ndarray | None
     x_ref: np.ndarray
+
+    @property
+    def status(self) -> str:
+        """``'sampled'`` or ``'out_of_bounds'`` (class docstring)."""
+        return "out_of_bounds" if int(np.sum(self.n_out_of_bounds)) else "sampled"
+
+    @property
+    def target(self) -> str:
+        """Deprecated name of :attr:`law`."""
+        warnings.warn("HitRunResult.target is deprecated: use .law", DeprecationWarning,
+                      stacklevel=2)
+        return self.law
+
+    @property
+    def wall_seconds(self) -> float:
+        """Deprecated name of :attr:`seconds`."""
+        warnings.warn("HitRunResult.wall_seconds is deprecated: use .seconds",
+                      DeprecationWarning, stacklevel=2)
+        return self.seconds
+
+    def _fields(self) -> dict:
+        """The run's law, kernel, sizes and counts over all chains."""
+        return {"law": self.law, "method": self.method, "thin": self.thin,
+                "n_warmup": self.burn, "n_chains": self.n_chains, "n_draws": self.n_draws,
+                "n_steps": int(np.sum(self.n_steps)), "sampling_seconds": self.sampling_seconds,
+                "n_infinite_chords": int(np.sum(self.n_infinite_chords)),
+                "n_out_of_bounds": int(np.sum(self.n_out_of_bounds))}
 
     @property
     def n_chains(self) -> int:
@@ -369,12 +410,12 @@ def _result(draws, states, prob, root, *, target, method, thin, burn, seconds) -
     n_steps = counts[:, N_STEPS]
     finite = np.maximum(n_steps - counts[:, N_INF], 1)
     return HitRunResult(
-        draws=draws, target=target, method=method, thin=int(thin), burn=int(burn),
+        draws=draws, law=target, method=method, thin=int(thin), burn=int(burn),
         n_steps=n_steps, mean_chord=sums[:, CHORD_SUM] / finite,
         mean_step=sums[:, STEP_SUM] / np.maximum(n_steps, 1),
         n_infinite_chords=counts[:, N_INF], n_out_of_bounds=counts[:, N_OOB],
         min_slack=sums[:, MIN_SLACK], max_drift=sums[:, MAX_DRIFT],
-        wall_seconds=seconds[0], sampling_seconds=seconds[1],
+        seconds=seconds[0], sampling_seconds=seconds[1],
         seed_entropy=root.entropy if isinstance(root.entropy, int) else tuple(root.entropy),
         spawn_keys=tuple((*root.spawn_key, k) for k in range(len(states))),
         x_last=np.array([prob.to_x(s.work.y) for s in states]), rounding=prob.L,
