@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import copy
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 #: How a study is invoked, as its ``--help`` and errors show it; the console command
@@ -19,7 +19,7 @@ PROG = "python -m studies"
 
 __all__ = ["PROG", "SEED", "StudyParser", "parser", "report", "start", "integer", "real",
            "existing_dir", "check_builder", "point_key", "Modes", "by_mode", "mode_values",
-           "mode_help", "gives_up", "figure", "save", "save_table"]
+           "mode_help", "gives_up", "grid_points", "figure", "save", "save_table"]
 
 #: A study's settings that differ between its modes: ``name -> (quick, full, what)``,
 #: where ``name`` is the flag's ``dest`` (or a setting without a flag) and ``what`` says
@@ -198,6 +198,23 @@ def by_mode(args: argparse.Namespace, modes: Modes) -> argparse.Namespace:
         if hasattr(args, name) and getattr(args, name) is None:  # a copy: lists may grow
             setattr(args, name, copy.deepcopy(quick if args.quick else full))
     return args
+
+
+def grid_points(base: dict, variations: Iterable[dict], *, samples: int | None,
+                default: int | Callable[[dict], int]) -> list[dict]:
+    """A study's parameter points: ``{**base, **v}`` for each variation ``v``, with ``n``
+    samples: ``samples`` (the ``--samples`` flag) where given, else ``default`` (the
+    mode's count, or a function of the point, say of its ``N``).
+
+    The rule the grid studies (threshold, failure, blends) share; their grids (which
+    variations) are their own.
+    """
+    out = []
+    for v in variations:
+        point = {**base, **v}
+        n = samples or (default(point) if callable(default) else default)
+        out.append({**point, "n": n})
+    return out
 
 
 def mode_values(modes: Modes, quick: bool) -> dict[str, object]:

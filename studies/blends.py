@@ -36,9 +36,29 @@ import numpy as np
 import pandas as pd
 
 from ensembles import locking_curve, run_ensemble, summarize_thresholds
-from studies._common import figure, integer, parser, point_key, real, report, save, save_table
+from studies._common import (
+    Modes,
+    figure,
+    grid_points,
+    integer,
+    mode_help,
+    mode_values,
+    parser,
+    point_key,
+    real,
+    report,
+    save,
+    save_table,
+)
 
-__all__ = ["blend_threshold", "main", "points"]
+__all__ = ["MODES", "blend_threshold", "main", "points"]
+
+#: the defaults that differ between the modes (quick, full, what they count)
+MODES: Modes = {
+    "cv": ([0.0, 0.5, 1.0], [0.0, 0.25, 0.5, 0.75, 1.0], "length CVs"),
+    "phi": ([0.0, 0.25, 0.5, 1.0], [0.0, 0.1, 0.25, 0.5, 0.75, 1.0], "blend fractions"),
+    "samples": (20, 200, "samples per point"),
+}
 
 
 def blend_threshold(params: dict, seed: np.random.SeedSequence) -> dict:
@@ -63,21 +83,17 @@ def points(quick: bool, N: int, m: int, r: int, sigma: float, long_N: int, xi_sc
            cvs: list[float] | None, phis: list[float] | None, laws: list[str],
            samples: int | None) -> list[dict]:
     """The parameter points of the three scans (``n``: samples per point)."""
-    cvs = cvs or ([0.0, 0.5, 1.0] if quick else [0.0, 0.25, 0.5, 0.75, 1.0])
-    phis = phis or ([0.0, 0.25, 0.5, 1.0] if quick else [0.0, 0.1, 0.25, 0.5, 0.75, 1.0])
-    n = samples or (20 if quick else 200)
+    mode = mode_values(MODES, quick)
+    cvs, phis = cvs or mode["cv"], phis or mode["phi"]
     base = {"N": N, "m": m, "r": r, "sigma": sigma, "length": "fixed", "cv": 0.0,
-            "blend_N": N, "blend_xi_scale": 1.0, "phi": 0.0, "n": n}
-    out = []
-    if 0.0 in cvs:
-        out.append({**base, "scan": "cv"})
-    for law in laws:
-        out += [{**base, "scan": "cv", "length": law, "cv": cv} for cv in cvs if cv > 0]
+            "blend_N": N, "blend_xi_scale": 1.0, "phi": 0.0}
     # rows hold at least two long fibres, so that few of them are cut at the row's end
     r_long = max(r, -(-2 * long_N // N))
-    out += [{**base, "scan": "length", "r": r_long, "blend_N": long_N, "phi": p} for p in phis]
-    out += [{**base, "scan": "friction", "blend_xi_scale": xi_scale, "phi": p} for p in phis]
-    return out
+    scans = ([{"scan": "cv"}] if 0.0 in cvs else []) + [
+        {"scan": "cv", "length": law, "cv": cv} for law in laws for cv in cvs if cv > 0]
+    scans += [{"scan": "length", "r": r_long, "blend_N": long_N, "phi": p} for p in phis]
+    scans += [{"scan": "friction", "blend_xi_scale": xi_scale, "phi": p} for p in phis]
+    return grid_points(base, scans, samples=samples, default=mode["samples"])
 
 
 def summarize(df: pd.DataFrame, seed: int) -> dict:
@@ -138,7 +154,8 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
 def _args(argv):
     ap = parser("blends", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer points and samples (~2 min)")
-    ap.add_argument("--samples", type=integer(1), help="samples per point (20 quick, 200)")
+    ap.add_argument("--samples", type=integer(1),
+                    help=f"samples per point ({mode_help(MODES, 'samples')})")
     ap.add_argument("--N", type=integer(2), default=32, help="(mean) fibre length")
     ap.add_argument("--m", type=integer(2, even=True), default=6, help="rows (even)")
     ap.add_argument("--r", type=integer(1), default=4,
@@ -149,8 +166,10 @@ def _args(argv):
                     help="length of the long fibres (default 4 N)")
     ap.add_argument("--xi-scale", type=real(0, open_min=True), default=0.5,
                     help="xi scale of the second type in the friction blend")
-    ap.add_argument("--cv", type=real(0), nargs="+", help="length CVs")
-    ap.add_argument("--phi", type=real(0, 1), nargs="+", help="blend fractions")
+    ap.add_argument("--cv", type=real(0), nargs="+",
+                    help=f"length CVs ({mode_help(MODES, 'cv')})")
+    ap.add_argument("--phi", type=real(0, 1), nargs="+",
+                    help=f"blend fractions ({mode_help(MODES, 'phi')})")
     ap.add_argument("--laws", nargs="+", choices=("lognormal", "gamma"),
                     default=["lognormal", "gamma"], help="length laws of the CV scan")
     ap.add_argument("--scheduler", default=None,

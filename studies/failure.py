@@ -40,9 +40,29 @@ import numpy as np
 import pandas as pd
 
 from ensembles import run_ensemble
-from studies._common import figure, integer, parser, point_key, real, save, save_table
+from studies._common import (
+    Modes,
+    figure,
+    grid_points,
+    integer,
+    mode_help,
+    mode_values,
+    parser,
+    point_key,
+    real,
+    save,
+    save_table,
+)
 
-__all__ = ["els_curve", "main", "points", "weibull_fit", "yarn_failure"]
+__all__ = ["MODES", "els_curve", "main", "points", "weibull_fit", "yarn_failure"]
+
+#: the defaults that differ between the modes (quick, full, what they count)
+MODES: Modes = {
+    "samples": (20, 100, "samples per point at N <= 64"),
+    "samples_large": (8, 100, "samples per point at N > 64"),
+}
+#: fibre lengths of both modes
+SIZES = [32, 64, 128]
 
 
 def yarn_failure(params: dict, seed: np.random.SeedSequence) -> dict:
@@ -104,13 +124,11 @@ def weibull_fit(x: np.ndarray, n_boot: int = 200, seed: int = 0) -> dict:
 def points(quick: bool, Ns: list[int] | None, factors: list[float], samples: int | None,
            m: int, r: int, sigma: float, tie_break: str) -> list[dict]:
     """One point per (N, factor); ``n`` samples per point."""
-    Ns = Ns or [32, 64, 128]
-    out = []
-    for N in Ns:
-        n = samples or ((20 if N <= 64 else 8) if quick else 100)
-        out += [{"N": N, "m": m, "r": r, "sigma": sigma, "variant": "baseline",
-                 "factor": f, "tie_break": tie_break, "n": n} for f in factors]
-    return out
+    mode = mode_values(MODES, quick)
+    base = {"m": m, "r": r, "sigma": sigma, "variant": "baseline", "tie_break": tie_break}
+    return grid_points(base, ({"N": N, "factor": f} for N in Ns or SIZES for f in factors),
+                       samples=samples,
+                       default=lambda p: mode["samples" if p["N"] <= 64 else "samples_large"])
 
 
 def summarize(df: pd.DataFrame, seed: int) -> dict:
@@ -196,9 +214,11 @@ def _figure(summary: pd.DataFrame, samples: pd.DataFrame, path: Path) -> None:
 def _args(argv):
     ap = parser("failure", __doc__)
     ap.add_argument("--quick", action="store_true", help="fewer samples (~2 min)")
-    ap.add_argument("--N", type=integer(4), nargs="+", help="fibre lengths (32 64 128)")
-    ap.add_argument("--samples", type=integer(3), help="samples per point (quick: 20, "
-                    "8 at N > 64; full: 100)")
+    ap.add_argument("--N", type=integer(4), nargs="+",
+                    help=f"fibre lengths ({' '.join(map(str, SIZES))})")
+    ap.add_argument("--samples", type=integer(3),
+                    help=f"samples per point (at N <= 64: {mode_help(MODES, 'samples')}; "
+                         f"at N > 64: {mode_help(MODES, 'samples_large')})")
     ap.add_argument("--factors", type=real(1, open_min=True), nargs="+",
                     default=[1.5, 3.0], help="lam / lam_c of each sample (> 1)")
     ap.add_argument("--m", type=integer(2, even=True), default=6, help="rows (even)")

@@ -34,6 +34,7 @@ from studies._common import (
     Modes,
     check_builder,
     figure,
+    grid_points,
     integer,
     mode_values,
     parser,
@@ -66,16 +67,12 @@ def points(quick: bool, Ns: list[int] | None, samples: int | None, m: int, r: in
     mode = mode_values(MODES, quick)
     base = {"m": m, "r": r, "sigma": sigma, "distribution": distribution,
             "variant": "baseline", "symmetrized": False}
-    out = []
-    for N in Ns or mode["N"]:
-        n = samples or mode["samples" if N <= 64 else "samples_large"]
-        out.append({**base, "N": N, "n": n})
+    out = grid_points(base, ({"N": N} for N in Ns or mode["N"]), samples=samples,
+                      default=lambda p: mode["samples" if p["N"] <= 64 else "samples_large"])
     for N in mode["variant_N"] if variants else []:
-        n = samples or mode["variant_samples"]
-        out.append({**base, "N": N, "variant": "uniform", "n": n})
-        out.append({**base, "N": N, "symmetrized": True, "n": n})
-        out.append({**base, "N": N, "sigma": 0.3, "n": n})
-        out.append({**base, "N": N, "m": 2 * m, "n": n})
+        out += grid_points(base, [{"N": N, "variant": "uniform"}, {"N": N, "symmetrized": True},
+                                  {"N": N, "sigma": 0.3}, {"N": N, "m": 2 * m}],
+                           samples=samples, default=mode["variant_samples"])
     return out
 
 

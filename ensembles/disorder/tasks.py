@@ -18,26 +18,34 @@ __all__ = ["eps_grid", "self_coupled_max_entropy", "self_coupled_max_slack",
 
 
 def _record(r, net) -> dict:
-    return {"network_fingerprint": network_fingerprint(net), "lam_c": r.lam,
-            "N_lam_c": net.N_mean * r.lam, "status": r.status, "n_solves": r.n_solves,
-            "lower": r.lower, "n_unproven": r.n_unproven, "seconds": r.seconds}
+    """The threshold's own record (:meth:`polycone.ThresholdResult.record`: which columns
+    a threshold has is the result's business, not a task's), the network's fingerprint,
+    and ``N_lam_c = N_mean lam_c``, the threshold in the paper's normalization."""
+    return {"network_fingerprint": network_fingerprint(net), **r.record(),
+            "N_lam_c": net.N_mean * r.lam}
+
+
+def _threshold(net, params: dict):
+    """:func:`polycone.threshold` of ``net``, with ``params['rtol']`` where a study gives
+    one (else the function's own default: no second copy of it here)."""
+    from polycone import threshold
+
+    return threshold(net, **({"rtol": params["rtol"]} if "rtol" in params else {}))
 
 
 def yarn_threshold(params: dict, seed: np.random.SeedSequence) -> dict:
     """Threshold of one abstract-yarn sample; ``params`` holds ``yarn``'s arguments."""
-    from polycone import threshold, yarn
+    from polycone import yarn
 
     keys = ("N", "m", "r", "sigma", "variant", "symmetrized", "distribution")
     net = yarn(**{k: params[k] for k in keys}, seed=network_seed(seed))
-    return _record(threshold(net, rtol=params.get("rtol", 1e-9)), net)
+    return _record(_threshold(net, params), net)
 
 
 def self_coupled_threshold(params: dict, seed: np.random.SeedSequence) -> dict:
     """Threshold of one self-coupled fiber; ``Lambda_c = N lam_c / 2`` is added."""
-    from polycone import threshold
-
     net = self_coupled_network(params, seed)
-    rec = _record(threshold(net, rtol=params.get("rtol", 1e-9)), net)
+    rec = _record(_threshold(net, params), net)
     rec["Lambda_c"] = rec["N_lam_c"] / 2
     return rec
 
