@@ -78,12 +78,18 @@ def _threshold_lines(out: Path) -> list[str]:
 
 def _theory_lines(out: Path) -> list[str]:
     s = json.loads((out / "summary.json").read_text())
-    dep = s["eq3_departure_epsilon"]
+    dep, limit = s["eq3_departure_epsilon"], s["eq3_over_exact_limit"]
+
+    def at(level: str) -> str:
+        # None: the gap rises monotonically to limit - 1 and never reaches the level
+        e = dep[level]
+        return f"at epsilon = {e:.3g}" if e is not None else "never"
+
     return [f"- x0 = {s['x0']:.12f} (paper 0.924); Lambda_c = {s['Lambda_c']:.12f} (paper "
             f"3.416); N lambda_c = {s['N_lambda_c']:.10f} (paper 6.83)",
-            f"- eq. (3) departs from the exact max-slack curve by 1% at epsilon = "
-            f"{dep['0.01']:.3g}; by 10%: {dep['0.1']} (the ratio tends to 1/x0 = "
-            f"{s['eq3_over_exact_limit']:.5f})"]
+            f"- eq. (3) departs from the exact max-slack curve by 1% {at('0.01')}, by 10% "
+            f"{at('0.1')}: the ratio rises monotonically to 1/x0 = {limit:.5f} (a gap of "
+            f"{100 * (limit - 1):.1f}%) as epsilon grows"]
 
 
 def _profile_lines(out: Path) -> list[str]:
