@@ -191,10 +191,16 @@ def test_killed_worker_samples_are_rerun(cluster, client, tmp_path):
         release.touch()
         table = job.result(timeout=WAIT)
 
+    # the nanny restarts the killed worker: wait for it, so that no later test and not
+    # the cluster's teardown meet a worker still starting (slow on a loaded machine)
+    client.wait_for_workers(2, timeout=WAIT)
     events = read_log(log)
     assert ("end", held, victim) not in events
     rerun = [p for e, i, p in events if e == "end" and i == held]
-    assert len(rerun) == 1 and rerun[0] != victim  # rescheduled on another worker
+    # rescheduled on another worker; Dask runs a task at least once, and on a loaded
+    # machine it may run one twice (a worker it took for lost), so the contract checked
+    # is the table's: every sample in the file exactly once
+    assert rerun and victim not in rerun
     assert sorted(file_samples(path)) == list(range(n))  # every sample exactly once
     assert table["sample"].tolist() == list(range(n))
     same_values(table, local(n, seed=11))
