@@ -48,6 +48,7 @@ from studies._common import (
     figure,
     integer,
     mode_help,
+    mode_values,
     parser,
     real,
     report,
@@ -66,6 +67,7 @@ MODES: Modes = {
     "per_decade": (2, 3, "epsilon points a decade"),
     "target": (1e-2, 3e-3, "max-entropy target relative MCSE"),
     "budget": (1.0, 120.0, "max-entropy sampling seconds per point"),
+    "collapse_boot": (0, 30, "disorder bootstraps of the collapse's 1/nu"),
 }
 
 WINDOWS = ((1e-3, 1e-2), (1e-2, 1e-1), (1e-1, 1.0))
@@ -106,9 +108,8 @@ def _max_entropy(args, Ns, grid) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True).assign(scenario="max_entropy")
 
 
-def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
-    """Disorder-mean curves collapsed as ``N^a y`` against ``eps N^b`` (a = beta/nu,
-    b = 1/nu, both fitted); a grid too short to overlap gives a note instead."""
+def _mean_curves(curves: pd.DataFrame) -> tuple[np.ndarray, ...]:
+    """``(N, eps, mean, se)`` of the disorder-mean curves (positive means only)."""
     g = curves.groupby(["N", "eps"]).order_parameter
     m = g.mean().reset_index()
     n = g.count().to_numpy()
@@ -116,8 +117,21 @@ def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
     # error of the sample mean, floored at 1% so that one lucky sample cannot dominate
     se = np.maximum(sd / np.sqrt(n), 1e-2 * m.order_parameter.to_numpy())
     ok = np.isfinite(m.order_parameter.to_numpy()) & (m.order_parameter.to_numpy() > 0)
-    N, x, y, s = (u[ok] for u in (m.N.to_numpy(float), m.eps.to_numpy(float),
-                                  m.order_parameter.to_numpy(float), se))
+    return tuple(u[ok] for u in (m.N.to_numpy(float), m.eps.to_numpy(float),
+                                 m.order_parameter.to_numpy(float), se))
+
+
+def _collapse(curves: pd.DataFrame, beta0: float, *, n_boot: int = 0,
+              seed: int = 0) -> tuple[dict, pd.DataFrame]:
+    """Disorder-mean curves collapsed as ``N^a y`` against ``eps N^b`` (a = beta/nu,
+    b = 1/nu, both fitted); a grid too short to overlap gives a note instead.
+
+    ``b_se`` is the curvature error, which takes the points as independent: but every
+    point of one N is measured on the same disorder samples, so it is a lower bound.
+    With ``n_boot``, ``b_boot_se`` is the spread of ``b`` over refits with the samples
+    of each N resampled (:func:`_boot_b`), the error to quote.
+    """
+    N, x, y, s = _mean_curves(curves)
     try:
         res = collapse(N, x, y, s, a0=beta0 * 0.7, b0=0.7)
     except ValueError as exc:
@@ -126,7 +140,26 @@ def _collapse(curves: pd.DataFrame, beta0: float) -> tuple[dict, pd.DataFrame]:
            "nu": 1 / res.b, "beta_from_collapse": res.a / res.b,
            "beta_from_collapse_se": abs(res.a / res.b) * np.hypot(res.a_se / res.a,
                                                                   res.b_se / res.b)}
+    if n_boot:
+        fit["b_boot_se"], fit["n_boot"] = _boot_b(curves, res, n_boot, seed)
     return fit, collapsed_frame(N, x, y, s, a=res.a, b=res.b)
+
+
+def _boot_b(curves: pd.DataFrame, res, n_boot: int, seed: int) -> tuple[float, int]:
+    """``(spread of b, refits)`` over ``n_boot`` resamplings of each N's disorder samples
+    (whole samples, so that a sample's points stay together), each refitted from the
+    collapse's optimum; NaN with fewer than two refits."""
+    rng = np.random.default_rng(seed)
+    by_N = [(h, h["sample"].unique()) for _, h in curves.groupby("N")]
+    bs = []
+    for _ in range(n_boot):
+        parts = [h[h["sample"] == i].assign(sample=k) for h, ids in by_N
+                 for k, i in enumerate(rng.choice(ids, ids.size))]
+        try:
+            bs.append(collapse(*_mean_curves(pd.concat(parts)), a0=res.a, b0=res.b).b)
+        except ValueError:  # a resample that no longer overlaps: left out
+            continue
+    return (float(np.std(bs, ddof=1)) if len(bs) > 1 else float("nan")), len(bs)
 
 
 def _fixed_effects(g: pd.DataFrame, lo: float, hi: float, seed: int) -> dict:
@@ -275,13 +308,13 @@ def _args(argv: list[str] | None):
     return args
 
 
-def _analyse(curves: pd.DataFrame, seed: int):
+def _analyse(curves: pd.DataFrame, seed: int, n_boot: int = 0):
     """Per scenario: the collapse, local exponents per N, window fits and beta(N -> inf);
     returns ``(summary, local, windows, collapse frames)``."""
     summary, local, windows, colls = {}, [], [], []
     for sc, g in curves.groupby("scenario"):
         g = g[np.isfinite(g.order_parameter)]
-        fit, frame = _collapse(g, THEORY[sc])
+        fit, frame = _collapse(g, THEORY[sc], n_boot=n_boot, seed=seed)
         colls.append(frame.assign(scenario=sc))
         for N, h in g.groupby("N"):
             loc = local_exponents(h, seed=seed, columns=COLUMNS)
@@ -308,7 +341,8 @@ def main(argv: list[str] | None = None) -> None:
         parts.append(_max_entropy(args, Ns, grid))
     curves = pd.concat(parts, ignore_index=True)
     save_table(curves, args.out / "curves.parquet")
-    summary, local_t, win_t, coll_t = _analyse(curves, args.seed)
+    summary, local_t, win_t, coll_t = _analyse(
+        curves, args.seed, mode_values(MODES, args.quick)["collapse_boot"])
     save_table(local_t, args.out / "local.parquet")
     save_table(win_t, args.out / "windows.parquet")
     save_table(coll_t, args.out / "collapse.parquet")

@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import json
+import math
 import os
 import shlex
 import sys
@@ -189,7 +190,11 @@ def _beta_lines(out: Path) -> list[str]:
         if c and "note" in c:
             lines.append(f"- {sc} collapse: {c['note']}")
         elif c:
-            lines.append(f"- {sc} collapse: beta/nu = {c['a']:.3f}, 1/nu = {c['b']:.3f} "
+            boot = c.get("b_boot_se", math.nan)
+            err = (f"+- {boot:.3f} (bootstrap over disorder samples)" if boot == boot else
+                   f"(curvature error {c['b_se']:.1g}, a lower bound: the points of one N "
+                   f"share their samples)")
+            lines.append(f"- {sc} collapse: beta/nu = {c['a']:.3f}, 1/nu = {c['b']:.3f} {err} "
                          f"(beta = {c['beta_from_collapse']:.3f}), quality S = {c['S']:.1f}")
     lines.append("- beta(N -> inf): the window exponent of each N extrapolated as "
                  "beta_inf + b N^-omega, omega = 1/nu of the collapse; errors are bootstraps "

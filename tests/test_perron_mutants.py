@@ -17,6 +17,7 @@ from scipy.sparse.csgraph import connected_components
 
 from polycone import self_coupled_fiber, tension_cone, threshold
 from polycone.perron import PerronOperator, perron_root
+from polycone.transforms import scale_xi
 
 #: (N, sigma, seed): Perron roots of blocks (sigma > 0) and tied local locks (sigma = 0)
 CASES = [(40, 0.5, 0), (40, 0.5, 1), (60, 0.3, 2), (8, 0.0, 912442), (16, 0.0, 913055),
@@ -105,6 +106,41 @@ def test_local_lock_names_its_contact(case):
     # a local lock: the contact's cap alone feeds the element, lam_c = 2 / xi_c exactly
     assert root.rho == pytest.approx(net.xi[c] / 2, rel=1e-15)
     assert threshold(net, method="perron").lam == 2.0 / net.xi[c]
+
+
+@pytest.mark.parametrize(("scale", "tol"), [(1e4, 1e-12), (1e-4, 1e-12), (1.0, 1e-6)])
+def test_bracket_holds_at_any_scale_and_tolerance(scale, tol):
+    """A -> c A (xi -> c xi) scales the bracket with it, rounding margin included; a
+    looser ``tol`` leaves a wider bracket that must still hold the root."""
+    net = scale_xi(self_coupled_fiber(40, sigma=0.5, seed=0), scale)
+    op = PerronOperator(tension_cone(net))
+    root = perron_root(op, tol=tol)
+    _, roots, _ = _reference(_dense(op))
+    rho = float(np.max(roots))
+    assert root.rho_lower <= rho * (1 + 1e-13) and root.rho_upper >= rho * (1 - 1e-13)
+    assert root.rho_upper - root.rho_lower <= max(tol, 1e-9) * rho
+
+
+class _Tied:
+    """A stand-in operator (what :func:`perron_root` reads): three 1x1 blocks with the
+    same root, the tension of block 1 resting on blocks 0 and 2, nothing on block 1."""
+
+    diag = np.array([0.5, 0.5, 0.5])
+    diag_contact = np.array([4, 5, 6])
+    n, n_products = 3, 0
+
+    def components(self):
+        return 3, np.arange(3)
+
+    def reach(self, mask):
+        # elements from which mask is reached: block 1 reaches blocks 0 and 2
+        mask = np.asarray(mask, bool)
+        return mask | np.array([False, bool(mask[0] or mask[2]), False])
+
+
+def test_tied_blocks_give_the_one_no_other_rests_on():
+    r = perron_root(_Tied())
+    assert r.dominant == 1 and r.local_lock == 5 and r.rho == 0.5
 
 
 def test_caps_are_the_cap_matrix_product():
