@@ -15,6 +15,7 @@ from test_exact_thresholds import exactly_zero
 
 from polycone import self_coupled_fiber, tension_cone, threshold, yarn
 from polycone.cone import CERT_RTOL
+from polycone.transforms import scale_xi
 from polycone.violation import ViolationLP
 
 NETS = {
@@ -23,6 +24,8 @@ NETS = {
     "yarn24-sigma.4-s11": lambda: yarn(24, 4, 2, sigma=0.4, seed=11),
     "yarn16-s5": lambda: yarn(16, 4, 2, seed=5),  # sigma = 0: on a breakpoint
     "fibre40-sigma.5-s1": lambda: self_coupled_fiber(40, sigma=0.5, seed=1),
+    # xi x 1000: lam_c near 1e-3, so a relative tolerance read as absolute shows
+    "yarn16-sigma.3-s3-xi1e3": lambda: scale_xi(yarn(16, 6, 2, sigma=0.3, seed=3), 1e3),
 }
 
 
