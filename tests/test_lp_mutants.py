@@ -26,6 +26,9 @@ NETS = {
     "fibre40-sigma.5-s1": lambda: self_coupled_fiber(40, sigma=0.5, seed=1),
     # xi x 1000: lam_c near 1e-3, so a relative tolerance read as absolute shows
     "yarn16-sigma.3-s3-xi1e3": lambda: scale_xi(yarn(16, 6, 2, sigma=0.3, seed=3), 1e3),
+    # sigma = 0, xi = 4: the threshold on the breakpoint 1/2 (< 1, so that a proof's reach
+    # rounded towards 1 instead of towards 0 would pass the breakpoint)
+    "yarn16-s5-xi4": lambda: scale_xi(yarn(16, 4, 2, seed=5), 4.0),
 }
 
 
