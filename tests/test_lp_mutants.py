@@ -90,3 +90,17 @@ def test_farkas_bound_proves_below_never_above(name):
         assert sol.s < 0 and sol.proof == -math.inf, f  # above: no proof
     below = lp.solve(0.9 * r.lam, cone.forced_zeros(0.9 * r.lam))
     assert exactly_zero(net, float(np.nextafter(below.proof, 0.0)) * (1 - 1e-12))
+
+
+def test_an_unverified_dual_bound_is_no_proof(monkeypatch):
+    """Where the rational/rounding verification of a Farkas bound fails, the bound is
+    not taken (no trial is 'infeasible' on its word): the search proves by its exact
+    route instead, and the bracket still holds."""
+    import polycone.violation as violation
+
+    monkeypatch.setattr(violation, "farkas_verified", lambda *args, **kw: False)
+    net = NETS["yarn16-sigma.3-s3"]()
+    r = threshold(net, method="lp", max_solves=60)
+    assert "infeasible" not in {k for _, k in r.trials}
+    assert r.lower <= r.lam and r.proof != "farkas"
+    assert exactly_zero(net, r.lower * (1 - 1e-12))
