@@ -15,6 +15,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import json
+import math
 import os
 import shlex
 import sys
@@ -78,12 +79,18 @@ def _threshold_lines(out: Path) -> list[str]:
 
 def _theory_lines(out: Path) -> list[str]:
     s = json.loads((out / "summary.json").read_text())
-    dep = s["eq3_departure_epsilon"]
+    dep, limit = s["eq3_departure_epsilon"], s["eq3_over_exact_limit"]
+
+    def at(level: str) -> str:
+        # None: the gap rises monotonically to limit - 1 and never reaches the level
+        e = dep[level]
+        return f"at epsilon = {e:.3g}" if e is not None else "never"
+
     return [f"- x0 = {s['x0']:.12f} (paper 0.924); Lambda_c = {s['Lambda_c']:.12f} (paper "
             f"3.416); N lambda_c = {s['N_lambda_c']:.10f} (paper 6.83)",
-            f"- eq. (3) departs from the exact max-slack curve by 1% at epsilon = "
-            f"{dep['0.01']:.3g}; by 10%: {dep['0.1']} (the ratio tends to 1/x0 = "
-            f"{s['eq3_over_exact_limit']:.5f})"]
+            f"- eq. (3) departs from the exact max-slack curve by 1% {at('0.01')}, by 10% "
+            f"{at('0.1')}: the ratio rises monotonically to 1/x0 = {limit:.5f} (a gap of "
+            f"{100 * (limit - 1):.1f}%) as epsilon grows"]
 
 
 def _profile_lines(out: Path) -> list[str]:
@@ -183,7 +190,11 @@ def _beta_lines(out: Path) -> list[str]:
         if c and "note" in c:
             lines.append(f"- {sc} collapse: {c['note']}")
         elif c:
-            lines.append(f"- {sc} collapse: beta/nu = {c['a']:.3f}, 1/nu = {c['b']:.3f} "
+            boot = c.get("b_boot_se", math.nan)
+            err = (f"+- {boot:.3f} (bootstrap over disorder samples)" if boot == boot else
+                   f"(curvature error {c['b_se']:.1g}, a lower bound: the points of one N "
+                   f"share their samples)")
+            lines.append(f"- {sc} collapse: beta/nu = {c['a']:.3f}, 1/nu = {c['b']:.3f} {err} "
                          f"(beta = {c['beta_from_collapse']:.3f}), quality S = {c['S']:.1f}")
     lines.append("- beta(N -> inf): the window exponent of each N extrapolated as "
                  "beta_inf + b N^-omega, omega = 1/nu of the collapse; errors are bootstraps "
