@@ -225,6 +225,7 @@ MANY_POSITIONAL: dict[str, str] = {
     "ensembles.disorder:run_ensemble": "the task, its parameters, how many, which seed",
     "ensembles.chains:sample_uniform": "data: G, h, x0, and the draws (documented so)",
     "ensembles.chains:sample_exponential": "data: G, h, c, x0, and the draws",
+    "polycone:LPModel.__init__": "data: cost, A, row bounds, column bounds (the LP's arrays)",
     "polycone:SliceLP.__init__": "not keyword-only yet (options, time_limit)",
     "polycone:SliceLP.set_lam": "not keyword-only yet (cost, maximize, keep_basis)",
     "polycone:SliceLP.solve_checked": "not keyword-only yet (its tolerances)",
