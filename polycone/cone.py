@@ -29,6 +29,8 @@ __all__ = ["Cone", "ConeCheck", "ContactResiduals", "tension_cone"]
 CERT_RTOL = 1e-9
 #: Below this fraction of max(T) a contact's residual is decided exactly (docs/model.md#10).
 LOCAL_FLOOR = 1e-6
+#: Where :meth:`Cone.check` decides the contacts below the floor in rational arithmetic.
+EXACT_SCOPES = ("local", "global")
 
 
 @dataclass(frozen=True)
@@ -244,7 +246,7 @@ class Cone:
         return out
 
     def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL, *,
-              local_floor: float = LOCAL_FLOOR) -> ConeCheck:
+              local_floor: float = LOCAL_FLOOR, exact_scope: str = "local") -> ConeCheck:
         """Check ``T`` against every constraint of the cone at ``lam``, independently of
         any solver: the definition of a certified state (docs/model.md#10, and
         :class:`ConeCheck`).
@@ -256,7 +258,19 @@ class Cone:
         apart (a cascade along a chain of near-locks carries tension down many decades
         of a cone that is exactly {0}); a state with loaded contacts there is decided
         by the exact rational check instead (:meth:`exact_state`).
+
+        That check is local (``exact_scope='local'``, the default): the rows of the
+        undecided contacts alone, on the support elements at them, are made exact and
+        verified in rational arithmetic; the exact values must agree with ``T`` to
+        ``rtol * max(T)``, and, put in place of ``T``'s, keep every decidable contact
+        that shares an element with them within ``rtol`` in floating point. So floating
+        point judges what it can and rationals the rest: milliseconds for the few
+        contacts of a yarn's ray, where ``exact_scope='global'`` (the state made exact on
+        its whole support, :meth:`exact_state`) is cubic in the support's size (more
+        than ten minutes at yarn N = 512).
         """
+        if exact_scope not in EXACT_SCOPES:
+            raise ValueError(f"exact_scope must be one of {EXACT_SCOPES}, got {exact_scope!r}")
         T = self._as_tensions(T)
         scale = float(np.max(T)) if T.size else 0.0
         if scale <= 0:
@@ -285,18 +299,41 @@ class Cone:
         exact = None
         if np.any(below) and max(vals.values()) <= rtol:
             # only worth the rational arithmetic when floating point passes the rest
-            Tq = self.exact_state(T, lam)
-            exact = Tq is not None and float(np.max(np.abs(
-                np.array([float(t) for t in Tq]) - T))) <= rtol * scale
+            exact = self._exact_fallback(T, lam, below, rtol, local_floor, exact_scope)
             if not exact:
                 worst = (f"exact check of the {int(below.sum())} contacts below "
-                         f"{local_floor:g} max(T): no rational cone state on T's support")
+                         f"{local_floor:g} max(T): no rational cone state on T's support there")
         return ConeCheck(
             balance=vals["balance"], cap=vals["cap"], negative=vals["negative"],
             ends=vals["ends"], scale=scale, rtol=rtol, worst=worst, exact=exact,
         )
 
-    def exact_state(self, T: np.ndarray, lam: float, *, active_rtol: float = 1e-9):
+    def _exact_fallback(self, T: np.ndarray, lam: float, below: np.ndarray, rtol: float,
+                        local_floor: float, scope: str) -> bool:
+        """:meth:`check`'s exact verdict on the undecided contacts ``below``."""
+        scale = float(np.max(T))
+        if scope == "global":
+            Tq = self.exact_state(T, lam)
+            return Tq is not None and float(np.max(np.abs(
+                np.array([float(t) for t in Tq]) - T))) <= rtol * scale
+        Tq = self.exact_state(T, lam, contacts=below)
+        if Tq is None:
+            return False
+        cols = np.fromiter(Tq, dtype=np.int64, count=len(Tq))
+        Tx = T.copy()
+        Tx[cols] = [float(v) for v in Tq.values()]
+        if float(np.max(np.abs(Tx[cols] - T[cols]))) > rtol * scale:
+            return False
+        # the decidable contacts that share an element with the exact ones, re-judged
+        # in floating point with the exact values in place
+        near = np.any(np.isin(self._elements(), cols), axis=0) & ~below
+        res = self.residuals(Tx, lam, local_floor=local_floor)
+        near &= res.decidable
+        return not np.any(near) or float(max(res.balance[near].max(),
+                                             res.cap[near].max())) <= rtol
+
+    def exact_state(self, T: np.ndarray, lam: float, *, active_rtol: float = 1e-9,
+                    contacts: np.ndarray | None = None):
         """A rational cone state at ``lam`` on the support of ``T``, verified exactly, or
         None.
 
@@ -312,17 +349,47 @@ class Cone:
         rounded to rationals where it has more than one dimension. The result, a list of
         ``flint.fmpq`` (zero off the support) with the sum of ``T``, is returned when it
         is ``> 0`` on the support and every constraint of the cone holds for it exactly.
-        """
-        import flint
 
+        ``contacts`` (optional bool mask over contacts) makes it local: only the rows of
+        those contacts, on the support elements at them, and only those contacts
+        verified; the result is then a dict ``{element: fmpq}`` over those elements
+        (the unknowns), with their sum of ``T`` (:meth:`check`'s exact fallback). The
+        null space is dense integer elimination, cubic in the number of unknowns: the
+        whole support of a yarn of N = 512 (some 5500 elements) takes longer than ten
+        minutes, the few contacts :meth:`check` hands it milliseconds.
+        """
         T = self._as_tensions(T)
         supp = (T > 0) & ~self.fixed
-        cols = np.flatnonzero(supp)
+        if contacts is None:
+            touch = np.flatnonzero(np.any(supp[self._elements()], axis=0))
+            cols = np.flatnonzero(supp)
+        else:
+            touch = np.flatnonzero(np.asarray(contacts, dtype=bool)
+                                   & np.any(supp[self._elements()], axis=0))
+            cols = np.flatnonzero(self.elements_at(touch) & supp)
+        Tq = self._exact_on(T, lam, cols, touch, active_rtol)
+        if Tq is None or contacts is not None:
+            return Tq
+        import flint
+
+        full = [flint.fmpq(0)] * self.n_elements
+        for j, v in Tq.items():
+            full[j] = v
+        return full
+
+    def _elements(self) -> np.ndarray:
+        """``(4, n_contacts)``: the elements before and after each contact on both fibers."""
+        a0, b0 = self._a0, self._b0
+        return np.stack([a0, a0 + 1, b0, b0 + 1])
+
+    def _exact_on(self, T: np.ndarray, lam: float, cols: np.ndarray, touch: np.ndarray,
+                  active_rtol: float) -> dict | None:
+        """:meth:`exact_state` with unknowns ``cols`` (support elements) and the rows and
+        exact verification of the contacts ``touch``; a dict over ``cols`` or None."""
+        import flint
+
         if cols.size == 0:
             return None
-        a0, b0 = self._a0, self._b0
-        elems = np.stack([a0, a0 + 1, b0, b0 + 1])
-        touch = np.flatnonzero(np.any(supp[elems], axis=0))
         lam_q = flint.fmpq(*float(lam).as_integer_ratio())
         where = np.full(self.n_elements, -1)
         where[cols] = np.arange(cols.size)
@@ -345,8 +412,9 @@ class Cone:
 
     def _fit_exact(self, T, cols, where, rows):
         """The rational state on ``cols`` in the null space of ``rows`` (unknowns: the
-        support, then ``s`` under key -1) nearest ``T``, scaled to ``T``'s sum; None
-        if that space is {0} or the state is not ``> 0`` on the support."""
+        support, then ``s`` under key -1) nearest ``T``, scaled to ``T``'s sum over
+        ``cols``, as ``{element: fmpq}``; None if that space is {0} or the state is not
+        ``> 0`` on ``cols``."""
         import flint
 
         n_s = cols.size + 1
@@ -389,23 +457,21 @@ class Cone:
         xs = [x * target / total for x in xs]
         if any(x <= 0 for x in xs):
             return None
-        Tq = [flint.fmpq(0)] * self.n_elements
-        for i, j in enumerate(cols):
-            Tq[j] = xs[i]
-        return Tq
+        return {int(j): xs[i] for i, j in enumerate(cols)}
 
     def _holds_exactly(self, Tq, lam_q, touch) -> bool:
-        """Balance and both caps hold exactly for ``Tq`` at every contact in ``touch``
-        (the others carry no tension: 0 = 0 and 0 <= 0)."""
+        """Balance and both caps hold exactly for ``Tq`` (a dict, zero where absent) at
+        every contact in ``touch`` (the others carry no tension: 0 = 0 and 0 <= 0)."""
         import flint
 
         zero = flint.fmpq(0)
         for c in touch:
-            if sum((v * Tq[j] for j, v in self._row(self.E, c, 1, None).items()), zero) != 0:
+            row = self._row(self.E, c, 1, None)
+            if sum((v * Tq.get(j, zero) for j, v in row.items()), zero) != 0:
                 return False
             for sign in (1, -1):
                 row = self._row(self.D, c, sign, lam_q)
-                if sum((v * Tq[j] for j, v in row.items()), zero) > 0:
+                if sum((v * Tq.get(j, zero) for j, v in row.items()), zero) > 0:
                     return False
         return True
 
