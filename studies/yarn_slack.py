@@ -51,7 +51,7 @@ import pandas as pd
 
 from studies._common import Modes, by_mode, figure, integer, parser, point_key, real, save
 
-__all__ = ["MODES", "answer", "main", "summarize", "verdict", "yarn_point"]
+__all__ = ["MODES", "answer", "main", "sample_network", "summarize", "verdict", "yarn_point"]
 
 #: the defaults that differ between the modes (quick, full, what they count)
 MODES: Modes = {
@@ -82,14 +82,11 @@ def yarn_point(params: dict, seed: np.random.SeedSequence) -> dict:
     (comma-separated); for max entropy ``me_seconds, me_target``; and ``part``:
     ``'edges'`` (edges and max slack), ``'me'`` (max entropy) or, if absent, both.
     The network is the seed's child ``(0,)`` (the same at every ``eps`` and in both
-    parts); the edges of law ``k`` use the child ``(1, k)``, the chains ``(2,)``.
+    parts); the edges of law ``k`` use the child ``(1, k)``, the chains ``(2,)``. The
+    network and its threshold are computed once per sample and process
+    (:func:`sample_network`), not once per ``eps``.
     """
-    from polycone import threshold, yarn
-    from polycone.seeds import network_seed
-
-    net = yarn(params["N"], params["m"], params["r"], sigma=params["sigma"],
-               seed=network_seed(seed))
-    th = threshold(net)
+    net, th = sample_network(params, seed)
     out: dict = {"lam_c": th.lam, "N_lam_c": net.N_mean * th.lam}
     if th.status != "locked":
         return {**out, "status": f"threshold {th.status}"}
@@ -101,6 +98,29 @@ def yarn_point(params: dict, seed: np.random.SeedSequence) -> dict:
     if part == "edges":
         return {**out, "status": "ok"}
     return {**out, **_me_part(net, lam, params, seed)}
+
+
+#: The last few samples' networks and thresholds (:func:`sample_network`).
+_SAMPLES: dict = {}
+_SAMPLES_KEPT = 64
+
+
+def sample_network(params: dict, seed: np.random.SeedSequence):
+    """``(net, threshold(net))`` of one sample, cached in this process by the network's
+    parameters and seed: the grid visits each sample once per ``eps``, and the
+    threshold (seconds at N = 512) does not depend on ``eps``."""
+    from polycone import threshold, yarn
+    from polycone.seeds import network_seed
+
+    nseed = network_seed(seed)
+    key = (params["N"], params["m"], params["r"], params["sigma"], nseed.entropy,
+           tuple(nseed.spawn_key))
+    if key not in _SAMPLES:
+        if len(_SAMPLES) >= _SAMPLES_KEPT:
+            _SAMPLES.pop(next(iter(_SAMPLES)))
+        net = yarn(params["N"], params["m"], params["r"], sigma=params["sigma"], seed=nseed)
+        _SAMPLES[key] = (net, threshold(net))
+    return _SAMPLES[key]
 
 
 def _edges_part(net, lam: float, params: dict, seed: np.random.SeedSequence) -> dict:

@@ -79,3 +79,26 @@ def test_long_mode_grid():
     assert a.N == [256, 512] and a.samples == [16, 16] and len(a.eps) == 9 and a.split
     with pytest.raises(SystemExit):
         _args(["--long", "--quick"])
+
+
+def test_threshold_once_per_sample(monkeypatch):
+    """The grid visits a sample at every eps: its threshold is computed once."""
+    import polycone
+    from studies import yarn_slack
+
+    calls = []
+    real = polycone.threshold
+
+    def counting(net, *a, **k):
+        calls.append(net.identity())
+        return real(net, *a, **k)
+
+    monkeypatch.setattr(polycone, "threshold", counting)
+    monkeypatch.setattr(yarn_slack, "_SAMPLES", {})
+    p = {"N": 8, "m": 4, "r": 2, "sigma": 0.0, "n_edges": 3, "laws": "gaussian",
+         "part": "edges"}
+    recs = [yarn_point({**p, "eps": e}, np.random.SeedSequence(5)) for e in (0.1, 1.0, 10.0)]
+    assert len(calls) == 1 and len({r["lam_c"] for r in recs}) == 1
+    assert [r["lam"] / r["lam_c"] for r in recs] == pytest.approx([1.1, 2.0, 11.0])
+    yarn_point({**p, "eps": 1.0}, np.random.SeedSequence(6))  # another sample
+    assert len(calls) == 2
