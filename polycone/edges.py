@@ -47,6 +47,7 @@ from __future__ import annotations
 import contextlib
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -57,6 +58,7 @@ from .cone import CERT_RTOL, Cone, tension_cone
 from .extremality import ACTIVE_RTOL, RANK_RTOL, active_set, certify, dense_rank, scaled_rows
 from .lp import LPError
 from .networks import ContactNetwork
+from .results import Result
 from .seeds import as_generator
 from .slicelp import POLISH_RTOL, ZERO_RTOL, SliceLP, as_net
 
@@ -66,14 +68,20 @@ Objective = Callable[[np.random.Generator, int], np.ndarray]
 
 
 @dataclass(frozen=True)
-class EdgeSample:
+class EdgeSample(Result):
     """Outcome of :func:`random_edges`: ``n`` draws of extreme rays at one ``lam``.
+
+    A :class:`polycone.results.Result`: ``status`` is ``'verified'`` (every draw a
+    verified extreme ray), ``'partial'`` (some draws failed, counted in
+    :attr:`n_failed` and left out of :attr:`mean`) or ``'failed'`` (none passed);
+    ``n_solves`` is the number of draws; ``record()`` gives the mean
+    ``order_parameter`` over the verified draws with its standard error.
 
     Attributes
     ----------
     lam : float
-    slack : ndarray, (n,)
-        ``N<S>/<T>`` of each draw's ray.
+    order_parameter : ndarray, (n,)
+        ``N<S>/<T>`` of each draw's ray (``slack`` is its deprecated alias).
     ray : ndarray of int, (n,)
         Index of each draw's distinct ray (0..n_distinct-1, in order of first draw);
         -1 where HiGHS failed on that draw's objective (counted in ``n_failed``).
@@ -121,12 +129,22 @@ class EdgeSample:
     >>> e = random_edges(net, 2 * threshold(net).lam, n=8, seed=0)
     >>> e.n, e.n_failed, e.tensions.shape  # 8 verified extreme rays, one per row
     (8, 0, (8, 204))
+    >>> e.status, e.success, e.n_solves
+    ('verified', True, 8)
     >>> bool(e.mean > 0), bool(e.se > 0)  # mean N<S>/<T> over the rays, its error
     (True, True)
     """
 
+    MESSAGES = {
+        "verified": "every draw is an extreme ray that passed the cone check",
+        "partial": "some draws failed the extremality test, the cone check or the LP "
+                   "(counted in n_failed, left out of the mean)",
+        "failed": "no draw passed the extremality test and the cone check",
+    }
+    SUCCESS = frozenset({"verified", "partial"})
+
     lam: float
-    slack: np.ndarray
+    order_parameter: np.ndarray
     ray: np.ndarray
     extreme: np.ndarray
     residual: np.ndarray
@@ -148,7 +166,25 @@ class EdgeSample:
 
     @property
     def n(self) -> int:
-        return int(self.slack.size)
+        return int(self.order_parameter.size)
+
+    @property
+    def status(self) -> str:
+        n_ok = self.n - self.n_failed
+        return "verified" if n_ok == self.n else "partial" if n_ok > 0 else "failed"
+
+    @property
+    def n_solves(self) -> int:
+        """One LP per draw (its polishing re-solves not counted)."""
+        return self.n
+
+    @property
+    def slack(self) -> np.ndarray:
+        """Deprecated alias of :attr:`order_parameter` (``slack`` is the per-contact
+        ``S_c``, :meth:`Cone.slack`)."""
+        warnings.warn("EdgeSample.slack is deprecated: use .order_parameter",
+                      DeprecationWarning, stacklevel=2)
+        return self.order_parameter
 
     @property
     def n_failed(self) -> int:
@@ -162,29 +198,29 @@ class EdgeSample:
     @property
     def mean(self) -> float:
         """Mean ``N<S>/<T>`` over the draws that passed (each draw counts, repeats too)."""
-        ok = self.slack[self.extreme]
+        ok = self.order_parameter[self.extreme]
         return float(ok.mean()) if ok.size else math.nan
 
     @property
     def se(self) -> float:
         """Standard error of :attr:`mean` (draws are independent given the sample)."""
-        ok = self.slack[self.extreme]
+        ok = self.order_parameter[self.extreme]
         return float(ok.std(ddof=1) / math.sqrt(ok.size)) if ok.size > 1 else math.nan
 
     @property
     def rays_per_second(self) -> float:
         return self.n / self.seconds if self.seconds > 0 else math.inf
 
-    def record(self) -> dict:
-        """A flat record in the shared vocabulary: ``order_parameter`` (the mean over the
-        verified draws) with ``order_parameter_se``, ``n_edges`` (verified draws),
-        ``lam``, ``seconds``, plus own fields (``objective``: the cost law's name)."""
+    def _fields(self) -> dict:
+        """``order_parameter`` (the mean over the verified draws) with
+        ``order_parameter_se``, ``n_edges`` (verified draws), ``lam``, plus own fields
+        (``objective``: the cost law's name)."""
         return {"order_parameter": self.mean, "order_parameter_se": self.se,
                 "n_edges": int(np.sum(self.extreme)), "n_failed": self.n_failed,
                 "n_distinct": self.n_distinct, "lam": self.lam, "objective": self.objective,
                 "warm": self.warm, "start": self.start, "rank_test": self.rank_test,
                 "n_dense_rank": self.n_dense_rank, "solve_seconds": self.solve_seconds,
-                "seconds": self.seconds, "network": self.network}
+                "network": self.network}
 
 
 def _gaussian(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -299,7 +335,7 @@ def random_edges(
     >>> from polycone import random_edges, threshold, yarn
     >>> net = yarn(32, 6, 2, seed=1)
     >>> edges = random_edges(net, 2 * threshold(net).lam, n=5, seed=0)
-    >>> len(edges.slack), bool(edges.extreme.all()), bool(edges.residual.max() < 1e-9)
+    >>> len(edges.order_parameter), bool(edges.extreme.all()), bool(edges.residual.max() < 1e-9)
     (5, True, True)
     >>> edges.tensions.shape  # one verified extreme ray per row, mean tension 1
     (5, 396)
@@ -482,7 +518,7 @@ class _DrawLog:
         self.merr[i], self.vtimes[i], self.stimes[i] = mean_error, verify_seconds, start_seconds
 
     def sample(self, **fields) -> EdgeSample:
-        return EdgeSample(slack=self.slack, ray=self.ray, extreme=self.ok,
+        return EdgeSample(order_parameter=self.slack, ray=self.ray, extreme=self.ok,
                           residual=self.residual, iterations=self.iters, support=self.supp,
                           solve_time=self.times, mean_error=self.merr,
                           solve_seconds=float(self.times.sum()), verify_time=self.vtimes,

@@ -124,7 +124,8 @@ def starts(Ns: list[int], n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
                 "setup_s": r.seconds - float(np.sum(r.solve_time + r.verify_time)),
                 "failed": r.n_failed, "dense": r.n_dense_rank,
                 "same_rays": bool(np.array_equal(r.ray[:k], ref.ray[:k])
-                                  and np.allclose(r.slack[:k], ref.slack[:k], rtol=1e-9)),
+                                  and np.allclose(r.order_parameter[:k],
+                                                  ref.order_parameter[:k], rtol=1e-9)),
             })
     return pd.DataFrame(rows)
 
@@ -201,7 +202,8 @@ def methods(Ns: list[int], n_new: int, n_old: int, seed: int) -> pd.DataFrame:
                 "rays_new": n_new, **{f"old_{a}": b for a, b in o.items()},
                 **{f"new_{a}": b for a, b in w.items()},
                 "speedup": w["rays_per_s"] / o["rays_per_s"],
-                "same_rays": bool(np.allclose(old.slack[:k], new.slack[:k], rtol=1e-7)),
+                "same_rays": bool(np.allclose(old.order_parameter[:k], new.order_parameter[:k],
+                                              rtol=1e-7)),
                 "order_parameter": new.mean, "order_parameter_se": new.se,
             })
     return pd.DataFrame(rows)

@@ -78,7 +78,8 @@ def main(argv: list[str] | None = None) -> None:
     lam = 2 * threshold(net).lam
     edges = random_edges(net, lam, mode["edges"], seed=args.seed)
     ok = np.asarray(edges.extreme, dtype=bool)
-    frames.append(running_se(np.asarray(edges.slack)[ok], np.asarray(edges.solve_time)[ok])
+    frames.append(running_se(np.asarray(edges.order_parameter)[ok],
+                             np.asarray(edges.solve_time)[ok])
                   .assign(estimator="random-edge mean slack (yarn N=32, eps=1)"))
     fib = self_coupled_fiber(mode["fibre_N"], seed=args.seed)
     lam_c = threshold(fib).lam

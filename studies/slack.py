@@ -130,7 +130,8 @@ def edge_task(params: dict, seed: np.random.SeedSequence) -> dict:
     ok = r.extreme
     return {"Lambda_c": net.N_mean * th.lam / 2, "order_parameter": r.mean,
             "order_parameter_se": r.se,
-            "order_parameter_sd": float(np.std(r.slack[ok], ddof=1)) if ok.sum() > 1 else np.nan,
+            "order_parameter_sd": (float(np.std(r.order_parameter[ok], ddof=1))
+                                   if ok.sum() > 1 else np.nan),
             "n_ok": int(ok.sum()), "n_failed": r.n_failed, "n_distinct": r.n_distinct,
             "max_residual": float(r.residual.max()),
             "mean_error": float(r.mean_error.max()),

@@ -106,7 +106,7 @@ def test_random_edges_are_exact_extreme_rays(name, make, eps, start):
     assert len(set(match.tolist())) == r.n_distinct <= len(exact)
     # the per-draw slack is that of the matching exact ray
     exact_slack = np.array([cone.order_parameter(x, lam) for x in exact])
-    assert np.allclose(r.slack, exact_slack[match[r.ray]], rtol=1e-5, atol=1e-9)
+    assert np.allclose(r.order_parameter, exact_slack[match[r.ray]], rtol=1e-5, atol=1e-9)
 
 
 @pytest.mark.parametrize("name,make", SMALL, ids=[s[0] for s in SMALL])
@@ -237,7 +237,7 @@ def test_warm_and_cold_find_the_same_rays():
     assert w.n_failed == c.n_failed == i.n_failed == 0
     for other in (c, i):
         np.testing.assert_array_equal(w.ray, other.ray)
-        np.testing.assert_allclose(w.slack, other.slack, rtol=1e-7)
+        np.testing.assert_allclose(w.order_parameter, other.order_parameter, rtol=1e-7)
     assert w.n_distinct == c.n_distinct > 5
     assert (w.warm, c.warm, i.warm) == (True, False, True)
     assert np.all(i.start_time > 0) and np.all(w.start_time == 0)
@@ -260,7 +260,7 @@ def test_interior_point_start_draws_the_same_rays_on_a_yarn(eps):
     assert a.start == ("ipm" if eps < 100 else "warm") and a.record()["start"] == a.start
     assert w.n_failed == a.n_failed == 0
     np.testing.assert_array_equal(w.ray, a.ray)
-    np.testing.assert_allclose(a.slack, w.slack, rtol=1e-9)
+    np.testing.assert_allclose(a.order_parameter, w.order_parameter, rtol=1e-9)
     if a.start == "ipm":
         assert np.median(a.iterations[1:]) < 0.5 * np.median(w.iterations[1:])
     # at eps = 100 no cap binds (lam xi > 2): 'auto' keeps the warm restart
@@ -284,8 +284,8 @@ def test_warm_restart_without_refactoring_is_a_parameter():
     old = random_edges(net, lam, 20, seed=3, refactor=False)
     again = random_edges(net, lam, 20, seed=3, refactor=True)
     assert old.n_failed == 0 and old.n_distinct > 3
-    np.testing.assert_allclose(old.slack, first.slack, rtol=1e-7)
-    for k in ("slack", "ray", "iterations", "extreme"):
+    np.testing.assert_allclose(old.order_parameter, first.order_parameter, rtol=1e-7)
+    for k in ("order_parameter", "ray", "iterations", "extreme"):
         np.testing.assert_array_equal(getattr(again, k), getattr(first, k), err_msg=k)
 
 
@@ -318,7 +318,7 @@ def test_edge_rank_rejects_non_extreme_points():
 
 
 def test_failed_draws_are_not_averaged():
-    s = EdgeSample(lam=1.0, slack=np.array([1.0, 3.0, 100.0]), ray=np.array([0, 1, 2]),
+    s = EdgeSample(lam=1.0, order_parameter=np.array([1.0, 3.0, 100.0]), ray=np.array([0, 1, 2]),
                    extreme=np.array([True, True, False]), residual=np.zeros(3),
                    iterations=np.zeros(3, int), support=np.ones(3, int),
                    solve_time=np.ones(3), mean_error=np.zeros(3), tensions=None,
@@ -405,10 +405,33 @@ def test_records_use_the_shared_vocabulary():
     assert r["lam"] == lam and r["seconds"] == ms.seconds
     ed = random_edges(net, lam, 12, seed=3)
     e = ed.record()
-    ok = ed.slack[ed.extreme]
+    ok = ed.order_parameter[ed.extreme]
     assert e["n_edges"] == ok.size and e["order_parameter"] == pytest.approx(ok.mean())
     assert e["order_parameter_se"] == pytest.approx(ok.std(ddof=1) / np.sqrt(ok.size))
     assert e["order_parameter"] <= ms.order_parameter + 1e-9  # no edge beats the max-slack optimum
+
+
+def test_edge_sample_is_a_result_and_slack_is_deprecated():
+    from polycone.results import Result
+    from polycone.vocabulary import unknown_columns
+
+    net = self_coupled_fiber(40, seed=5)
+    ed = random_edges(net, 2 * threshold(net).lam, 6, seed=3)
+    assert isinstance(ed, Result)
+    assert ed.status == "verified" and ed.success and ed.message == ed.MESSAGES["verified"]
+    rec = ed.record()
+    assert list(rec)[:4] == ["status", "success", "seconds", "n_solves"]
+    assert rec["n_solves"] == 6 and rec["seconds"] == ed.seconds and not unknown_columns(rec)
+    with pytest.warns(DeprecationWarning, match="order_parameter"):
+        assert ed.slack is ed.order_parameter
+    # a failed draw makes it partial, all failed makes it failed
+    import dataclasses
+
+    some = dataclasses.replace(ed, extreme=np.array([True] * 5 + [False]))
+    assert some.status == "partial" and some.success and some.n_failed == 1
+    assert some.record()["n_edges"] == 5
+    none = dataclasses.replace(ed, extreme=np.zeros(6, dtype=bool))
+    assert none.status == "failed" and not none.success
 
 
 # --- cost laws and the basis certificate ------------------------------------------------
