@@ -168,6 +168,22 @@ COLUMNS: dict[str, str] = {
     "beta_inf": "the N -> infinity limit of a local exponent",
     "chi2": "chi2 of a fit", "dof": "degrees of freedom of a fit",
     "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
+    # -- benchmark tables -------------------------------------------------------------
+    "seconds_per_edge": "wall seconds of random_edges per draw, everything included",
+    "edges_per_cold": "verified edges per cold max-slack solve time (wall, one process)",
+    "edges_per_cold_cpu": "verified edges per cold max-slack solve time (CPU seconds)",
+    "rays_per_second": "verified rays per second of the timed part (the table says which)",
+    "speedup": "the row's rate over its reference row's (same size and law)",
+    "same_rays": "the row drew the reference row's rays on the draws both made",
+    "draw": "index of a draw of random_edges",
+    "proven": "the basis certificate proved the ray extreme",
+    "below_floor": "the ray has loaded contacts below the check's floating-point floor",
+    "n_support": "elements with tension (the state's support)",
+    "local_floor": "Cone.check's floor: contacts below it times max(T) are decided exactly",
+    "n_below_floor": "loaded contacts below the floor (decided exactly)",
+    "exact_scope": "where Cone.check decides those contacts exactly ('local', 'global')",
+    "exact_verdict": "ConeCheck.exact: the exact fallback's verdict (None: not needed)",
+    "ok": "the state passed Cone.check",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.
@@ -185,6 +201,14 @@ PHASES: dict[str, str] = {
     "sampling": "the chains alone", "solve": "the solver alone",
     "verify": "the extremality tests", "threshold": "the threshold that defines eps",
     "failure": "progressive failure",
+    "cold": "one cold max-slack solve of the same polytope (median of three)",
+    "check": "one Cone.check of a state",
+    "ipm": "the interior-point guess of a random edge's start",
+    "lp": "HiGHS (and the cone check) for one random edge",
+    "cold_cpu": "CPU seconds of the cold max-slack solve",
+    "ipm_cpu": "CPU seconds of the interior-point guess",
+    "lp_cpu": "CPU seconds of HiGHS for one random edge",
+    "verify_cpu": "CPU seconds of one extremality test",
 }
 
 #: Indexed families: ``<prefix>_<k>`` with an integer ``k``.

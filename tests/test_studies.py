@@ -200,9 +200,11 @@ def test_bench_edges_start_table_compares_on_the_same_rays():
 
     df = starts([16], 4, 3, seed=1)
     assert list(df.start) == ["ipm", "warm"]
-    assert df.same_rays.all() and (df.failed == 0).all() and (df.verified == df.edges).all()
-    assert all(len(c) == 3 for c in df.cold_s_all) and (df.edges_per_cold > 0).all()
-    assert (df.ipm_ms[df.start == "ipm"] > 0).all() and (df.ipm_ms[df.start == "warm"] == 0).all()
+    assert df.same_rays.all() and (df.n_failed == 0).all() and (df.n_edges == df.n_solves).all()
+    assert (df.cold_seconds_min <= df.cold_seconds).all()
+    assert (df.cold_seconds <= df.cold_seconds_max).all() and (df.edges_per_cold > 0).all()
+    ipm = df.ipm_seconds_median
+    assert (ipm[df.start == "ipm"] > 0).all() and (ipm[df.start == "warm"] == 0).all()
 
 
 def test_bench_edges_components_are_timed_and_proven():
@@ -210,8 +212,9 @@ def test_bench_edges_components_are_timed_and_proven():
 
     df = components(16, 3, 2, seed=1)
     assert list(df.start) == ["ipm"] * 3 + ["warm"] * 2
-    assert df.proven.all() and (df.iters >= 0).all() and (df.cold_s > 0).all()
-    assert (df.ipm_s[df.start == "warm"] < df.ipm_s[df.start == "ipm"].max()).all()
+    assert df.proven.all() and (df.iterations >= 0).all() and (df.cold_cpu_seconds > 0).all()
+    ipm = df.ipm_cpu_seconds
+    assert (ipm[df.start == "warm"] < ipm[df.start == "ipm"].max()).all()
 
 
 def test_bench_edges_methods_table_compares_on_the_same_rays():
@@ -220,7 +223,21 @@ def test_bench_edges_methods_table_compares_on_the_same_rays():
     from studies.bench_edges import methods
 
     df = methods([8], 4, 3, seed=1)
-    assert list(df.law) == ["gaussian", "exponential"]
-    assert df.same_rays.all() and (df.old_failed == 0).all() and (df.new_failed == 0).all()
-    assert (df.old_dense >= 1).all() and (df.new_dense == 0).all()
-    assert (df.new_rays_per_s > 0).all() and (df.old_rays_per_s > 0).all()
+    assert list(df.objective) == ["gaussian"] * 2 + ["exponential"] * 2
+    assert list(df.method) == ["old", "new"] * 2
+    assert df.same_rays.all() and (df.n_failed == 0).all() and (df.rays_per_second > 0).all()
+    old, new = df[df.method == "old"], df[df.method == "new"]
+    assert (old.n_dense_rank >= 1).all() and (new.n_dense_rank == 0).all()
+    assert (old.speedup == 1.0).all()
+
+
+def test_bench_edges_check_table_local_against_global():
+    """The check table: with a raised floor the exact fallback runs, and the local and
+    global scopes give the same verdict on a solver's ray."""
+    from studies.bench_edges import checks
+
+    df = checks([16], [0.2], global_max=400, seed=1)
+    raised = df[df.local_floor == 0.2]
+    assert (raised.n_below_floor > 0).all() and set(raised.exact_scope) == {"local", "global"}
+    assert raised.exact_verdict.tolist() == [True, True] and raised.ok.all()
+    assert (raised.check_seconds > 0).all()

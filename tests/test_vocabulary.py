@@ -21,7 +21,6 @@ NOT_YET = {
     "bench_yarn_lp.py",
     "bench_tree.py",
     "bench_long.py",
-    "bench_edges.py",
     "yarn_slack.py",
     "bench_critical.py",
     "beta_me.py",
