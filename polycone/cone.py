@@ -29,6 +29,8 @@ __all__ = ["Cone", "ConeCheck", "ContactResiduals", "tension_cone"]
 CERT_RTOL = 1e-9
 #: Below this fraction of max(T) a contact's residual is decided exactly (docs/model.md#10).
 LOCAL_FLOOR = 1e-6
+#: Relative round-off :meth:`Cone.own_lam` forgives by default (8 units of float64).
+ROUNDOFF_RTOL = 8 * float(np.finfo(float).eps)
 #: Where :meth:`Cone.check` decides the contacts below the floor in rational arithmetic.
 EXACT_SCOPES = ("local", "global")
 
@@ -204,14 +206,32 @@ class Cone:
         mean_S = self.slack(T, lam).sum() / (2 * self.n_contacts)
         return self.net.N_mean * mean_S / T.mean()
 
-    def own_lam(self, T: np.ndarray, atol: float = 0.0) -> float:
-        """Smallest ``lam`` at which every cap excess of ``T`` is ``<= atol``.
+    def own_lam(self, T: np.ndarray, atol: float = 0.0, *,
+                rtol: float = ROUNDOFF_RTOL) -> float:
+        """Smallest ``lam`` at which every cap excess of ``T`` is ``<= atol + rtol *
+        local`` (``local``: the contact's largest tension, :meth:`residuals`).
 
-        ``max_c (|D_c| - atol) / (xi_c T_m,c)`` over contacts with ``T_m > 0``; a contact
-        with ``T_m = 0`` and ``|D_c| > atol`` makes it infinite.
+        ``max_c (|D_c| - atol - rtol local_c) / (xi_c T_m,c)`` over contacts with
+        ``T_m > 0``; a contact with ``T_m = 0`` and ``|D_c|`` above that tolerance makes
+        it infinite. The default ``rtol`` (8 units of round-off) forgives what a solver
+        leaves where fiber ``a`` passes a contact whose over-wrapped fiber carries no
+        tension: its two elements equal to an ulp, so ``|D_c|`` of ``1e-16`` of the
+        tension against ``T_m = 0`` (three such contacts in the threshold state of
+        ``yarn(16, 6, 2, seed=1)``); ``rtol=0`` takes the float vector literally.
+
+        Examples
+        --------
+        >>> from polycone import tension_cone, threshold, yarn
+        >>> net = yarn(16, 6, 2, seed=1)
+        >>> r, cone = threshold(net), tension_cone(net)
+        >>> cone.own_lam(r.T, rtol=0.0)  # one-ulp transfers with nothing to hold them
+        inf
+        >>> bool(abs(cone.own_lam(r.T) / r.lam - 1) < 1e-9)
+        True
         """
         T = self._as_tensions(T)
-        d = np.abs(self.D @ T) - atol
+        local = np.maximum.reduce([T[self._a0], T[self._a0 + 1], T[self._b0], T[self._b0 + 1]])
+        d = np.abs(self.D @ T) - atol - float(rtol) * local
         m = self.M @ T
         pos = m > 0
         if np.any((~pos) & (d > 0)):

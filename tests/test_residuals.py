@@ -174,3 +174,21 @@ def test_exact_check_at_any_scale_and_only_when_floating_point_passes():
     T[1] += 1e-3
     chk = cone.check(T, 2.0)
     assert not chk.ok and chk.exact is None and "balance" in chk.worst
+
+
+def test_own_lam_forgives_round_off_transfers_only():
+    """The threshold state of yarn(16, 6, 2, seed=1) passes three contacts whose
+    over-wrapped fibre carries no tension with an ulp between the other fibre's two
+    elements: literally (``rtol=0``) no lam holds it, with the default round-off
+    tolerance its own lam is the threshold; a real transfer there stays infinite."""
+    net = yarn(16, 6, 2, seed=1)
+    cone, r = tension_cone(net), threshold(net)
+    m, d = cone.M @ r.T, np.abs(cone.D @ r.T)
+    ulp = (m == 0) & (d > 0)
+    assert ulp.sum() == 3 and np.all(d[ulp] <= 4 * np.spacing(r.T.max()))
+    assert cone.own_lam(r.T, rtol=0.0) == np.inf
+    assert cone.own_lam(r.T) == pytest.approx(r.lam, rel=1e-9)
+    T = r.T.copy()
+    c = int(np.flatnonzero(ulp)[0])
+    T[cone.p1[c]] *= 1 + 1e-12  # a transfer of 1e-12 of the tension, not round-off
+    assert cone.own_lam(T) == np.inf
