@@ -219,7 +219,8 @@ def checks(Ns: list[int], floors: list[float], global_max: int, seed: int) -> pd
     ``local_floor`` (the default, and raised ones that send more contacts to the exact
     fallback), with the local exact fallback and, on supports of at most
     ``global_max`` elements, the global one (the state made exact on its whole support;
-    NaN: not run). Medians of three calls after a first one (imports, caches)."""
+    NaN: not run). Local: the median of three calls after a first one (imports,
+    caches); global: one call."""
     from polycone.cone import LOCAL_FLOOR
 
     rows = []
@@ -232,10 +233,11 @@ def checks(Ns: list[int], floors: list[float], global_max: int, seed: int) -> pd
             for scope in ("local", "global"):
                 if scope == "global" and (n_support > global_max or n_below == 0):
                     secs, chk = [np.nan], None
-                else:
-                    cone.check(T, lam, local_floor=floor, exact_scope=scope)
+                else:  # the global check once (it takes minutes), the local one 3 times
+                    if scope == "local":
+                        cone.check(T, lam, local_floor=floor, exact_scope=scope)
                     secs = []
-                    for _ in range(3):
+                    for _ in range(3 if scope == "local" else 1):
                         t = time.perf_counter()
                         chk = cone.check(T, lam, local_floor=floor, exact_scope=scope)
                         secs.append(time.perf_counter() - t)
