@@ -99,7 +99,10 @@ class EdgeSample(Result):
     mean_error : ndarray, (n,)
         ``|<T> - 1|`` of each draw's LP tensions before cleaning and renormalization.
     tensions : ndarray or None, (n_distinct, n_elements)
-        The distinct rays at ``<T> = 1`` (float32 to save memory), if kept.
+        The distinct rays at ``<T> = 1``, if kept: the verified float64 tensions
+        themselves, so that they pass :meth:`Cone.check` and
+        :func:`polycone.extremality.edge_rank` again (float32, as once stored, rounds
+        away the tight caps: ``edge_rank`` then finds rank 105 of 114 at yarn N = 16).
     seconds : float
         Wall time, extremality tests included; ``solve_seconds`` is HiGHS alone.
     warm : bool
@@ -296,7 +299,7 @@ def random_edges(
         (measured: :data:`AUTO_IPM_ELEMENTS`). A draw whose interior-point solve fails
         starts ``'warm'``.
     keep_tensions : bool
-        Keep each distinct ray's tensions (float32) in the result.
+        Keep each distinct ray's tensions (float64, as verified) in the result.
     verify : bool
         Run the extremality test on each distinct ray (``rank_test``). If False every
         draw passing the cone check is counted extreme.
@@ -478,7 +481,7 @@ class _Rays:
         if sig not in self.seen:  # the rank test runs once per distinct ray
             self.seen[sig] = (len(self.seen), self._extreme(T, supp, act_p, act_m, nominated))
             if self.keep:
-                self.kept.append(T.astype(np.float32))
+                self.kept.append(T.copy())
         ray, extreme = self.seen[sig]
         return ray, extreme, n_supp
 

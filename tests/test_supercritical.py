@@ -3,8 +3,8 @@
 Cross-checks against exact enumeration by pycddlib (test-only dependency) on small cones,
 against mean-field theory on long fibers, and stiff cases at both ends of epsilon.
 
-Tolerances: LP rays are stored as float32, so they match cdd's rays (both at
-``<T> = 1``) to ``RAY_RTOL = 1e-5`` of ``max(T)``; slack values from the LP match exact
+Tolerances: LP rays (stored as verified, float64) match cdd's rays (both at
+``<T> = 1``) to ``RAY_RTOL = 1e-8`` of ``max(T)``; slack values from the LP match exact
 vertex enumeration to ``SLACK_RTOL = 1e-7`` (HiGHS feasibility tolerance 1e-10 on rows
 with O(1) tensions, summed over ~10 contacts).
 """
@@ -22,7 +22,7 @@ from polycone.theory import max_slack_curve
 
 cdd = pytest.importorskip("cdd")
 
-RAY_RTOL = 1e-5
+RAY_RTOL = 1e-8
 SLACK_RTOL = 1e-7
 
 
@@ -409,6 +409,19 @@ def test_records_use_the_shared_vocabulary():
     assert e["n_edges"] == ok.size and e["order_parameter"] == pytest.approx(ok.mean())
     assert e["order_parameter_se"] == pytest.approx(ok.std(ddof=1) / np.sqrt(ok.size))
     assert e["order_parameter"] <= ms.order_parameter + 1e-9  # no edge beats the max-slack optimum
+
+
+def test_kept_tensions_are_the_verified_rays():
+    """Each kept ray passes the cone check and the dense extremality test again (rank
+    ``n_support - 1``), as it did when drawn: no rounding on the way into the result."""
+    net = yarn(16, 6, 2, seed=1)
+    lam = 2 * threshold(net).lam
+    cone = tension_cone(net)
+    ed = random_edges(net, lam, 8, seed=0)
+    assert ed.tensions.dtype == np.float64 and ed.extreme.all()
+    for T in ed.tensions:
+        rank, n_support, _ = edge_rank(cone, T, lam)
+        assert rank == n_support - 1 and cone.check(T, lam).ok
 
 
 def test_edge_sample_is_a_result_and_slack_is_deprecated():
