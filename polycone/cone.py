@@ -358,15 +358,18 @@ class Cone:
         None.
 
         The support is ``T > 0`` off the free ends. ``T`` is made exact on the
-        constraints it meets, in two tries: (1) balance, and the caps within
+        constraints it meets, in three tries: (1) balance, and the caps within
         ``active_rtol`` of the contact's largest tension imposed as
         ``+-D T - lam M T = s`` with one common unknown ``s`` (a vertex of the violation
         LP of :mod:`polycone.lp` at ``lam``, whose tight caps share the margin
-        ``-s``); (2) balance alone (a state found at a smaller ``lam``, whose caps
-        loosened by different margins). The rational null space of those rows on the
-        support (python-flint, integer arithmetic; ``lam`` and ``xi`` are the exact
-        values of their floats) gives the state, fitted to ``T`` by least squares and
-        rounded to rationals where it has more than one dimension. The result, a list of
+        ``-s``); (2) balance and those caps tight, ``= 0`` (a vertex of the slice LP,
+        a random edge: where the rows do not fix ``s``, as on a few contacts, a fitted
+        ``s`` is a rounding away from 0 and may break a cap); (3) balance alone (a
+        state found at a smaller ``lam``, whose caps loosened by different margins).
+        The rational null space of those rows on the support (python-flint, integer
+        arithmetic; ``lam`` and ``xi`` are the exact values of their floats) gives the
+        state, fitted to ``T`` by least squares and rounded to rationals where it has
+        more than one dimension. The result, a list of
         ``flint.fmpq`` (zero off the support) with the sum of ``T``, is returned when it
         is ``> 0`` on the support and every constraint of the cone holds for it exactly.
 
@@ -415,16 +418,11 @@ class Cone:
         where[cols] = np.arange(cols.size)
         act = dict(zip((1, -1), self.residuals(T, lam).active(active_rtol), strict=True))
         balance = [self._row(self.E, c, 1, None) for c in touch]
-        caps = []
-        for c in touch:
-            for sign in (1, -1):
-                if act[sign][c]:
-                    row = self._row(self.D, c, sign, lam_q)
-                    row[-1] = flint.fmpq(-1)  # ... = s
-                    caps.append(row)
-        for rows in ((balance + caps) if caps else None, balance):
-            if rows is None:
-                continue
+        tight = [self._row(self.D, c, sign, lam_q) for c in touch for sign in (1, -1)
+                 if act[sign][c]]
+        shared = [{**row, -1: flint.fmpq(-1)} for row in tight]  # ... = s
+        tries = [balance + shared, balance + tight] if tight else []
+        for rows in (*tries, balance):
             Tq = self._fit_exact(T, cols, where, rows)
             if Tq is not None and self._holds_exactly(Tq, lam_q, touch):
                 return Tq

@@ -113,3 +113,32 @@ def test_exact_scope_is_checked():
     cone, T, lam = planted(2.0)
     with pytest.raises(ValueError, match="exact_scope must be one of"):
         cone.check(T, lam, exact_scope="everywhere")
+
+
+def tight_gadget(lam: float, lam_xi: float) -> ContactNetwork:
+    """Fiber 0 (both ends loaded) over-wraps fiber 1 (loaded start, free end): with
+    its cap tight, ``T = (t0, t1 | t1 - t0, 0)`` and ``t1 / t0 = (1 + lam xi / 2) /
+    (1 - lam xi / 2)``, a one-dimensional face (as a random edge's tight caps)."""
+    return ContactNetwork(N=[1, 1], free_start=[False, False], free_end=[False, True],
+                          fiber_a=[0], k_a=[1], fiber_b=[1], k_b=[1], over_a=[True],
+                          xi=[lam_xi / lam])
+
+
+@pytest.mark.parametrize("lam_xi", np.linspace(0.02, 1.5, 12))
+def test_tight_caps_below_the_floor_are_made_exact(lam_xi):
+    """A tight cap among the contacts below the floor: the rows with one free common
+    margin leave a two-dimensional null space, whose fitted margin is a rounding away
+    from 0 (either sign); imposed tight, the face is a ray and the state is exact."""
+    net = yarn(16, 6, 2, seed=1)
+    lam = 2 * threshold(net).lam
+    T = max_slack(net, lam).T
+    both = disjoint_union(net, tight_gadget(lam, lam_xi))
+    h = lam * (lam_xi / lam) / 2  # lam xi / 2 as the cone computes it
+    t0 = 1e-8
+    t1 = t0 * (1 + h) / (1 - h)
+    T = np.concatenate([T / T.max(), [t0, t1, t1 - t0, 0.0]])
+    cone = tension_cone(both)
+    res = cone.residuals(T, lam, local_floor=0.0)
+    assert res.plus[-1] > -1e-12 and res.balance[-1] < 1e-12  # tight, balanced
+    chk = cone.check(T, lam)
+    assert chk.exact is True and chk.ok
