@@ -184,6 +184,7 @@ COLUMNS: dict[str, str] = {
     "exact_scope": "where Cone.check decides those contacts exactly ('local', 'global')",
     "exact_verdict": "ConeCheck.exact: the exact fallback's verdict (None: not needed)",
     "ok": "the state passed Cone.check",
+    "timed_out": "the run was stopped at its time limit (max_seconds)",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

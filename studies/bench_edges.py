@@ -25,7 +25,8 @@ Five sections (``--section``, default all); every table is written through
 * **check**: wall seconds of :meth:`Cone.check` on the first ray of ``yarn(N, 6, 2,
   seed=3)`` at ``epsilon = 1``, N = ``--check-N`` (default 128, 512, 2048), at the default
   floor and at raised ones (``--check-floor``) that send more contacts to the exact
-  fallback, local (the default) against global exact scope (:func:`checks`).
+  fallback, local (the default) against global exact scope, the global one stopped
+  after ``--global-limit`` seconds (:func:`checks`).
 * **methods**: on the yarn family ``yarn(N, 6, 2, seed=3)`` at
   ``epsilon = 1`` (``lam = 2 lam_c``, own threshold), N = 32, 64, 128 (``--quick``:
   32, 64), for each cost law (``objective``: ``'gaussian'``, ``'exponential'``), the
@@ -214,13 +215,35 @@ def _first_ray(N: int, seed: int):
     return cone, lam, T / T.mean()
 
 
-def checks(Ns: list[int], floors: list[float], global_max: int, seed: int) -> pd.DataFrame:
+def _global_seconds(cone, T, lam: float, floor: float, limit: float):
+    """``(seconds, ConeCheck or None)`` of the global exact check, run in a forked
+    process stopped after ``limit`` seconds (NaN, None: it did not finish)."""
+    import multiprocessing as mp
+
+    def run(q):
+        t = time.perf_counter()
+        chk = cone.check(T, lam, local_floor=floor, exact_scope="global")
+        q.put((time.perf_counter() - t, chk))
+
+    ctx = mp.get_context("fork")
+    q = ctx.Queue()
+    p = ctx.Process(target=run, args=(q,))
+    p.start()
+    p.join(limit)
+    if p.is_alive():
+        p.kill()
+        p.join()
+        return np.nan, None
+    return q.get()
+
+
+def checks(Ns: list[int], floors: list[float], global_limit: float, seed: int) -> pd.DataFrame:
     """Wall seconds of :meth:`Cone.check` on the first ray of each yarn, at each
     ``local_floor`` (the default, and raised ones that send more contacts to the exact
-    fallback), with the local exact fallback and, on supports of at most
-    ``global_max`` elements, the global one (the state made exact on its whole support;
-    NaN: not run). Local: the median of three calls after a first one (imports,
-    caches); global: one call."""
+    fallback), with the local exact fallback (median of three calls after a first one:
+    imports, caches) and the global one (the state made exact on its whole support; one
+    call in a forked process, stopped after ``global_limit`` seconds: ``timed_out``).
+    Each row is printed as it is measured."""
     from polycone.cone import LOCAL_FLOOR
 
     rows = []
@@ -230,22 +253,23 @@ def checks(Ns: list[int], floors: list[float], global_max: int, seed: int) -> pd
         for floor in [LOCAL_FLOOR, *floors]:
             res = cone.residuals(T, lam, local_floor=floor)
             n_below = int(np.sum((res.local > 0) & ~res.decidable))
-            for scope in ("local", "global"):
-                if scope == "global" and (n_support > global_max or n_below == 0):
-                    secs, chk = [np.nan], None
-                else:  # the global check once (it takes minutes), the local one 3 times
-                    if scope == "local":
-                        cone.check(T, lam, local_floor=floor, exact_scope=scope)
-                    secs = []
-                    for _ in range(3 if scope == "local" else 1):
-                        t = time.perf_counter()
-                        chk = cone.check(T, lam, local_floor=floor, exact_scope=scope)
-                        secs.append(time.perf_counter() - t)
+            cone.check(T, lam, local_floor=floor)
+            secs = []
+            for _ in range(3):
+                t = time.perf_counter()
+                chk = cone.check(T, lam, local_floor=floor)
+                secs.append(time.perf_counter() - t)
+            out = [("local", float(np.median(secs)), chk)]
+            if n_below:
+                out.append(("global", *_global_seconds(cone, T, lam, floor, global_limit)))
+            for scope, sec, c in out:
                 rows.append({"N": N, "n_elements": cone.n_elements, "n_support": n_support,
                              "local_floor": floor, "n_below_floor": n_below,
-                             "exact_scope": scope, "check_seconds": float(np.median(secs)),
-                             "exact_verdict": None if chk is None else chk.exact,
-                             "ok": None if chk is None else chk.ok})
+                             "exact_scope": scope, "check_seconds": sec,
+                             "timed_out": c is None, "max_seconds": global_limit,
+                             "exact_verdict": None if c is None else c.exact,
+                             "ok": None if c is None else c.ok})
+                print(" ".join(f"{k}={v}" for k, v in rows[-1].items()), flush=True)
     return pd.DataFrame(rows)
 
 
@@ -333,8 +357,8 @@ def _args(argv):
                     help="yarn sizes of the check section (default 128 512 2048; quick 16 32)")
     ap.add_argument("--check-floor", type=real(0, 1, open_min=True), nargs="+",
                     default=[1e-3, 1e-2], help="raised local floors of the check section")
-    ap.add_argument("--global-max", type=integer(0), default=1500,
-                    help="largest support the check section runs the global exact check on")
+    ap.add_argument("--global-limit", type=real(0, open_min=True), default=300.0,
+                    help="seconds after which the check section stops a global exact check")
     return ap.parse_args(argv)
 
 
@@ -370,10 +394,11 @@ def _check_section(args) -> None:
     if args.section not in ("all", "check"):
         return
     df = checks(args.check_N or ([16, 32] if args.quick else [128, 512, 2048]),
-                args.check_floor, args.global_max, args.seed)
+                args.check_floor, args.global_limit, args.seed)
     save_table(df, args.out / "bench_edges_check.parquet")
     _show(df)
-    print("seconds of Cone.check on the first ray (NaN: not run):")
+    print("seconds of Cone.check on the first ray (NaN: not needed, or stopped at "
+          f"--global-limit {args.global_limit:g} s):")
     _show(df.pivot(index=["N", "n_support", "local_floor", "n_below_floor"],
                    columns="exact_scope", values="check_seconds"), index=True)
 

@@ -236,8 +236,12 @@ def test_bench_edges_check_table_local_against_global():
     global scopes give the same verdict on a solver's ray."""
     from studies.bench_edges import checks
 
-    df = checks([16], [0.2], global_max=400, seed=1)
+    df = checks([16], [0.2], global_limit=120.0, seed=1)
     raised = df[df.local_floor == 0.2]
-    assert (raised.n_below_floor > 0).all() and set(raised.exact_scope) == {"local", "global"}
+    assert (raised.n_below_floor > 0).all() and list(raised.exact_scope) == ["local", "global"]
     assert raised.exact_verdict.tolist() == [True, True] and raised.ok.all()
-    assert (raised.check_seconds > 0).all()
+    assert (raised.check_seconds > 0).all() and not raised.timed_out.any()
+    # a limit the global check cannot meet stops it and says so
+    short = checks([16], [0.2], global_limit=1e-3, seed=1)
+    stopped = short[short.exact_scope == "global"]
+    assert stopped.timed_out.all() and stopped.check_seconds.isna().all()
