@@ -46,9 +46,11 @@ class ConeCheck:
     to ``scale = max(T)``. ``worst`` names the constraint with the largest residual.
     ``exact`` is None when every loaded contact is above the floor; otherwise the state
     spans more decades than floating point can judge, and ``exact`` says whether the
-    rational state on ``T``'s support (:meth:`Cone.exact_state`) lies in the cone at
-    ``lam`` exactly and agrees with ``T`` to ``rtol`` of ``max(T)``. ``ok`` is True when
-    every residual is ``<= rtol`` and ``exact`` is not False.
+    rational state on the contacts below the floor (:meth:`Cone.exact_state` with
+    ``contacts``; the whole support with ``exact_scope='global'``) holds their
+    constraints exactly, agrees with ``T`` to ``rtol`` of ``max(T)`` and keeps the
+    decidable contacts next to them within ``rtol`` (:meth:`Cone.check`). ``ok`` is
+    True when every residual is ``<= rtol`` and ``exact`` is not False.
 
     Examples
     --------
