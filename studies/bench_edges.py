@@ -148,10 +148,9 @@ def components(N: int, n_ipm: int, n_warm: int, seed: int) -> pd.DataFrame:
     """Per-draw CPU seconds of an edge's parts, without :func:`random_edges`'s cone
     check: the interior-point guess, HiGHS from the start, the extremality certificate
     (:func:`polycone.extremality.certify`), against the cold max-slack solve's CPU
-    seconds. For sizes where some rays reach below the check's floor
-    (``polycone.cone.LOCAL_FLOOR`` of ``max(T)``): :meth:`Cone.check` decides those by
-    exact rational arithmetic, which at yarn N = 512 did not finish in minutes; the
-    column ``below_floor`` counts such draws, timed here without that check."""
+    seconds. The column ``below_floor`` marks the draws with contacts below the check's
+    floor (``polycone.cone.LOCAL_FLOOR`` of ``max(T)``), which :meth:`Cone.check`
+    decides by its local exact fallback (timed in the ``check`` section)."""
     from polycone import tension_cone, threshold, yarn
     from polycone._ipm_start import InteriorStart
     from polycone.extremality import active_set, certify, scaled_rows
