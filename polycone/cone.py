@@ -378,7 +378,8 @@ class Cone:
         ``contacts`` (optional bool mask over contacts) makes it local: only the rows of
         those contacts, on the support elements at them, and only those contacts
         verified; the result is then a dict ``{element: fmpq}`` over those elements
-        (the unknowns), with their sum of ``T`` (:meth:`check`'s exact fallback). The
+        (the unknowns), each piece of contacts that share elements solved apart and
+        scaled to its own sum of ``T`` (:meth:`check`'s exact fallback). The
         null space is dense integer elimination, cubic in the number of unknowns: the
         whole support of a yarn of N = 512 (some 5500 elements) takes longer than ten
         minutes, the few contacts :meth:`check` hands it milliseconds.
@@ -388,10 +389,17 @@ class Cone:
         if contacts is None:
             touch = np.flatnonzero(np.any(supp[self._elements()], axis=0))
             cols = np.flatnonzero(supp)
-        else:
+        else:  # the contacts' rows split into pieces that share no element: one each
             touch = np.flatnonzero(np.asarray(contacts, dtype=bool)
                                    & np.any(supp[self._elements()], axis=0))
-            cols = np.flatnonzero(self.elements_at(touch) & supp)
+            Tq = {}
+            for piece in self._pieces(touch, supp):
+                cols = np.flatnonzero(self.elements_at(piece) & supp)
+                part = self._exact_on(T, lam, cols, piece, active_rtol)
+                if part is None:
+                    return None
+                Tq.update(part)
+            return Tq or None
         Tq = self._exact_on(T, lam, cols, touch, active_rtol)
         if Tq is None or contacts is not None:
             return Tq
@@ -401,6 +409,22 @@ class Cone:
         for j, v in Tq.items():
             full[j] = v
         return full
+
+    def _pieces(self, touch: np.ndarray, supp: np.ndarray) -> list[np.ndarray]:
+        """The contacts ``touch`` grouped into connected pieces: two contacts are in one
+        piece when a chain of contacts sharing support elements joins them (their rows
+        then share unknowns; different pieces' rows share none)."""
+        from scipy.sparse.csgraph import connected_components
+
+        if touch.size == 0:
+            return []
+        els = self._elements()[:, touch]  # (4, k)
+        on = supp[els]
+        rows = np.broadcast_to(np.arange(touch.size), els.shape)[on]
+        graph = sp.csr_matrix((np.ones(rows.size), (rows, els[on])),
+                              shape=(touch.size, self.n_elements))
+        _, label = connected_components(graph @ graph.T, directed=False)
+        return [touch[label == k] for k in np.unique(label)]
 
     def _elements(self) -> np.ndarray:
         """``(4, n_contacts)``: the elements before and after each contact on both fibers."""
