@@ -168,6 +168,8 @@ COLUMNS: dict[str, str] = {
     "beta_inf": "the N -> infinity limit of a local exponent",
     "chi2": "chi2 of a fit", "dof": "degrees of freedom of a fit",
     "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
+    "stopping_rule": "the stopping rule of a chain run (a study's name for it; 'lp': none)",
+    "z": "a difference in units of its standard error",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

@@ -233,7 +233,9 @@ def point_key(params: dict) -> str:
 
 
 def save_table(df, path: Path, *, check: bool = True) -> Path:
-    """Write ``df`` to the parquet file ``path``; returns ``path``.
+    """Write ``df`` to ``path``, a parquet file, or a csv file (6 significant digits)
+    where ``path`` ends in ``.csv`` (small tables kept in the repository); returns
+    ``path``.
 
     Every column must be a :mod:`polycone.vocabulary` name (``check``), so that tables of
     different studies join without renaming; a column outside it raises ``ValueError``
@@ -241,9 +243,13 @@ def save_table(df, path: Path, *, check: bool = True) -> Path:
     """
     from polycone.vocabulary import check_columns
 
+    path = Path(path)
     if check:
         check_columns(df.columns, where=str(path))
-    df.to_parquet(path, index=False)
+    if path.suffix == ".csv":
+        df.to_csv(path, index=False, float_format="%.6g")
+    else:
+        df.to_parquet(path, index=False)
     return path
 
 

@@ -44,9 +44,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from studies._common import figure, integer, parser, real, save
+from studies._common import figure, integer, parser, real, save, save_table
 
-__all__ = ["EPS", "NU", "SIZES", "analyse", "main", "max_entropy_point", "max_slack_curve"]
+__all__ = ["EPS", "NU", "RULES", "SIZES", "analyse", "compare_rules", "main",
+           "max_entropy_point", "max_slack_curve"]
 
 #: the eps grid (relative to each fibre's own threshold)
 EPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 0.1, 0.3, 1.0)
@@ -56,6 +57,15 @@ SIZES = {1000: 16, 10_000: 16, 100_000: 8, 1_000_000: 4}
 NU = 2.0
 #: what theory (or the paper) says, per scenario
 THEORY = {"max_entropy": 0.75, "max_slack": 0.5}
+#: stopping rules of the max-entropy points, besides the relative MCSE ``--target`` (the
+#: rule of a point is in its file's params): ``ess400``, 4 chains with R-hat < 1.01 and
+#: ESS >= 400 (the first pieces); ``nested``, 8 chains in 4 superchains (2 chains from
+#: each of 4 starts) with nested R-hat < 1.01 and ESS >= 100. Where a fibre has a point
+#: under both, the first rule listed here is the one analysed (stored points stay).
+RULES: dict[str, dict] = {
+    "ess400": {},
+    "nested": {"n_chains": 8, "superchains": 4, "min_ess": 100, "min_draws": 50},
+}
 _COLUMNS = ("sample", "eps", "order_parameter", "order_parameter_se")
 
 
@@ -120,8 +130,12 @@ def collect_round(args, N: int, n: int, scenario: str, timings: dict) -> None:
         for e in sorted(args.eps, reverse=True):  # the fast points (and the window) first
             p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
                  "threads": 1}
+            # the first rule's files keep their names and params (resumable as stored)
+            tag = "" if args.rule == next(iter(RULES)) else f"_{args.rule}"
+            if tag:
+                p |= {"stopping_rule": args.rule, **RULES[args.rule]}
             _run_point(args, max_entropy_point, p, n,
-                       samples / f"max_entropy_N{N}_eps{e:g}.jsonl")
+                       samples / f"max_entropy_N{N}_eps{e:g}{tag}.jsonl")
     key = f"{scenario} N={N}"
     timings[key] = timings.get(key, 0.0) + time.perf_counter() - t0
     print(f"{key}: {n} fibres at every eps; {timings[key]:.0f} wall s (all runs)", flush=True)
@@ -143,9 +157,11 @@ def collect_size(args, N: int, n_total: int) -> None:
             break
 
 
-def read_curves(out: Path) -> pd.DataFrame:
-    """Every finished point on disk as one long table (scenario, N, sample, epsilon,
-    order_parameter, order_parameter_se, seconds)."""
+def read_curves(out: Path, every_rule: bool = False) -> pd.DataFrame:
+    """Every finished point on disk as one long table (scenario, N, sample, eps,
+    order_parameter, order_parameter_se, seconds; max entropy also n_steps, converged
+    and ``stopping_rule``, a key of :data:`RULES`). A max-entropy point stored under two
+    rules is kept once, under the first rule of :data:`RULES`, unless ``every_rule``."""
     from ensembles import read_results
 
     frames = []
@@ -163,12 +179,58 @@ def read_curves(out: Path) -> pd.DataFrame:
                                                         scenario="max_slack"))
         else:
             keep = ["sample", "N", "eps", "order_parameter", "order_parameter_se", "seconds",
-                    "converged"]
+                    "converged", "n_steps"]
+            rule = (df["stopping_rule"].iloc[0] if "stopping_rule" in df
+                    else next(iter(RULES)))
             frames.append(df[[c for c in keep if c in df]]
-                          .assign(scenario="max_entropy"))
+                          .assign(scenario="max_entropy", stopping_rule=rule))
     if not frames:
         return pd.DataFrame(columns=["scenario", "N", *_COLUMNS, "seconds"])
-    return pd.concat(frames, ignore_index=True)
+    curves = pd.concat(frames, ignore_index=True)
+    if every_rule or "stopping_rule" not in curves:
+        return curves
+    order = curves.stopping_rule.map({r: i for i, r in enumerate(RULES)}).fillna(-1)
+    return (curves.assign(_order=order).sort_values("_order", kind="stable")
+            .drop_duplicates(["scenario", "N", "eps", "sample"]).drop(columns="_order")
+            .sort_values(["scenario", "N", "eps", "sample"]).reset_index(drop=True))
+
+
+def compare_rules(curves: pd.DataFrame, seed: int = 2018) -> pd.DataFrame:
+    """The first two stopping rules on the same fibres (``curves`` from
+    ``read_curves(out, every_rule=True)``), one row per rule: per N and eps where they
+    share fibres (``statistic`` 'point'), the mean, the kernel steps (sum over the
+    fibres) and the largest difference of a fibre between the rules in units of its
+    combined MCSE (``z_max``); per N and window of three consecutive eps where they
+    share fibres at all three ('local_exponent'), the local exponent under each rule."""
+    me = curves[curves.scenario == "max_entropy"]
+    rules = [r for r in RULES if r in set(me.get("stopping_rule", ()))][:2]
+    if len(rules) < 2:
+        return pd.DataFrame()
+    key = ["N", "eps", "sample"]
+    a, b = (me[me.stopping_rule == r].set_index(key) for r in rules)
+    both = a.merge(b, left_index=True, right_index=True, suffixes=("_a", "_b"))
+    if not len(both):
+        return pd.DataFrame()
+    z = ((both.order_parameter_b - both.order_parameter_a).abs()
+         / np.hypot(both.order_parameter_se_a, both.order_parameter_se_b))
+    z_max = z.groupby(["N", "eps"]).max().rename("z_max")
+    shared = both.reset_index()[key]
+    grid = np.sort(me.eps.unique())  # windows of consecutive grid points only
+    windows = set(zip(grid[:-2], grid[2:], strict=True))
+    rows = []
+    for r in rules:
+        g = me[me.stopping_rule == r].merge(shared, on=key)
+        pts = (g.groupby(["N", "eps"]).agg(order_parameter_mean=("order_parameter", "mean"),
+                                           n_steps=("n_steps", "sum"),
+                                           n_samples=("sample", "size"))
+               .join(z_max).reset_index())
+        rows.append(pts.assign(statistic="point", stopping_rule=r))
+        t = _local(g, seed, mean_field=False)
+        t = t[[w in windows for w in zip(t.eps_lo, t.eps_hi, strict=True)]] if len(t) else t
+        if len(t):
+            rows.append(t[["N", "eps", "eps_lo", "eps_hi", "beta", "se", "n_samples"]]
+                        .assign(statistic="local_exponent", stopping_rule=r))
+    return pd.concat(rows, ignore_index=True)
 
 
 def _local(curves: pd.DataFrame, seed: int, mean_field: bool = True) -> pd.DataFrame:
@@ -322,7 +384,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--target", type=real(0, 1, open_min=True, open_max=True), default=1e-2,
                     help="max-entropy target relative MCSE (default 0.01)")
     ap.add_argument("--budget", type=real(0, open_min=True), default=1800.0,
-                    help="max-entropy sampling seconds per point at most (default 1800)")
+                    help="max-entropy sampling wall seconds per point at most (default "
+                         "1800)")
+    ap.add_argument("--rule", choices=tuple(RULES), default="nested",
+                    help="max-entropy stopping rule of new points (RULES; default nested)")
     ap.add_argument("--x-min", type=real(0, open_min=True), default=3.0,
                     help="scaling region eps N^(1/nu) >= x-min (default 3)")
     ap.add_argument("--eps-fit-max", type=real(0, open_min=True), default=0.1,
@@ -349,24 +414,36 @@ def main(argv: list[str] | None = None) -> None:
     report(args.out, args.seed, args.x_min, args.eps_fit_max, timings)
 
 
+def _rules_text(rules: pd.Series) -> str:
+    """The rules of a table cell's points with their counts ('nested:4 ess400:4')."""
+    return " ".join(f"{r}:{n}" for r, n in rules.value_counts().items())
+
+
 def report(out: Path, seed: int, x_min: float, eps_fit_max: float, timings: dict) -> dict:
     """Analyse the points on disk; write the tables, the figure and the summary."""
-    curves = read_curves(out)
+    curves = read_curves(out, every_rule=True)
     if not len(curves):
         print("no finished points yet")
         return {}
+    rules = compare_rules(curves, seed)
+    curves = read_curves(out)
     summary, local, limits, coll = analyse(curves, seed, x_min, eps_fit_max)
-    means = (curves.groupby(["scenario", "N", "eps"])
+    if "stopping_rule" not in curves:
+        curves["stopping_rule"] = None
+    means = (curves.assign(stopping_rule=curves.stopping_rule.fillna("lp"))
+             .groupby(["scenario", "N", "eps"])
              .agg(mean=("order_parameter", "mean"), sd=("order_parameter", "std"),
-                  n_samples=("order_parameter", "size"), seconds=("seconds", "sum"))
+                  n_samples=("order_parameter", "size"), task_seconds=("seconds", "sum"),
+                  n_steps=("n_steps", "sum"),
+                  stopping_rule=("stopping_rule", _rules_text))
              .reset_index())
-    means.to_csv(out / "curves.csv", index=False, float_format="%.6g")
-    for name, t in (("local", local), ("limits", limits)):
-        t.to_csv(out / f"{name}.csv", index=False, float_format="%.6g")
+    for name, t in (("curves", means), ("local", local), ("limits", limits),
+                    ("rules", rules)):
+        save_table(t, out / f"{name}.csv")
     summary["settings"] = {"nu": NU, "x_min": x_min, "eps_fit_max": eps_fit_max,
                            "wall_seconds_per_piece": timings,
                            "sample_seconds": {f"{sc} N={N}": float(v) for (sc, N), v in
-                                              means.groupby(["scenario", "N"]).seconds.sum()
+                                              means.groupby(["scenario", "N"]).task_seconds.sum()
                                               .items()}}
     (out / "beta_me.json").write_text(json.dumps(summary, indent=1, default=float))
     if len(local):
@@ -378,6 +455,8 @@ def report(out: Path, seed: int, x_min: float, eps_fit_max: float, timings: dict
                          "se_mc", "n_samples", "mean_field_max_slack"]].to_string(index=False))
         if len(limits):
             print(limits.to_string(index=False))
+        if len(rules):
+            print(rules.to_string(index=False))
     print(json.dumps({k: v for k, v in summary.items() if k != "settings"}, indent=1,
                      default=float))
     return summary

@@ -76,3 +76,61 @@ def test_a_gap_in_one_size_makes_no_wide_window():
     _, local, _, _ = analyse(curves[keep], mean_field=False, collapse=False)
     assert not (local.N == 10_000).any()
     assert (local.N == 1000).sum() == len(EPS) - 2
+
+
+def _two_rules():
+    """Max-entropy curves under both rules on the same fibres: the second rule's values
+    differ from the first's by 3 of their combined MCSE at one point, and it takes half
+    the steps; its exponent is 0.7 like the first's."""
+    from studies.beta_me import RULES
+
+    first, second = list(RULES)[:2]
+    a = _curves({"max_entropy": {1000: 0.7}}).assign(stopping_rule=first, n_steps=100)
+    b = a.assign(stopping_rule=second, n_steps=50)
+    hit = (b["sample"] == 1) & (b.eps == 0.1)
+    b.loc[hit, "order_parameter"] += 3 * np.hypot(a.order_parameter_se[hit],
+                                                  b.order_parameter_se[hit])
+    return pd.concat([a, b[~hit], b[hit]], ignore_index=True), first, second
+
+
+def test_compare_rules_reports_the_difference_and_the_cost():
+    from studies.beta_me import compare_rules
+
+    curves, first, second = _two_rules()
+    t = compare_rules(curves, seed=0)
+    pts = t[t.statistic == "point"]
+    assert set(pts.stopping_rule) == {first, second}
+    assert len(pts) == 2 * len(EPS)
+    at = pts[pts.eps == 0.1]
+    np.testing.assert_allclose(at.z_max, 3.0, rtol=1e-9)
+    np.testing.assert_allclose(pts[pts.eps != 0.1].z_max, 0.0, atol=1e-9)
+    steps = pts.pivot(index="eps", columns="stopping_rule", values="n_steps")
+    np.testing.assert_allclose(steps[second] / steps[first], 0.5)
+    loc = t[(t.statistic == "local_exponent") & (t.stopping_rule == first)]
+    assert len(loc) == len(EPS) - 2
+    np.testing.assert_allclose(loc.beta, 0.7, atol=1e-12)
+
+
+def test_read_curves_keeps_the_first_rule_of_a_point(tmp_path):
+    from ensembles import run_ensemble
+    from studies.beta_me import RULES, read_curves
+
+    first, second = list(RULES)[:2]
+
+    def point(params, seed):
+        return {"order_parameter": 1.0 if "stopping_rule" not in params else 2.0,
+                "order_parameter_se": 0.1, "n_steps": 10}
+
+    (tmp_path / "samples").mkdir()
+    base = {"N": 16, "eps": 0.5}
+    run_ensemble(point, base, 2, 0, path=tmp_path / "samples" / "max_entropy_N16_eps0.5.jsonl",
+                 workers=1, progress=False)
+    run_ensemble(point, base | {"stopping_rule": second}, 3, 0,
+                 path=tmp_path / "samples" / f"max_entropy_N16_eps0.5_{second}.jsonl",
+                 workers=1, progress=False)
+    every = read_curves(tmp_path, every_rule=True)
+    assert len(every) == 5
+    kept = read_curves(tmp_path)
+    assert list(kept["sample"]) == [0, 1, 2]
+    assert list(kept.stopping_rule) == [first, first, second]
+    assert list(kept.order_parameter) == [1.0, 1.0, 2.0]

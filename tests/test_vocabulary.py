@@ -24,7 +24,6 @@ NOT_YET = {
     "bench_edges.py",
     "yarn_slack.py",
     "bench_critical.py",
-    "beta_me.py",
 }
 
 
@@ -165,7 +164,7 @@ def test_studies_write_tables_only_through_save_table():
         if path.name in NOT_YET:
             continue
         if path.name == "_common.py":
-            assert len(lines) == 1  # save_table itself
+            assert len(lines) == 2  # save_table itself (parquet and csv)
             continue
         assert not lines, f"{path.name}: table written without save_table at lines {lines}"
 

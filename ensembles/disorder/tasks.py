@@ -95,12 +95,18 @@ def self_coupled_max_slack(params: dict, seed: np.random.SeedSequence) -> dict:
     return out
 
 
+#: the stopping-rule keys of ``params`` that :func:`self_coupled_max_entropy` passes on
+_STOPPING = ("n_chains", "superchains", "min_ess", "min_draws")
+
+
 def self_coupled_max_entropy(params: dict, seed: np.random.SeedSequence) -> dict:
     """Max-entropy ``N<S>/<T>`` of one self-coupled fiber at ``lam = lam_c (1 + eps)``.
 
     ``params``: ``N``, ``eps``, ``target`` (relative MCSE), ``budget`` (sampling seconds),
     optional ``sigma``, ``reference`` (which ``lam_c``, as in :func:`_self_coupled_at`)
-    and ``threads`` (for the chains; default the sampler's). The network is
+    and ``threads`` (for the chains; default the sampler's), and the stopping rule's
+    optional ``n_chains``, ``superchains``, ``min_ess`` and ``min_draws`` (default
+    :func:`~ensembles.max_entropy_slack`'s; None keeps the default). The network is
     :func:`self_coupled_network`'s, the chains use the child ``(1,)`` of ``seed`` (by
     key, never by ``spawn``: the same on a fresh and a resumed run). A polytope that
     cannot be sampled gives ``status`` = the error, not a failure. The error-against-time
@@ -115,10 +121,11 @@ def self_coupled_max_entropy(params: dict, seed: np.random.SeedSequence) -> dict
     base = {"network_fingerprint": network_fingerprint(net), "lam": lam, "lam_c": lam_c,
             "Lambda": net.N_mean * lam / 2, "Lambda_c": net.N_mean * lam_c / 2,
             "chain_seed": str(chain_seed.spawn_key)}
+    rule = {k: params[k] for k in _STOPPING if params.get(k) is not None}
     try:
         r = max_entropy_slack(net, lam, target_rel_mcse=params["target"],
                               max_seconds=params["budget"], seed=chain_seed,
-                              workers=params.get("threads"))
+                              workers=params.get("threads"), **rule)
     except PolytopeError as exc:
         return {**base, "status": f"PolytopeError: {exc}"}
     rec = {k: v for k, v in r.record().items() if k not in ("lam", "seed")}
