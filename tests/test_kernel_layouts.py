@@ -124,18 +124,20 @@ def test_tree_sizes_and_bad_leaves():
 # ---------------------------------------------------------------- the tree kernel
 
 
-def _kernels(poly, moves):
+def _kernels(poly, moves, lookahead=None):
     beta = poly.dim / poly.n_elements
-    return (GibbsKernel(poly, beta, block=0, moves=moves),
-            GibbsKernel(poly, beta, block=3, moves=moves, tree=True))
+    return (GibbsKernel(poly, beta, block=0, moves=moves, lookahead=lookahead),
+            GibbsKernel(poly, beta, block=3, moves=moves, tree=True, lookahead=lookahead))
 
 
+@pytest.mark.parametrize("lookahead", [1, 2])
 @pytest.mark.parametrize("name", ["fiber", "yarn"])
-def test_tree_takes_the_scan_steps_to_rounding(polys, name):
+def test_tree_takes_the_scan_steps_to_rounding(polys, name, lookahead):
     """From one state and one generator the tree and the scan draw the same chain: the
-    same moves, chords to rounding (the tree sums a slot's adds in another order)."""
+    same moves, chords to rounding (the tree sums a slot's adds in another order), at
+    either lookahead."""
     poly, moves = polys[name]
-    scan, tree = _kernels(poly, moves)
+    scan, tree = _kernels(poly, moves, lookahead)
     z0 = poly.starts(2, seed=3)[1]
     outs = []
     for kern in (scan, tree):
@@ -200,3 +202,35 @@ if __name__ == "__main__":
     GOLDEN.parent.mkdir(exist_ok=True)
     np.savez(GOLDEN, **golden_runs(golden_polytopes()))
     print(f"wrote {GOLDEN}")
+
+
+def test_lookahead_defaults_and_bad_values(polys):
+    poly, moves = polys["fiber"]
+    scan, tree = _kernels(poly, moves)
+    assert (scan.lookahead, tree.lookahead) == (1, 2)
+    with pytest.raises(ValueError, match="lookahead must be 1 or 2"):
+        GibbsKernel(poly, 1.0, tree=True, lookahead=3)
+
+
+@pytest.mark.parametrize("name", ["fiber", "yarn"])
+def test_two_ahead_in_pieces_is_one_run_and_reads_the_generator_otherwise(polys, name):
+    """Two moves ahead, the moves drawn ahead are part of the state: a chain in pieces
+    (and restored from its arrays, or from arrays saved before the lookahead existed) is
+    the chain at once; with the same generator it is another chain than one ahead."""
+    poly, moves = polys[name]
+    _, tree = _kernels(poly, moves, 2)
+    _, tree1 = _kernels(poly, moves, 1)
+    z0 = poly.starts(1, seed=4)[0]
+    one = tree.start(z0, np.random.default_rng(11))
+    R_one, _ = tree.advance(one, 30, 7)
+    st = tree.start(z0, np.random.default_rng(11))
+    R1, _ = tree.advance(st, 13, 7)
+    assert (st.work.ahead >= 0).all()
+    again = tree.restore(st.arrays(), st.rng)
+    R2, _ = tree.advance(again, 17, 7)
+    assert np.array_equal(np.concatenate([R1, R2]), R_one)
+    old = {k: v for k, v in tree.start(z0, np.random.default_rng(0)).arrays().items()
+           if k != "ahead"}
+    assert tree.restore(old, np.random.default_rng(0)).work.ahead.tolist() == [-1, -1]
+    other = tree1.start(z0, np.random.default_rng(11))
+    assert not np.array_equal(tree1.advance(other, 30, 7)[0], R_one)

@@ -21,6 +21,16 @@ While a step draws and applies its move, the next move is drawn (the generator i
 read in the same order as before) and its record, the slots at its range ends and (for
 the tree) the nodes on the paths up from their leaves are prefetched, so that their
 misses overlap the step's work.
+
+Looking two moves ahead (``len(GibbsWork.ahead) == 2``, the tree's default: long
+fibres, where every one of these reads misses), a step draws the move after next and
+prefetches its record alone, and reads the record of the next move (fetched during the
+step before) to prefetch what that move reads: its range ends, their paths up the
+tree, its caps' element slots and its contact's variable. So no step waits on a record
+to know what to prefetch. The moves drawn ahead are kept in the chain's state; the
+generator is read in another order than one move ahead (each step: its ``t``, then the
+move two steps on), so the chains differ bit for bit from one-ahead chains (the other
+layouts' default) with the same seed, each being exact.
 """
 
 from __future__ import annotations
@@ -98,6 +108,10 @@ class GibbsWork(NamedTuple):
     bmin: np.ndarray
     T: np.ndarray
     counts: np.ndarray
+    # its length is how many moves a step looks ahead (1 or 2); the moves drawn ahead
+    # and not yet taken, -1 where none (with 1, none between calls): part of the state,
+    # so that a chain advanced in pieces is one run
+    ahead: np.ndarray
 
 
 def gibbs_arrays(poly, moves=None) -> GibbsArrays:
@@ -455,6 +469,41 @@ def _record(rec_off, m):
 
 
 @njit(cache=True, nogil=True)
+def _prefetch_record(rec_off, rec_i, rec_f, m):
+    """Start fetching move ``m``'s record (no read of it: nothing waits)."""
+    i, f = _record(rec_off, m)
+    _prefetch(rec_i, i)
+    _prefetch(rec_f, f)
+
+
+@njit(cache=True, nogil=True)
+def _prefetch_targets(rec_off, rec_i, m, z, V, lazy, bmin, B):
+    """Start fetching what move ``m`` reads, its record being cached: the slots at its
+    range ends and those of its caps' elements, for the tree the nodes above their
+    leaves, and its contacts' variables."""
+    i, _ = _record(rec_off, m)
+    n_seg, n_cap = rec_i[i], rec_i[i + 1]
+    n = bmin.shape[0] // 2
+    i += _I_HEAD
+    for _ in range(n_seg):
+        a, b = rec_i[i], rec_i[i + 1]
+        _prefetch(V, a)
+        _prefetch(V, b)
+        if B < 0:
+            _prefetch_path(lazy, bmin, n + a // -B)
+            _prefetch_path(lazy, bmin, n + b // -B)
+        i += _I_SEG
+    for _ in range(n_cap):
+        _prefetch(z, rec_i[i])
+        for j in (1, 2):  # the two elements of the cap's T_m (its own slot is next to o1)
+            e = rec_i[i + j]
+            _prefetch(V, e)
+            if B < 0:
+                _prefetch_path(lazy, bmin, n + e // -B)
+        i += _I_CAP
+
+
+@njit(cache=True, nogil=True)
 def _prefetch_move(rec_off, rec_i, rec_f, m, V, lazy, bmin, B):
     """Start fetching what move ``m``'s chord reads first: its record, the slots at the
     ends of its ranges and, for the tree, the leaves' nodes."""
@@ -499,7 +548,8 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
     chord's end on the side of ``sign(push[m])`` (not at all when that end is infinite).
     The next step's move is drawn as soon as this step's draws are done (the generator
     is read in the same order either way; the last step of a call draws none ahead, so
-    a chain advanced in pieces is one run) and prefetched while this one is applied.
+    a chain advanced in pieces is one run) and prefetched while this one is applied;
+    with ``len(w.ahead) == 2``, two ahead, kept in ``w.ahead`` (module docstring).
     The arrays are unpacked into locals once: the step functions take plain arrays,
     which LLVM keeps in registers (a NamedTuple argument measured 0.7x as fast).
     """
@@ -509,8 +559,14 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
     store_z = out_z.shape[0] > 0
     greedy = push.shape[0] > 0
     n_steps = out_R.shape[0] * thin
+    deep = w.ahead.shape[0] == 2  # two moves ahead; else one
+    if n_steps > 0:
+        if w.ahead[0] < 0:
+            w.ahead[0] = rng.integers(0, n_moves)
+        if deep and w.ahead[1] < 0:
+            w.ahead[1] = rng.integers(0, n_moves)
+    m_next, m_after = w.ahead[0], w.ahead[-1]
     step = 0
-    m_next = rng.integers(0, n_moves) if n_steps > 0 else 0
     for k in range(out_R.shape[0]):
         for _ in range(thin):
             step += 1
@@ -520,7 +576,9 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
             lo, hi = _chord(i, f, rec_i, rec_f, B, z, V, lazy, bmin, counts)
             if not lo < hi:
                 counts[N_EMPTY] += 1
-                if step < n_steps:
+                if deep:
+                    m_next, m_after = m_after, rng.integers(0, n_moves)
+                elif step < n_steps:
                     m_next = rng.integers(0, n_moves)
                 continue
             if greedy:
@@ -532,8 +590,13 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
                                                   rate_tol)
                 if status != OK:
                     counts[STATUS] = IMPROPER_CHORD
+                    w.ahead[:] = -1
                     return
-            if step < n_steps:
+            if deep:
+                m_next, m_after = m_after, rng.integers(0, n_moves)
+                _prefetch_record(rec_off, rec_i, rec_f, m_after)
+                _prefetch_targets(rec_off, rec_i, m_next, z, V, lazy, bmin, B)
+            elif step < n_steps:
                 m_next = rng.integers(0, n_moves)
                 _prefetch_move(rec_off, rec_i, rec_f, m_next, V, lazy, bmin, B)
             if greedy and not np.isfinite(t):
@@ -542,3 +605,7 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
         out_R[k] = gibbs_refresh(a, w, B)
         if store_z:
             out_z[k, :] = z
+    if deep and n_steps > 0:
+        w.ahead[0], w.ahead[1] = m_next, m_after
+    else:
+        w.ahead[:] = -1

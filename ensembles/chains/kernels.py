@@ -144,8 +144,10 @@ class Kernel:
 
     def restore(self, arrays: dict[str, np.ndarray], rng: np.random.Generator) -> ChainState:
         """The chain whose :meth:`ChainState.arrays` were saved."""
-        return ChainState(self._work_type(**{k: np.array(arrays[k])
-                                             for k in self._work_type._fields}), rng)
+        fields = {k: np.array(arrays[k]) for k in self._work_type._fields if k in arrays}
+        if "ahead" in self._work_type._fields and "ahead" not in arrays:  # an older file
+            fields["ahead"] = np.full(getattr(self, "lookahead", 1), -1, dtype=np.int64)
+        return ChainState(self._work_type(**fields), rng)
 
     def counters(self, st: ChainState) -> dict[str, int]:
         c = st.work.counts
@@ -210,6 +212,11 @@ class GibbsKernel(Kernel):
         a move cost ``O(leaf + log n_slots)`` per range instead of ``O(range)`` (scan) or
         ``O(block + range / block)`` (blocks). Same steps as the other layouts, to
         rounding.
+    lookahead : {1, 2}, optional
+        Moves each step draws ahead, to prefetch what they read while the step runs
+        (:mod:`ensembles.chains._gibbs`): 2 by default for the tree (long fibres, where
+        each read misses the caches), 1 otherwise. The two read the generator in
+        different orders, so their chains differ bit for bit; both are exact.
 
     Examples
     --------
@@ -228,7 +235,7 @@ class GibbsKernel(Kernel):
     _work_type = GibbsWork
 
     def __init__(self, poly, beta: float, block: int | None = None, rate_tol: float = 1e-12,
-                 moves=None, tree: bool = False):
+                 moves=None, tree: bool = False, lookahead: int | None = None):
         self.arrays = gibbs_arrays(poly, moves)
         self.n_moves = int(self.arrays.g.size)
         self.n_slots = int(2 * poly.n_elements - poly.net.n_fibers)
@@ -242,6 +249,9 @@ class GibbsKernel(Kernel):
             raise ValueError(f"block must be >= 0 (0: scan), got {block!r}")
         self.block = int(block)
         self.tree = bool(tree)
+        self.lookahead = (2 if self.tree else 1) if lookahead is None else lookahead
+        if self.lookahead not in (1, 2):
+            raise ValueError(f"lookahead must be 1 or 2, got {lookahead!r}")
         self.name = "tree" if tree else "scan" if self.block == 0 else "blocks"
         # the layout code of the numba primitives: 0 scan, B > 0 blocks, -leaf tree
         self._layout = -self.block if tree else self.block
@@ -256,7 +266,8 @@ class GibbsKernel(Kernel):
             nb = 1 if self.block == 0 else -(-self.n_slots // self.block)
         w = GibbsWork(z=np.array(z0, dtype=float), V=np.empty(self.n_slots), lazy=np.zeros(nb),
                       bmin=np.empty(nb), T=np.empty(self.arrays.el_slot.size),
-                      counts=new_counts())
+                      counts=new_counts(),
+                      ahead=np.full(self.lookahead, -1, dtype=np.int64))
         gibbs_refresh(self.arrays, w, self._layout)
         return ChainState(w, rng)
 
