@@ -71,10 +71,12 @@ _COLUMNS = ("sample", "eps", "order_parameter", "order_parameter_se")
 
 def max_entropy_point(params: dict, seed: np.random.SeedSequence) -> dict:
     """:func:`ensembles.disorder.tasks.self_coupled_max_entropy` without its trace (a
-    study's files stay small); ``params`` as there."""
+    study's files stay small); ``params`` as there, with an optional ``stopping_rule``
+    (a key of :data:`RULES`) whose settings are passed on."""
     from ensembles.disorder.tasks import self_coupled_max_entropy
 
-    rec = self_coupled_max_entropy(params, seed)
+    rule = RULES[params.get("stopping_rule", next(iter(RULES)))]
+    rec = self_coupled_max_entropy(params | rule, seed)
     rec.pop("trace", None)
     return rec
 
@@ -133,7 +135,7 @@ def collect_round(args, N: int, n: int, scenario: str, timings: dict) -> None:
             # the first rule's files keep their names and params (resumable as stored)
             tag = "" if args.rule == next(iter(RULES)) else f"_{args.rule}"
             if tag:
-                p |= {"stopping_rule": args.rule, **RULES[args.rule]}
+                p["stopping_rule"] = args.rule
             _run_point(args, max_entropy_point, p, n,
                        samples / f"max_entropy_N{N}_eps{e:g}{tag}.jsonl")
     key = f"{scenario} N={N}"
