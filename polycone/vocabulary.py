@@ -170,6 +170,22 @@ COLUMNS: dict[str, str] = {
     "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
     "stopping_rule": "the stopping rule of a chain run (a study's name for it; 'lp': none)",
     "z": "a difference in units of its standard error",
+    # -- benchmark tables ----------------------------------------------------------------
+    "case": "which benchmark case a row measures", "workers": "worker threads of a run",
+    "certified": "the threshold's certificate held", "setup": "how a polytope was set up",
+    "mcse": "Monte Carlo standard error of a chain average", "n_runs": "runs of a summary row",
+    "peak_rss_mb": "peak resident memory of a process, MB",
+    "cpu_time": "CPU seconds of a process over what the row describes (all its threads)",
+    "rhat_mcse_cpu_time": "cpu_time until R-hat < 1.01 with rel_mcse <= 1% first held",
+    "rhat_mcse_ess400_cpu_time": "the same with ESS >= 400 too",
+    "steps_per_second": "kernel steps per wall second",
+    "steps_per_cpu_second": "kernel steps per CPU second of the sampling thread",
+    "speed_ratio": "steps_per_second over the first N's, same run",
+    "cpu_speed_ratio": "steps_per_cpu_second over the first N's, same run",
+    "ess_per_sweep": "bulk ESS of order_parameter per sweep (dim steps), over all chains",
+    "ess_per_second": "bulk ESS of order_parameter per wall second",
+    "speedup": "wall seconds on one worker over those on several (same draws)",
+    "cores": "CPU seconds per wall second a run got",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.
@@ -178,6 +194,7 @@ STATISTICS: dict[str, str] = {
     "cv": "coefficient of variation", "lo95": "lower end of a 95% interval",
     "hi95": "upper end of a 95% interval", "min": "minimum", "max": "maximum",
     "lower": "proven lower end", "frac": "fraction", "error": "numerical error estimate",
+    "spread": "(max - min) / median over repeats",
 }
 
 #: Phases of a run whose wall time is ``<phase>_seconds``.
@@ -187,6 +204,10 @@ PHASES: dict[str, str] = {
     "sampling": "the chains alone", "solve": "the solver alone",
     "verify": "the extremality tests", "threshold": "the threshold that defines eps",
     "failure": "progressive failure",
+    "build": "building the network", "rhat_mcse": "until R-hat < 1.01 with rel_mcse <= 1% "
+    "first held (everything included)", "rhat_mcse_ess400": "the same with ESS >= 400 too",
+    "one_worker": "the chains on one worker thread",
+    "workers": "the chains on several worker threads",
 }
 
 #: Indexed families: ``<prefix>_<k>`` with an integer ``k``.

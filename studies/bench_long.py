@@ -10,16 +10,19 @@ medians. Cases (``--cases``):
 * ``setup``: the max-entropy setup at ``--setup-N`` and ``eps = 1``: threshold, polytope
   (Perron centre, zeros, move tables) and 4 chain starts, as ``MaxEntropySampler``
   does it, compilation excluded;
-* ``me``: ``max_entropy_slack`` at each ``--me-N`` and ``--me-eps`` (default 1), to a
-  relative MCSE of 1% with R-hat < 1.01 and ESS >= 400, everything included (threshold,
-  setup, compilation from the cache, sampling), within ``--me-budget`` seconds, the
-  chains on ``--me-workers`` threads (default 1); from the chains' trace, the seconds at
-  which R-hat < 1.01 with 1% was first met (``t_rhat_mcse``) and that with ESS >= 400
-  too (``t_rhat_mcse_ess400``).
+* ``me``: ``max_entropy_slack``'s run (a :class:`ensembles.MaxEntropySampler`, 4
+  chains) at each ``--me-N`` and ``--me-eps`` (default 1), to a relative MCSE of 1%
+  with R-hat < 1.01 and ESS >= 400, everything included (threshold, setup, compilation
+  from the cache, sampling), within ``--me-budget`` CPU seconds of sampling (the
+  process's CPU clock, which a loaded machine does not shorten), the chains on
+  ``--me-workers`` threads (default 1); from the chains' trace, the seconds at which
+  R-hat < 1.01 with 1% was first met (``rhat_mcse_seconds``, wall;
+  ``rhat_mcse_cpu_time``, CPU) and that with ESS >= 400 too (``rhat_mcse_ess400_*``).
 
-Every row has ``cpu_s``, the CPU seconds of the child (all its threads) over the case:
-on a shared machine wall seconds measure the load as much as the code, so a target
-in seconds is read against ``cpu_s`` (one thread) there.
+Every row has ``cpu_time``, the CPU seconds of the child (all its threads) over the
+case: on a shared machine wall seconds measure the load as much as the code, so a
+target in seconds is read against ``cpu_time`` (one thread) there. The rows and the
+summary go to ``--out`` (``bench_long_runs.csv``, ``bench_long.csv``).
 
 Run as ``python -m studies bench_long [--cases threshold setup me]``.
 """
@@ -34,7 +37,7 @@ import time
 
 import pandas as pd
 
-from studies._common import integer, parser, real
+from studies._common import integer, parser, real, save_table
 
 __all__ = ["case", "main"]
 
@@ -48,7 +51,7 @@ def case(kind: str, N: int, seed: int, budget: float = 300.0, eps: float = 1.0,
     t0 = time.perf_counter()
     net = self_coupled_fiber(N, seed=seed)
     build = time.perf_counter() - t0
-    row = {"case": kind, "N": N, "seed": seed, "build_s": build}
+    row = {"case": kind, "N": N, "seed": seed, "build_seconds": build}
     if kind == "threshold":
         t0 = time.perf_counter()
         r = threshold(net)
@@ -62,37 +65,44 @@ def case(kind: str, N: int, seed: int, budget: float = 300.0, eps: float = 1.0,
         lam = 2 * threshold(net).lam
         s = MaxEntropySampler(net, lam, n_chains=4, seed=seed, keep_every=0, workers=1)
         total = time.perf_counter() - t0 - s.seconds_compile
-        row |= {"seconds": total, "setup_s": s.seconds_setup, "starts_s": s.seconds_starts,
-                "compile_s": s.seconds_compile, "kernel": s.kernel.name,
-                "setup": s.poly.info.get("setup")}
+        row |= {"seconds": total, "setup_seconds": s.seconds_setup,
+                "starts_seconds": s.seconds_starts, "compile_seconds": s.seconds_compile,
+                "kernel": s.kernel.name, "setup": s.poly.info.get("setup")}
     elif kind == "me":
-        from ensembles import max_entropy_slack
+        from ensembles import MaxEntropySampler
 
         t0 = time.perf_counter()
         lam = (1 + eps) * threshold(net).lam
-        r = max_entropy_slack(net, lam, target_rel_mcse=0.01, max_seconds=budget, seed=seed,
-                              workers=workers)
-        seconds = time.perf_counter() - t0
-        row |= {"eps": eps, "workers": workers, "seconds": seconds,
-                "converged": bool(r.converged), "value": r.value,
+        # max_entropy_slack's defaults, on the CPU clock
+        s = MaxEntropySampler(net, lam, 4, seed, keep_every=0, workers=workers)
+        before, cpu_before = time.perf_counter() - t0, time.process_time() - c0
+        ok = s.run(budget, None, 0.01, clock="cpu")
+        r = s.result(0.2, ok, seconds_total=time.perf_counter() - t0)
+        row |= {"eps": eps, "workers": workers, "seconds": r.seconds_total,
+                "converged": bool(r.converged), "order_parameter": r.value,
                 "mcse": r.mcse, "rel_mcse": r.rel_mcse, "rhat": r.rhat, "ess": r.ess,
-                "kernel": r.kernel, "sampling_s": r.seconds_sampling,
-                **_first_met(r.trace, seconds - r.seconds_sampling)}
+                "kernel": r.kernel, "sampling_seconds": r.seconds_sampling,
+                "n_steps": r.n_steps, **_first_met(r.trace, before, cpu_before)}
     else:
         raise ValueError(f"case must be 'threshold', 'setup' or 'me', got {kind!r}")
-    row["cpu_s"] = time.process_time() - c0
+    row["cpu_time"] = time.process_time() - c0
     row["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return row
 
 
-def _first_met(trace: pd.DataFrame, before: float) -> dict:
-    """Seconds (everything included) at which the chains first met R-hat < 1.01 with a
-    relative MCSE <= 1%, and that with ESS >= 400 too (NaN if never)."""
+def _first_met(trace: pd.DataFrame, before: float, cpu_before: float) -> dict:
+    """Wall and CPU seconds (everything included; ``before``, ``cpu_before``: those
+    before sampling) at which the chains first met R-hat < 1.01 with a relative MCSE
+    <= 1%, and that with ESS >= 400 too (NaN if never). The trace's ``seconds`` are the
+    run's clock (CPU here), its ``sampling_seconds`` wall."""
     ok = (trace.rhat < 1.01) & (trace.rel_mcse <= 0.01)
     out = {}
-    for name, mask in (("t_rhat_mcse", ok), ("t_rhat_mcse_ess400", ok & (trace.ess >= 400))):
-        hit = trace.sampling_seconds[mask]
-        out[name] = before + float(hit.iloc[0]) if len(hit) else float("nan")
+    for name, mask in (("rhat_mcse", ok), ("rhat_mcse_ess400", ok & (trace.ess >= 400))):
+        hit = trace[mask]
+        out[f"{name}_seconds"] = (before + float(hit.sampling_seconds.iloc[0]) if len(hit)
+                                  else float("nan"))
+        out[f"{name}_cpu_time"] = (cpu_before + float(hit.seconds.iloc[0]) if len(hit)
+                                   else float("nan"))
     return out
 
 
@@ -113,7 +123,7 @@ def _child(kind: str, N: int, seed: int, budget: float, eps: float = 1.0,
 
 def main(argv: list[str] | None = None) -> None:
     """Run the benchmark (see the module docstring)."""
-    ap = parser("bench_long", __doc__, out=False)
+    ap = parser("bench_long", __doc__)
     ap.add_argument("--cases", nargs="+", choices=("threshold", "setup", "me"),
                     default=["threshold", "setup", "me"])
     ap.add_argument("--threshold-N", type=integer(8, even=True), nargs="+",
@@ -122,7 +132,7 @@ def main(argv: list[str] | None = None) -> None:
                     default=[100_000, 1_000_000])
     ap.add_argument("--me-N", type=integer(8, even=True), nargs="+", default=[20_000])
     ap.add_argument("--me-budget", type=real(1), default=300.0,
-                    help="sampling seconds allowed per max-entropy case (default 300)")
+                    help="sampling CPU seconds allowed per max-entropy case (default 300)")
     ap.add_argument("--me-eps", type=real(0, open_min=True), nargs="+", default=[1.0],
                     help="eps of the max-entropy cases, relative to the own threshold "
                          "(default 1)")
@@ -145,18 +155,24 @@ def main(argv: list[str] | None = None) -> None:
     if "eps" not in df:
         df["eps"] = 1.0
     df["eps"] = df["eps"].fillna(1.0)
-    agg = {"seconds": "median", "cpu_s": "median", "peak_rss_mb": "max", "build_s": "median"}
+    agg = {"seconds": "median", "cpu_time": "median", "peak_rss_mb": "max",
+           "build_seconds": "median"}
     for col, how in (("certified", "all"), ("converged", "sum"), ("rel_bracket", "max"),
                      ("rhat", "max"), ("rel_mcse", "max"), ("ess", "min"),
-                     ("t_rhat_mcse", "median"), ("t_rhat_mcse_ess400", "median")):
+                     ("rhat_mcse_seconds", "median"), ("rhat_mcse_cpu_time", "median"),
+                     ("rhat_mcse_ess400_seconds", "median"),
+                     ("rhat_mcse_ess400_cpu_time", "median")):
         if col in df:
             agg[col] = how
     table = df.groupby(["case", "N", "eps"], sort=False).agg(agg)
-    table["runs"] = df.groupby(["case", "N", "eps"], sort=False).size()
+    table["n_runs"] = df.groupby(["case", "N", "eps"], sort=False).size()
     with pd.option_context("display.width", 200, "display.precision", 4):
         print(table.to_string())
     print(f"medians over {len(seeds)} fibres (seeds {seeds}); converged: how many; "
-          "peak_rss_mb: the largest child's; cpu_s: CPU seconds of the child")
+          "peak_rss_mb: the largest child's; cpu_time: CPU seconds of the child")
+    args.out.mkdir(parents=True, exist_ok=True)
+    save_table(df, args.out / "bench_long_runs.csv")
+    save_table(table.reset_index(), args.out / "bench_long.csv")
 
 
 if __name__ == "__main__":

@@ -56,6 +56,7 @@ from ensembles.chains._chord import (
 from ensembles.chains._segtree import (
     tree_build,
     tree_get,
+    tree_get2,
     tree_range_add,
     tree_range_min,
     tree_set,
@@ -322,6 +323,14 @@ def _get(V, lazy, B, i):
 
 
 @njit(cache=True, nogil=True)
+def _get2(V, lazy, B, i, j):
+    """``(_get(i), _get(j))``, the tree's on one walk (:func:`tree_get2`)."""
+    if B < 0:
+        return tree_get2(V, lazy, -B, i, j)
+    return _get(V, lazy, B, i), _get(V, lazy, B, j)
+
+
+@njit(cache=True, nogil=True)
 def _set(V, lazy, bmin, B, i, x):
     if B < 0:
         tree_set(V, lazy, bmin, -B, i, x)
@@ -414,7 +423,8 @@ def _chord(i, f, rec_i, rec_f, B, z, V, lazy, bmin, counts):
         f += _F_SEG
     for _ in range(n_cap):
         c = rec_i[i]
-        tm = 0.5 * (_get(V, lazy, B, rec_i[i + 1]) + _get(V, lazy, B, rec_i[i + 2]))
+        t0, t1 = _get2(V, lazy, B, rec_i[i + 1], rec_i[i + 2])
+        tm = 0.5 * (t0 + t1)
         d = z[c] / rec_f[f]
         u = rec_f[f + 1]
         h = rec_f[f + 2]
@@ -451,7 +461,8 @@ def _move(i, f, t, rec_i, rec_f, B, z, V, lazy, bmin):
         f += _F_MV
     for _ in range(n_cap):
         c = rec_i[ic]
-        tm = 0.5 * (_get(V, lazy, B, rec_i[ic + 1]) + _get(V, lazy, B, rec_i[ic + 2]))
+        t0, t1 = _get2(V, lazy, B, rec_i[ic + 1], rec_i[ic + 2])
+        tm = 0.5 * (t0 + t1)
         _set(V, lazy, bmin, B, rec_i[ic + 3], tm - abs(z[c]) / rec_f[fc])
         ic += _I_CAP
         fc += _F_CAP
@@ -470,10 +481,14 @@ def _record(rec_off, m):
 
 @njit(cache=True, nogil=True)
 def _prefetch_record(rec_off, rec_i, rec_f, m):
-    """Start fetching move ``m``'s record (no read of it: nothing waits)."""
+    """Start fetching move ``m``'s record (no read of it: nothing waits), to its last
+    entry where all records have one size (a record may straddle two cache lines)."""
     i, f = _record(rec_off, m)
     _prefetch(rec_i, i)
     _prefetch(rec_f, f)
+    if rec_off[-1, 0] < 0:
+        _prefetch(rec_i, i + ~rec_off[-1, 0] - 1)
+        _prefetch(rec_f, f + ~rec_off[-1, 1] - 1)
 
 
 @njit(cache=True, nogil=True)
@@ -486,21 +501,24 @@ def _prefetch_targets(rec_off, rec_i, m, z, V, lazy, bmin, B):
     n = bmin.shape[0] // 2
     i += _I_HEAD
     for _ in range(n_seg):
-        a, b = rec_i[i], rec_i[i + 1]
-        _prefetch(V, a)
-        _prefetch(V, b)
-        if B < 0:
-            _prefetch_path(lazy, bmin, n + a // -B)
-            _prefetch_path(lazy, bmin, n + b // -B)
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i])
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i + 1])
         i += _I_SEG
     for _ in range(n_cap):
         _prefetch(z, rec_i[i])
-        for j in (1, 2):  # the two elements of the cap's T_m (its own slot is next to o1)
-            e = rec_i[i + j]
-            _prefetch(V, e)
-            if B < 0:
-                _prefetch_path(lazy, bmin, n + e // -B)
+        # the two elements of the cap's T_m (its own slot is next to o1's)
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i + 1])
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i + 2])
         i += _I_CAP
+
+
+@njit(cache=True, nogil=True)
+def _prefetch_slot(V, lazy, bmin, B, n, e):
+    """Start fetching slot ``e`` and, for the tree (``n`` leaves), the nodes above its
+    leaf."""
+    _prefetch(V, e)
+    if B < 0:
+        _prefetch_path(lazy, bmin, n + e // -B)
 
 
 @njit(cache=True, nogil=True)

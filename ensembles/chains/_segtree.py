@@ -36,8 +36,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["n_leaves", "tree_build", "tree_get", "tree_range_add", "tree_range_min",
-           "tree_set"]
+__all__ = ["n_leaves", "tree_build", "tree_get", "tree_get2", "tree_range_add",
+           "tree_range_min", "tree_set"]
 
 # as in the kernels: reassociation lets LLVM vectorize the leaf scans (min is exact in any
 # order); infinities stay valid (no 'ninf')
@@ -76,6 +76,14 @@ def _pull(tag, tmin, p, q):
         q >>= 1
         tmin[p] = min(tmin[2 * p], tmin[2 * p + 1]) + tag[p]
         tmin[q] = min(tmin[2 * q], tmin[2 * q + 1]) + tag[q]  # (p again, once they meet)
+
+
+@njit(cache=True, nogil=True)
+def _pull1(tag, tmin, p):
+    """Recompute ``tmin`` on the path from node ``p`` (one level up) to the root."""
+    while p > 1:
+        p >>= 1
+        tmin[p] = min(tmin[2 * p], tmin[2 * p + 1]) + tag[p]
 
 
 @njit(cache=True, nogil=True)
@@ -146,7 +154,7 @@ def tree_range_add(V, tag, tmin, L, a, b, x):
         for i in range(a, b + 1):
             V[i] += x
         _leaf_min(V, tag, tmin, L, ka)
-        _pull(tag, tmin, n + ka, n + ka)
+        _pull1(tag, tmin, n + ka)
         return
     for i in range(a, (ka + 1) * L):
         V[i] += x
@@ -182,10 +190,28 @@ def tree_get(V, tag, L, i):
 
 
 @njit(cache=True, nogil=True)
+def tree_get2(V, tag, L, i, j):
+    """The true values of slots ``i`` and ``j``, as two :func:`tree_get` (the same
+    doubles), on one walk up: the two leaves are at the same depth, so the two sums of
+    ancestor tags go up side by side and their loads overlap."""
+    p0 = tag.shape[0] // 2 + i // L
+    q0 = tag.shape[0] // 2 + j // L
+    p, q = p0, q0
+    sp = 0.0
+    sq = 0.0
+    while p > 1:
+        p >>= 1
+        q >>= 1
+        sp += tag[p]
+        sq += tag[q]
+    return V[i] + tag[p0] + sp, V[j] + tag[q0] + sq
+
+
+@njit(cache=True, nogil=True)
 def tree_set(V, tag, tmin, L, i, x):
     """Set the true value of slot ``i`` to ``x``."""
     k = i // L
     p = tmin.shape[0] // 2 + k
     V[i] = x - (tag[p] + _above(tag, p))
     _leaf_min(V, tag, tmin, L, k)
-    _pull(tag, tmin, p, p)
+    _pull1(tag, tmin, p)
