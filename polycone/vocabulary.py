@@ -186,6 +186,10 @@ COLUMNS: dict[str, str] = {
     "ess_per_second": "bulk ESS of order_parameter per wall second",
     "speedup": "wall seconds on one worker over those on several (same draws)",
     "cores": "CPU seconds per wall second a run got",
+    "ess_per_second_one_worker": "ess_per_second of chains on one worker thread",
+    "ess_per_second_workers": "ess_per_second of the same chains on several",
+    "cores_one_worker": "cores of the run on one worker thread",
+    "cores_workers": "cores of the run on several",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

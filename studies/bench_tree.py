@@ -35,7 +35,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from studies._common import integer, parser, real
+from studies._common import integer, parser, real, save_table
 
 __all__ = ["bench", "main"]
 
@@ -81,13 +81,13 @@ def bench(N: int, eps: float = 1.0, n_chains: int = 2, steps: int = 100_000,
         warm = R.shape[1] // 5
         summ = summarize(R[:, warm:]) if R.shape[1] - warm >= 4 else None
         rows.append({"N": N, "kernel": s.kernel.name, "block": s.kernel.block, "dim": poly.dim,
-                     "steps_per_s": float(np.median(rates[i])),
-                     "steps_per_s_spread": float(np.ptp(rates[i]) / np.median(rates[i])),
-                     "steps_per_cpu_s": float(np.median(cpu_rates[i])),
+                     "steps_per_second": float(np.median(rates[i])),
+                     "steps_per_second_spread": float(np.ptp(rates[i]) / np.median(rates[i])),
+                     "steps_per_cpu_second": float(np.median(cpu_rates[i])),
                      "ess_per_sweep": (summ.ess / (n_chains * (R.shape[1] - warm))
                                        if summ else float("nan")),
                      "rhat": summ.rhat if summ else float("nan"),
-                     "compile_s": s.seconds_compile, "setup_s": setup})
+                     "compile_seconds": s.seconds_compile, "setup_seconds": setup})
     return rows
 
 
@@ -115,13 +115,14 @@ def bench_parallel(N: int, eps: float = 1.0, n_chains: int = 2, steps: int = 100
         raise RuntimeError("the chains differ with the number of workers")
     ess = summarize(R[1][:, R[1].shape[1] // 5:]).ess
     t1, tn = float(np.median(seconds[1])), float(np.median(seconds[n_chains]))
-    return {"N": N, "chains": n_chains, "draws": draws, "steps": n_chains * draws * poly.dim,
-            "ess": ess, "one_worker_s": t1, "workers_s": tn, "ess_per_s_one": ess / t1,
-            "ess_per_s_workers": ess / tn, "speedup": t1 / tn,
-            "cores_one": float(np.median(cores[1])),
+    return {"N": N, "n_chains": n_chains, "n_draws": draws,
+            "n_steps": n_chains * draws * poly.dim, "ess": ess, "one_worker_seconds": t1,
+            "workers_seconds": tn, "ess_per_second_one_worker": ess / t1,
+            "ess_per_second_workers": ess / tn, "speedup": t1 / tn,
+            "cores_one_worker": float(np.median(cores[1])),
             "cores_workers": float(np.median(cores[n_chains])),
-            "spread_one": float(np.ptp(seconds[1]) / t1),
-            "spread_workers": float(np.ptp(seconds[n_chains]) / tn), "setup_s": setup}
+            "one_worker_seconds_spread": float(np.ptp(seconds[1]) / t1),
+            "workers_seconds_spread": float(np.ptp(seconds[n_chains]) / tn), "setup_seconds": setup}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -153,23 +154,23 @@ def main(argv: list[str] | None = None) -> None:
             _print_row(r)
     df = pd.DataFrame(rows)
     if len(args.kernels) == 1:
-        df["speed/first_N"] = df.steps_per_s / df.steps_per_s.iloc[0]
-        df["cpu_speed/first_N"] = df.steps_per_cpu_s / df.steps_per_cpu_s.iloc[0]
+        df["speed_ratio"] = df.steps_per_second / df.steps_per_second.iloc[0]
+        df["cpu_speed_ratio"] = df.steps_per_cpu_second / df.steps_per_cpu_second.iloc[0]
         print(f"\nself-coupled fibre, eps = {args.eps:g}, {args.kernels[0]}, {args.chains} "
               f"chains, {args.repeats} repeats of {args.steps} steps per chain, medians:")
         with pd.option_context("display.width", 200, "display.precision", 4):
-            print(df[["N", "dim", "block", "steps_per_s", "steps_per_s_spread",
-                      "speed/first_N", "steps_per_cpu_s", "cpu_speed/first_N",
+            print(df[["N", "dim", "block", "steps_per_second", "steps_per_second_spread",
+                      "speed_ratio", "steps_per_cpu_second", "cpu_speed_ratio",
                       "ess_per_sweep"]].to_string(index=False))
-        print("steps_per_cpu_s: per CPU second of the sampling thread (less sensitive to "
+        print("steps_per_cpu_second: per CPU second of the sampling thread (less sensitive to "
               "the machine's load than wall seconds)")
-        df.to_parquet(args.out / "bench_tree.parquet", index=False)
+        save_table(df, args.out / "bench_tree.csv")
         return
-    wide = df.pivot(index="N", columns="kernel", values=["steps_per_s", "ess_per_sweep"])
+    wide = df.pivot(index="N", columns="kernel", values=["steps_per_second", "ess_per_sweep"])
     table = pd.DataFrame({
-        "blocks_steps_per_s": wide["steps_per_s"]["blocks"],
-        "tree_steps_per_s": wide["steps_per_s"]["tree"],
-        "speed_tree/blocks": wide["steps_per_s"]["tree"] / wide["steps_per_s"]["blocks"],
+        "blocks_steps_per_s": wide["steps_per_second"]["blocks"],
+        "tree_steps_per_s": wide["steps_per_second"]["tree"],
+        "speed_tree/blocks": wide["steps_per_second"]["tree"] / wide["steps_per_second"]["blocks"],
         "blocks_ess_per_sweep": wide["ess_per_sweep"]["blocks"],
         "tree_ess_per_sweep": wide["ess_per_sweep"]["tree"],
         "ess_tree/blocks": wide["ess_per_sweep"]["tree"] / wide["ess_per_sweep"]["blocks"],
@@ -178,8 +179,8 @@ def main(argv: list[str] | None = None) -> None:
           f"{args.repeats} repeats of {args.steps} steps per chain, medians:")
     with pd.option_context("display.width", 200, "display.precision", 4):
         print(table.to_string())
-    df.to_parquet(args.out / "bench_tree.parquet", index=False)
-    print(f"wrote {args.out / 'bench_tree.parquet'}; {time.process_time():.0f} CPU s")
+    save_table(df, args.out / "bench_tree.csv")
+    print(f"wrote {args.out / 'bench_tree.csv'}; {time.process_time():.0f} CPU s")
 
 
 def _print_row(r: dict) -> None:
@@ -197,10 +198,11 @@ def _main_parallel(args) -> None:
     print(f"\n{args.chains} tree chains, one worker against {args.chains}, same draws "
           f"(bit for bit), {args.repeats} repeats, medians:")
     with pd.option_context("display.width", 200, "display.precision", 4):
-        print(df[["N", "steps", "ess", "ess_per_s_one", "ess_per_s_workers", "speedup",
-                  "cores_one", "cores_workers"]].to_string(index=False))
+        print(df[["N", "n_steps", "ess", "ess_per_second_one_worker",
+                  "ess_per_second_workers", "speedup", "cores_one_worker",
+                  "cores_workers"]].to_string(index=False))
     print("cores_*: CPU seconds per wall second the run got (the machine's load shows here)")
-    df.to_parquet(args.out / "bench_tree_parallel.parquet", index=False)
+    save_table(df, args.out / "bench_tree_parallel.csv")
 
 
 if __name__ == "__main__":

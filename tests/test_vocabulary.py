@@ -19,8 +19,6 @@ ROOT = Path(__file__).resolve().parents[1]
 #: such as the benchmarks' rates, are not in the vocabulary yet): still to do.
 NOT_YET = {
     "bench_yarn_lp.py",
-    "bench_tree.py",
-    "bench_long.py",
     "bench_edges.py",
     "yarn_slack.py",
     "bench_critical.py",
