@@ -174,12 +174,13 @@ COLUMNS: dict[str, str] = {
     "beta_inf": "the N -> infinity limit of a local exponent",
     "chi2": "chi2 of a fit", "dof": "degrees of freedom of a fit",
     "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
-    # -- benchmark tables -------------------------------------------------------------
+    "stopping_rule": "the stopping rule of a chain run (a study's name for it; 'lp': none)",
+    "z": "a difference in units of its standard error",
+    # -- benchmark tables ----------------------------------------------------------------
     "seconds_per_edge": "wall seconds of random_edges per draw, everything included",
     "edges_per_cold": "verified edges per cold max-slack solve time (wall, one process)",
     "edges_per_cold_cpu": "verified edges per cold max-slack solve time (CPU seconds)",
     "rays_per_second": "verified rays per second of the timed part (the table says which)",
-    "speedup": "the row's rate over its reference row's (same size and law)",
     "same_rays": "the row drew the reference row's rays on the draws both made",
     "draw": "index of a draw of random_edges",
     "proven": "the basis certificate proved the ray extreme",
@@ -191,6 +192,26 @@ COLUMNS: dict[str, str] = {
     "exact_verdict": "ConeCheck.exact: the exact fallback's verdict (None: not needed)",
     "ok": "the state passed Cone.check",
     "timed_out": "the run was stopped at its time limit (max_seconds)",
+    "case": "which benchmark case a row measures", "workers": "worker threads of a run",
+    "certified": "the threshold's certificate held", "setup": "how a polytope was set up",
+    "mcse": "Monte Carlo standard error of a chain average", "n_runs": "runs of a summary row",
+    "peak_rss_mb": "peak resident memory of a process, MB",
+    "cpu_time": "CPU seconds of a process over what the row describes (all its threads)",
+    "rhat_mcse_cpu_time": "cpu_time until R-hat < 1.01 with rel_mcse <= 1% first held",
+    "rhat_mcse_ess400_cpu_time": "the same with ESS >= 400 too",
+    "steps_per_second": "kernel steps per wall second",
+    "steps_per_cpu_second": "kernel steps per CPU second of the sampling thread",
+    "speed_ratio": "steps_per_second over the first N's, same run",
+    "cpu_speed_ratio": "steps_per_cpu_second over the first N's, same run",
+    "ess_per_sweep": "bulk ESS of order_parameter per sweep (dim steps), over all chains",
+    "ess_per_second": "bulk ESS of order_parameter per wall second",
+    "speedup": "a rate over its reference's in the same run (the table names the "
+    "reference: the same size and law, or one worker against several on the same draws)",
+    "cores": "CPU seconds per wall second a run got",
+    "ess_per_second_one_worker": "ess_per_second of chains on one worker thread",
+    "ess_per_second_workers": "ess_per_second of the same chains on several",
+    "cores_one_worker": "cores of the run on one worker thread",
+    "cores_workers": "cores of the run on several",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.
@@ -199,6 +220,7 @@ STATISTICS: dict[str, str] = {
     "cv": "coefficient of variation", "lo95": "lower end of a 95% interval",
     "hi95": "upper end of a 95% interval", "min": "minimum", "max": "maximum",
     "lower": "proven lower end", "frac": "fraction", "error": "numerical error estimate",
+    "spread": "(max - min) / median over repeats",
 }
 
 #: Phases of a run whose wall time is ``<phase>_seconds``.
@@ -216,6 +238,10 @@ PHASES: dict[str, str] = {
     "ipm_cpu": "CPU seconds of the interior-point guess",
     "lp_cpu": "CPU seconds of HiGHS for one random edge",
     "verify_cpu": "CPU seconds of one extremality test",
+    "build": "building the network", "rhat_mcse": "until R-hat < 1.01 with rel_mcse <= 1% "
+    "first held (everything included)", "rhat_mcse_ess400": "the same with ESS >= 400 too",
+    "one_worker": "the chains on one worker thread",
+    "workers": "the chains on several worker threads",
 }
 
 #: Indexed families: ``<prefix>_<k>`` with an integer ``k``.

@@ -21,6 +21,16 @@ While a step draws and applies its move, the next move is drawn (the generator i
 read in the same order as before) and its record, the slots at its range ends and (for
 the tree) the nodes on the paths up from their leaves are prefetched, so that their
 misses overlap the step's work.
+
+Looking two moves ahead (``len(GibbsWork.ahead) == 2``, the tree's default: long
+fibres, where every one of these reads misses), a step draws the move after next and
+prefetches its record alone, and reads the record of the next move (fetched during the
+step before) to prefetch what that move reads: its range ends, their paths up the
+tree, its caps' element slots and its contact's variable. So no step waits on a record
+to know what to prefetch. The moves drawn ahead are kept in the chain's state; the
+generator is read in another order than one move ahead (each step: its ``t``, then the
+move two steps on), so the chains differ bit for bit from one-ahead chains (the other
+layouts' default) with the same seed, each being exact.
 """
 
 from __future__ import annotations
@@ -46,6 +56,7 @@ from ensembles.chains._chord import (
 from ensembles.chains._segtree import (
     tree_build,
     tree_get,
+    tree_get2,
     tree_range_add,
     tree_range_min,
     tree_set,
@@ -98,6 +109,10 @@ class GibbsWork(NamedTuple):
     bmin: np.ndarray
     T: np.ndarray
     counts: np.ndarray
+    # its length is how many moves a step looks ahead (1 or 2); the moves drawn ahead
+    # and not yet taken, -1 where none (with 1, none between calls): part of the state,
+    # so that a chain advanced in pieces is one run
+    ahead: np.ndarray
 
 
 def gibbs_arrays(poly, moves=None) -> GibbsArrays:
@@ -308,6 +323,14 @@ def _get(V, lazy, B, i):
 
 
 @njit(cache=True, nogil=True)
+def _get2(V, lazy, B, i, j):
+    """``(_get(i), _get(j))``, the tree's on one walk (:func:`tree_get2`)."""
+    if B < 0:
+        return tree_get2(V, lazy, -B, i, j)
+    return _get(V, lazy, B, i), _get(V, lazy, B, j)
+
+
+@njit(cache=True, nogil=True)
 def _set(V, lazy, bmin, B, i, x):
     if B < 0:
         tree_set(V, lazy, bmin, -B, i, x)
@@ -400,7 +423,8 @@ def _chord(i, f, rec_i, rec_f, B, z, V, lazy, bmin, counts):
         f += _F_SEG
     for _ in range(n_cap):
         c = rec_i[i]
-        tm = 0.5 * (_get(V, lazy, B, rec_i[i + 1]) + _get(V, lazy, B, rec_i[i + 2]))
+        t0, t1 = _get2(V, lazy, B, rec_i[i + 1], rec_i[i + 2])
+        tm = 0.5 * (t0 + t1)
         d = z[c] / rec_f[f]
         u = rec_f[f + 1]
         h = rec_f[f + 2]
@@ -437,7 +461,8 @@ def _move(i, f, t, rec_i, rec_f, B, z, V, lazy, bmin):
         f += _F_MV
     for _ in range(n_cap):
         c = rec_i[ic]
-        tm = 0.5 * (_get(V, lazy, B, rec_i[ic + 1]) + _get(V, lazy, B, rec_i[ic + 2]))
+        t0, t1 = _get2(V, lazy, B, rec_i[ic + 1], rec_i[ic + 2])
+        tm = 0.5 * (t0 + t1)
         _set(V, lazy, bmin, B, rec_i[ic + 3], tm - abs(z[c]) / rec_f[fc])
         ic += _I_CAP
         fc += _F_CAP
@@ -452,6 +477,48 @@ def _record(rec_off, m):
     if rec_off[-1, 0] < 0:
         return m * ~rec_off[-1, 0], m * ~rec_off[-1, 1]
     return rec_off[m, 0], rec_off[m, 1]
+
+
+@njit(cache=True, nogil=True)
+def _prefetch_record(rec_off, rec_i, rec_f, m):
+    """Start fetching move ``m``'s record (no read of it: nothing waits), to its last
+    entry where all records have one size (a record may straddle two cache lines)."""
+    i, f = _record(rec_off, m)
+    _prefetch(rec_i, i)
+    _prefetch(rec_f, f)
+    if rec_off[-1, 0] < 0:
+        _prefetch(rec_i, i + ~rec_off[-1, 0] - 1)
+        _prefetch(rec_f, f + ~rec_off[-1, 1] - 1)
+
+
+@njit(cache=True, nogil=True)
+def _prefetch_targets(rec_off, rec_i, m, z, V, lazy, bmin, B):
+    """Start fetching what move ``m`` reads, its record being cached: the slots at its
+    range ends and those of its caps' elements, for the tree the nodes above their
+    leaves, and its contacts' variables."""
+    i, _ = _record(rec_off, m)
+    n_seg, n_cap = rec_i[i], rec_i[i + 1]
+    n = bmin.shape[0] // 2
+    i += _I_HEAD
+    for _ in range(n_seg):
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i])
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i + 1])
+        i += _I_SEG
+    for _ in range(n_cap):
+        _prefetch(z, rec_i[i])
+        # the two elements of the cap's T_m (its own slot is next to o1's)
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i + 1])
+        _prefetch_slot(V, lazy, bmin, B, n, rec_i[i + 2])
+        i += _I_CAP
+
+
+@njit(cache=True, nogil=True)
+def _prefetch_slot(V, lazy, bmin, B, n, e):
+    """Start fetching slot ``e`` and, for the tree (``n`` leaves), the nodes above its
+    leaf."""
+    _prefetch(V, e)
+    if B < 0:
+        _prefetch_path(lazy, bmin, n + e // -B)
 
 
 @njit(cache=True, nogil=True)
@@ -499,7 +566,8 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
     chord's end on the side of ``sign(push[m])`` (not at all when that end is infinite).
     The next step's move is drawn as soon as this step's draws are done (the generator
     is read in the same order either way; the last step of a call draws none ahead, so
-    a chain advanced in pieces is one run) and prefetched while this one is applied.
+    a chain advanced in pieces is one run) and prefetched while this one is applied;
+    with ``len(w.ahead) == 2``, two ahead, kept in ``w.ahead`` (module docstring).
     The arrays are unpacked into locals once: the step functions take plain arrays,
     which LLVM keeps in registers (a NamedTuple argument measured 0.7x as fast).
     """
@@ -509,8 +577,14 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
     store_z = out_z.shape[0] > 0
     greedy = push.shape[0] > 0
     n_steps = out_R.shape[0] * thin
+    deep = w.ahead.shape[0] == 2  # two moves ahead; else one
+    if n_steps > 0:
+        if w.ahead[0] < 0:
+            w.ahead[0] = rng.integers(0, n_moves)
+        if deep and w.ahead[1] < 0:
+            w.ahead[1] = rng.integers(0, n_moves)
+    m_next, m_after = w.ahead[0], w.ahead[-1]
     step = 0
-    m_next = rng.integers(0, n_moves) if n_steps > 0 else 0
     for k in range(out_R.shape[0]):
         for _ in range(thin):
             step += 1
@@ -520,7 +594,9 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
             lo, hi = _chord(i, f, rec_i, rec_f, B, z, V, lazy, bmin, counts)
             if not lo < hi:
                 counts[N_EMPTY] += 1
-                if step < n_steps:
+                if deep:
+                    m_next, m_after = m_after, rng.integers(0, n_moves)
+                elif step < n_steps:
                     m_next = rng.integers(0, n_moves)
                 continue
             if greedy:
@@ -532,8 +608,13 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
                                                   rate_tol)
                 if status != OK:
                     counts[STATUS] = IMPROPER_CHORD
+                    w.ahead[:] = -1
                     return
-            if step < n_steps:
+            if deep:
+                m_next, m_after = m_after, rng.integers(0, n_moves)
+                _prefetch_record(rec_off, rec_i, rec_f, m_after)
+                _prefetch_targets(rec_off, rec_i, m_next, z, V, lazy, bmin, B)
+            elif step < n_steps:
                 m_next = rng.integers(0, n_moves)
                 _prefetch_move(rec_off, rec_i, rec_f, m_next, V, lazy, bmin, B)
             if greedy and not np.isfinite(t):
@@ -542,3 +623,7 @@ def gibbs_advance(a, w, B, beta, rng, out_R, out_z, thin, rate_tol, push):
         out_R[k] = gibbs_refresh(a, w, B)
         if store_z:
             out_z[k, :] = z
+    if deep and n_steps > 0:
+        w.ahead[0], w.ahead[1] = m_next, m_after
+    else:
+        w.ahead[:] = -1
