@@ -21,6 +21,7 @@ STUDIES = {
     "error_time": "error reached against wall seconds, every estimator",
     "beta": "the max-entropy exponent beta as N -> infinity (local exponents, collapse)",
     "beta_me": "beta_ME at eps 1e-3..1, N 10^3..10^6: local exponents, limits (resumable)",
+    "beta_yarn": "the yarn's beta_ME and max-slack beta, N 32..512, eps 1e-3..10 (resumable)",
     "me_profile": "max-entropy tension profile T(s) against critical, stretch-slip, max slack",
     "paper": "the paper's studies in order (quick mode: --quick)",
     "blends": "thresholds vs fibre-length CV and two-type blend fraction (length, friction)",

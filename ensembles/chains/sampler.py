@@ -201,16 +201,22 @@ class MaxEntropySampler:
             out.append(z[-1])
         return np.array(out)
 
-    def augment(self, k: int, pilot: int, *, n_dense: int | None = None) -> None:
+    def augment(self, k: int, pilot: int, *, n_dense: int | None = None,
+                refresh: int = 0) -> None:
         """Add the ``k`` leading principal axes of a pilot run as dense Gibbs steps.
 
         Every chain runs ``pilot`` draws first (not kept; they are its warm-up); the
         axes of their last 80%, pooled, become fixed dense directions and each later
         draw adds ``n_dense`` exact steps along them (default ``k``):
         :mod:`ensembles.chains.augmented` (near the threshold of a yarn, where a few
-        long modes are slow: ``docs/explanation/sampling.md``). Call before the first
-        :meth:`run`,
-        on a sampler without a chain file; the time is added to ``seconds_setup``.
+        long modes are slow: ``docs/explanation/sampling.md``). With ``refresh`` > 0 the
+        chains then run ``refresh`` more draws with those axes (not kept either) and the
+        axes are computed once more from the last 80% of them: chains that already have
+        the dense steps spread further along the slow modes than the pilot did, so
+        their axes are closer to the long directions. The directions are fixed from
+        then on, so the kept draws are those of one exact chain. Call before the first
+        :meth:`run`, on a sampler without a chain file; the time is added to
+        ``seconds_setup``.
         """
         from ensembles.chains.augmented import AugmentedKernel, principal_axes
 
@@ -218,13 +224,21 @@ class MaxEntropySampler:
             raise ValueError("augment: call it before the first run, without a chain file")
         if not isinstance(self.kernel, GibbsKernel):
             raise ValueError("augment needs a Gibbs kernel ('scan', 'blocks' or 'tree')")
-        if not (isinstance(pilot, int | np.integer) and pilot >= 5):
-            raise ValueError(f"pilot must be an integer >= 5 (draws per chain), got {pilot!r}")
+        for name, v, least in (("pilot", pilot, 5), ("refresh", refresh, 0)):
+            if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= least):
+                raise ValueError(f"{name} must be an integer >= {least} (draws per chain), "
+                                 f"got {v!r}")
+        if refresh and refresh < 5:
+            raise ValueError(f"refresh must be 0 or an integer >= 5, got {refresh!r}")
         t0 = time.perf_counter()
-        Z = np.array([self.kernel.advance(st, int(pilot), self.thin, True)[1]
-                      for st in self.states])
-        axes = principal_axes(self.poly, Z[:, int(pilot) // 5:], k)
-        self.kernel = AugmentedKernel(self.kernel, axes, n_dense)
+        base = self.kernel
+        for n, kern in ((int(pilot), base), (int(refresh), None)):
+            if n == 0:
+                break
+            kern = self.kernel if kern is None else kern
+            Z = np.array([kern.advance(st, n, self.thin, True)[1] for st in self.states])
+            axes = principal_axes(self.poly, Z[:, n // 5:], k)
+            self.kernel = AugmentedKernel(base, axes, n_dense)
         self.seconds_setup += time.perf_counter() - t0
 
     def _header(self) -> dict[str, Any]:
@@ -573,6 +587,7 @@ def max_entropy_slack(
     seed: Any = None, *, max_draws: int | None = None, check_every: float = 2.0,
     min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
     min_ess: float = 400.0, confirm_fraction: float | None = 0.5, progress: bool = False,
+    augment: dict[str, int] | None = None, clock: Literal["wall", "cpu"] = "wall",
     **options,
 ) -> MaxEntropyResult:
     """``N<S>/<T>`` under the uniform law on ``cone ∩ {<T> = 1}``, with honest MC errors.
@@ -597,6 +612,14 @@ def max_entropy_slack(
     check_every, min_draws, warmup_fraction, rhat_tol, min_ess, confirm_fraction, progress
         As for :meth:`MaxEntropySampler.run` (a first passing check is confirmed by a
         second after ``confirm_fraction`` more draws before the run stops).
+    augment : dict, optional
+        Dense steps along a pilot's principal axes: the keyword arguments of
+        :meth:`MaxEntropySampler.augment` (``k``, ``pilot``, optional ``n_dense`` and
+        ``refresh``), e.g. ``{"k": 8, "pilot": 500}``; the pilot counts as setup, not
+        against ``max_seconds``. For yarns near the threshold, where it pays
+        (``docs/explanation/sampling.md``); default: none.
+    clock : {'wall', 'cpu'}
+        What ``max_seconds`` counts (:meth:`MaxEntropySampler.run`).
     **options
         ``superchains`` (the many-chain mode), ``kernel``, ``block``, ``moves``, ``thin``,
         ``starts``, ``spread``, ``lp_starts_max``, ``greedy_sweeps``, ``workers``, ``path``,
@@ -620,7 +643,14 @@ def max_entropy_slack(
     """
     t0 = time.perf_counter()
     s = MaxEntropySampler(net, lam, n_chains, seed, keep_every=0, **options)
+    if augment is not None:
+        if not isinstance(augment, dict) or not {"k", "pilot"} <= set(augment) or not set(
+                augment) <= {"k", "pilot", "n_dense", "refresh"}:
+            raise ValueError("augment must be a dict with 'k' and 'pilot' (and optionally "
+                             f"'n_dense', 'refresh'), got {augment!r}")
+        s.augment(**augment)
     ok = s.run(max_seconds, max_draws, target_rel_mcse, check_every=check_every,
                min_draws=min_draws, warmup_fraction=warmup_fraction, rhat_tol=rhat_tol,
-               min_ess=min_ess, confirm_fraction=confirm_fraction, progress=progress)
+               min_ess=min_ess, confirm_fraction=confirm_fraction, progress=progress,
+               clock=clock)
     return s.result(warmup_fraction, ok, seconds_total=time.perf_counter() - t0)
