@@ -168,6 +168,13 @@ COLUMNS: dict[str, str] = {
     "beta_inf": "the N -> infinity limit of a local exponent",
     "chi2": "chi2 of a fit", "dof": "degrees of freedom of a fit",
     "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
+    "cpu_time": "CPU seconds of the process (time.process_time) a row's run took",
+    "setup_cpu_time": "the part of cpu_time before sampling (polytope, starts, pilot)",
+    "sampler": "which sampler a benchmark row ran ('default', 'augmented', 'rounded')",
+    "axes": "principal axes added as dense steps",
+    "pilot": "pilot draws per chain",
+    "refresh": "draws per chain after which the axes were computed again",
+    "n_dense": "dense steps per draw",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

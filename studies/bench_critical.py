@@ -17,14 +17,16 @@ Samplers (``--samplers``), each on the same samples in the same run:
   blocks);
 * ``augmented``: the same, after a pilot of ``--pilot`` draws per chain, with the
   ``--axes`` leading principal axes of the pilot added as dense Gibbs steps
-  (:meth:`~ensembles.MaxEntropySampler.augment`, ``--axes`` dense steps per draw);
+  (:meth:`~ensembles.MaxEntropySampler.augment`, ``--n-dense`` dense steps per draw,
+  default ``--axes``), the axes computed again after ``--refresh`` more draws;
 * ``rounded``: the same with every principal axis (``dim`` of them, ``dim`` dense steps
   per draw): coordinate hit-and-run in the pilot's rounded frame, on top of the cycle
   sweep.
 
 Prints one line per run and a table per case (converged, median CPU seconds over all
 runs with an unconverged run counted at its budget, median ESS, median R-hat); writes
-``bench_critical.csv`` to ``--out`` (default ``results/bench_critical``).
+``bench_critical.parquet`` (one row per run, :func:`studies._common.save_table`) to
+``--out`` (default ``results/bench_critical``).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import time
 import numpy as np
 import pandas as pd
 
-from studies._common import integer, parser
+from studies._common import integer, parser, save_table
 
 __all__ = ["CASES", "main", "run_one"]
 
@@ -62,7 +64,8 @@ def _case(text: str) -> tuple[int, float, float]:
 
 
 def run_one(net, lam: float, sampler: str, budget: float, seed: int, *, axes: int = 8,
-            pilot: int = 500, target: float = 0.01) -> dict:
+            pilot: int = 500, refresh: int = 0, n_dense: int | None = None,
+            target: float = 0.01) -> dict:
     """One run of ``sampler`` on ``net`` at ``lam`` within ``budget`` CPU seconds."""
     from ensembles import MaxEntropySampler
     from polycone import PolytopeError, tension_polytope
@@ -71,26 +74,29 @@ def run_one(net, lam: float, sampler: str, budget: float, seed: int, *, axes: in
     try:
         poly = tension_polytope(net, lam)
     except PolytopeError as exc:
-        return {"sampler": sampler, "converged": False, "error": str(exc)[:200],
-                "cpu_seconds": time.process_time() - t0}
+        return {"sampler": sampler, "converged": False, "status": str(exc)[:200],
+                "cpu_time": time.process_time() - t0}
     s = MaxEntropySampler(poly, n_chains=4, seed=seed, keep_every=0, workers=1)
     if sampler != "default":
         k = poly.dim if sampler == "rounded" else min(axes, poly.dim)
-        s.augment(k, pilot)
+        s.augment(k, pilot, refresh=0 if sampler == "rounded" else refresh,
+                  n_dense=None if sampler == "rounded" else n_dense)
     t_setup = time.process_time() - t0
     s.run(budget - t_setup, target_rel_mcse=target, clock="cpu")
     cpu = time.process_time() - t0
     r = s.result()
-    return {"sampler": sampler, "value": r.value, "rel_mcse": r.mcse / abs(r.value),
-            "ess": r.ess, "rhat": r.rhat, "converged": bool(r.converged and cpu <= budget),
-            "cpu_seconds": cpu, "cpu_setup": t_setup, "n_draws": r.n_draws, "dim": poly.dim}
+    return {"sampler": sampler, "status": "ok", "order_parameter": r.value,
+            "rel_mcse": r.mcse / abs(r.value), "ess": r.ess, "rhat": r.rhat,
+            "converged": bool(r.converged and cpu <= budget), "cpu_time": cpu,
+            "setup_cpu_time": t_setup, "n_draws": r.n_draws, "dim": poly.dim}
 
 
 def _table(df: pd.DataFrame) -> str:
     rows = ["| case | sampler | converged | CPU s (median) | ESS (median) | R-hat (median) |",
             "|---|---|---|---|---|---|"]
-    for (N, eps, budget, name), g in df.groupby(["N", "eps", "budget", "sampler"], sort=False):
-        secs = np.where(g.converged, g.cpu_seconds, budget)
+    for (N, eps, budget, name), g in df.groupby(["N", "eps", "max_seconds", "sampler"],
+                                                sort=False):
+        secs = np.where(g.converged, g.cpu_time, budget)
         rows.append(f"| N = {N}, eps = {eps:g} ({budget:g} s) | {name} | "
                     f"{int(g.converged.sum())} of {len(g)} | {np.median(secs):.1f} | "
                     f"{np.nanmedian(g.ess.astype(float)):.0f} | "
@@ -110,6 +116,10 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--samplers", nargs="+", choices=SAMPLERS, default=["default", "augmented"])
     ap.add_argument("--axes", type=integer(1), default=8, help="principal axes (augmented)")
     ap.add_argument("--pilot", type=integer(5), default=500, help="pilot draws per chain")
+    ap.add_argument("--refresh", type=integer(0), default=0,
+                    help="draws per chain after which the axes are computed again (0: never)")
+    ap.add_argument("--n-dense", type=integer(0), default=None,
+                    help="dense steps per draw (default --axes)")
     args = ap.parse_args(argv)
     cases = [_case(c) if isinstance(c, str) else c for c in args.cases]
 
@@ -125,12 +135,15 @@ def main(argv: list[str] | None = None) -> None:
             t_th = time.process_time() - t0
             for name in args.samplers:
                 rec = run_one(net, lam, name, budget, args.first_seed - 1000 + s,
-                              axes=args.axes, pilot=args.pilot)
-                rows.append({"N": N, "eps": eps, "budget": budget, "seed": args.first_seed + s,
-                             "threshold_seconds": t_th, **rec})
+                              axes=args.axes, pilot=args.pilot, refresh=args.refresh,
+                              n_dense=args.n_dense)
+                rows.append({"N": N, "eps": eps, "max_seconds": budget,
+                             "seed": args.first_seed + s, "threshold_seconds": t_th,
+                             "axes": args.axes, "pilot": args.pilot, "refresh": args.refresh,
+                             "n_dense": args.n_dense or args.axes, **rec})
                 print({k: (round(v, 4) if isinstance(v, float) else v)
                        for k, v in rows[-1].items()}, flush=True)
-                pd.DataFrame(rows).to_csv(args.out / "bench_critical.csv", index=False)
+                save_table(pd.DataFrame(rows), args.out / "bench_critical.parquet")
         df = pd.DataFrame(rows)
         print(_table(df[(df.N == N) & (df.eps == eps)]), flush=True)
     print("\nall cases (CPU seconds of one process, setup included, threshold apart):")

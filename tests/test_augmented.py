@@ -159,3 +159,63 @@ def test_bad_input(small):
         s.augment(2, 20)
     with pytest.raises(ValueError, match="clock"):
         s.run(draws=10, clock="gpu")
+
+
+def test_refreshed_axes_chain_matches_rejection(small):
+    """Axes computed again after the pilot (``refresh``): still the exact law."""
+    poly, cone, T_exact = small
+    s = MaxEntropySampler(poly, n_chains=4, seed=33, keep_every=1, workers=1)
+    s.augment(3, 100, refresh=200, n_dense=6)
+    assert s.kernel.directions.k == 3 and s.kernel.n_dense == 6
+    s.run(draws=4000)
+    _check_against_exact(poly, cone, T_exact, s, "refreshed")
+
+
+def test_refresh_changes_the_axes_and_is_reproducible(small):
+    poly = small[0]
+
+    def axes(refresh, seed=3):
+        s = MaxEntropySampler(poly, n_chains=2, seed=seed, keep_every=1, workers=1)
+        s.augment(2, 30, refresh=refresh)
+        s.run(draws=20)
+        return s.kernel.directions.w, s.order_parameter_draws()
+
+    w0, _ = axes(0)
+    w1, R1 = axes(40)
+    w2, R2 = axes(40)
+    np.testing.assert_array_equal(w1, w2)
+    np.testing.assert_array_equal(R1, R2)
+    assert not np.allclose(np.abs(w0), np.abs(w1))
+
+
+def test_top_eigenpairs_against_a_dense_solve():
+    """The Lanczos route (dim > 64) against numpy's full decomposition of the covariance."""
+    from ensembles.chains.augmented import _top_eigenpairs
+
+    rng = np.random.default_rng(4)
+    x = rng.standard_normal((300, 120)) * np.r_[np.linspace(6, 2, 5), np.ones(115)]
+    x -= x.mean(axis=0)
+    ev, U = _top_eigenpairs(x, 5)
+    ev_ref, U_ref = np.linalg.eigh(np.cov(x, rowvar=False))
+    order = np.argsort(ev)
+    np.testing.assert_allclose(ev[order], ev_ref[-5:], rtol=1e-8)
+    np.testing.assert_allclose(np.abs(np.sum(U[:, order] * U_ref[:, -5:], axis=0)), 1.0,
+                               atol=1e-6)
+
+
+def test_max_entropy_slack_takes_augment(small):
+    from ensembles import max_entropy_slack
+
+    poly = small[0]
+    kw = dict(target_rel_mcse=None, max_draws=300, seed=5, workers=1)
+    r = max_entropy_slack(poly, augment={"k": 2, "pilot": 50}, **kw)
+    # the same chains by hand
+    s = MaxEntropySampler(poly, n_chains=4, seed=5, keep_every=0, workers=1)
+    s.augment(2, 50)
+    s.run(draws=300)
+    np.testing.assert_array_equal(r.draws, s.order_parameter_draws())
+    assert not np.array_equal(r.draws, max_entropy_slack(poly, **kw).draws)
+    with pytest.raises(ValueError, match="augment must be a dict with 'k' and 'pilot'"):
+        max_entropy_slack(poly, augment={"k": 2}, **kw)
+    with pytest.raises(ValueError, match="refresh must be"):
+        max_entropy_slack(poly, augment={"k": 2, "pilot": 50, "refresh": 3}, **kw)

@@ -23,7 +23,6 @@ NOT_YET = {
     "bench_long.py",
     "bench_edges.py",
     "yarn_slack.py",
-    "bench_critical.py",
     "beta_me.py",
 }
 

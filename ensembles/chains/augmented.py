@@ -22,6 +22,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import scipy.linalg
+import scipy.sparse.linalg
 
 from ensembles.chains._dense import augmented_advance
 from ensembles.chains.kernels import ChainState, GibbsKernel, Kernel
@@ -113,10 +115,26 @@ def principal_axes(poly, z: np.ndarray, k: int) -> DenseDirections:
         raise ValueError(f"principal_axes needs at least 3 draws, got {z.shape[0]}")
     T = poly.tensions(z)
     w = poly.to_w(z) * (poly.n_elements / T.sum(axis=1, keepdims=True))
-    C = np.cov(w, rowvar=False).reshape(poly.dim, poly.dim)
-    ev, U = np.linalg.eigh(C)
-    top = np.argsort(ev)[::-1][: min(int(k), poly.dim)]
+    k = min(int(k), poly.dim)
+    ev, U = _top_eigenpairs(w - w.mean(axis=0), k)
+    top = np.argsort(ev)[::-1]
     return DenseDirections(poly, U[:, top].T, ev[top])
+
+
+def _top_eigenpairs(x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` largest eigenpairs of the covariance of the centred rows ``x``.
+
+    Lanczos on ``v -> x^T (x v) / (n - 1)`` (O(n dim) per product, a fixed start vector:
+    reproducible), never forming the covariance: the full decomposition of it took 3 of
+    60 CPU s at dim 735 and grows as dim^3. Dense for small problems."""
+    n, dim = x.shape
+    if k >= dim - 1 or dim <= 64:
+        ev, U = scipy.linalg.eigh(np.atleast_2d(np.cov(x, rowvar=False)),
+                                  subset_by_index=[dim - k, dim - 1])
+        return ev, U
+    op = scipy.sparse.linalg.LinearOperator(
+        (dim, dim), matvec=lambda v: x.T @ (x @ v) / (n - 1), dtype=float)
+    return scipy.sparse.linalg.eigsh(op, k=k, which="LA", v0=np.ones(dim))
 
 
 class AugmentedKernel(Kernel):
