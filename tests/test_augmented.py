@@ -215,7 +215,35 @@ def test_max_entropy_slack_takes_augment(small):
     s.run(draws=300)
     np.testing.assert_array_equal(r.draws, s.order_parameter_draws())
     assert not np.array_equal(r.draws, max_entropy_slack(poly, **kw).draws)
-    with pytest.raises(ValueError, match="augment must be a dict with 'k' and 'pilot'"):
+    with pytest.raises(ValueError, match="or a dict with 'k' and 'pilot'"):
         max_entropy_slack(poly, augment={"k": 2}, **kw)
     with pytest.raises(ValueError, match="refresh must be"):
         max_entropy_slack(poly, augment={"k": 2, "pilot": 50, "refresh": 3}, **kw)
+
+
+def test_min_anisotropy_keeps_the_cycle_kernel_and_its_chain(small):
+    """Below ``min_anisotropy`` the pilot is warm-up only: the chain continues with the
+    cycle kernel, exactly as a plain run of the pilot's length would have."""
+    poly = small[0]
+    s = MaxEntropySampler(poly, n_chains=2, seed=8, keep_every=0, workers=1)
+    assert not s.augment(2, 40, min_anisotropy=np.inf)
+    assert isinstance(s.kernel, GibbsKernel) and s.anisotropy > 1
+    s.run(draws=30)
+    ref = MaxEntropySampler(poly, n_chains=2, seed=8, keep_every=0, workers=1)
+    ref.run(draws=70)
+    np.testing.assert_array_equal(s.order_parameter_draws(), ref.order_parameter_draws()[:, 40:])
+    s2 = MaxEntropySampler(poly, n_chains=2, seed=8, keep_every=0, workers=1)
+    assert s2.augment(2, 40, min_anisotropy=1.0)
+    assert isinstance(s2.kernel, AugmentedKernel) and s2.anisotropy == s.anisotropy
+
+
+def test_auto_augment_only_where_there_are_cycle_moves(small):
+    from ensembles import max_entropy_slack
+
+    kw = dict(target_rel_mcse=None, max_draws=50, seed=5, workers=1)
+    net = self_coupled_fiber(10, seed=1)  # single-contact moves: 'auto' adds nothing
+    lam = 2 * threshold(net).lam
+    np.testing.assert_array_equal(max_entropy_slack(net, lam, augment="auto", **kw).draws,
+                                  max_entropy_slack(net, lam, **kw).draws)
+    with pytest.raises(ValueError, match="augment must be 'auto', None or a dict"):
+        max_entropy_slack(net, lam, augment="yes", **kw)

@@ -29,7 +29,8 @@ _LAZY = {
     "hitrun": {"HitRunResult", "sample_exponential", "sample_uniform"},
     "kernels": {"ChainState", "CoordinateKernel", "GibbsKernel", "Kernel", "make_kernel"},
     "augmented": {"AugmentedKernel", "DenseDirections", "principal_axes"},
-    "sampler": {"MaxEntropyResult", "MaxEntropySampler", "Observable", "max_entropy_slack"},
+    "sampler": {"AUTO_AUGMENT", "MaxEntropyResult", "MaxEntropySampler", "Observable",
+                "max_entropy_slack"},
 }
 
 __all__ = [

@@ -41,6 +41,10 @@ class DenseDirections:
         The directions in cycle coordinates (any scale; a step's length is drawn).
     values : array, (k,), optional
         What each direction is (the pilot's variance along it), for reports.
+    anisotropy : float, optional
+        The first value over the draws' mean variance per dimension (set by
+        :func:`principal_axes`; NaN otherwise): how much longer the longest direction
+        is than a typical one, squared.
 
     Attributes
     ----------
@@ -66,7 +70,8 @@ class DenseDirections:
     (True, 3)
     """
 
-    def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None) -> None:
+    def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None,
+                 anisotropy: float = float("nan")) -> None:
         w = np.atleast_2d(np.asarray(w, dtype=float))
         if w.ndim != 2 or w.shape[1] != poly.dim or not np.all(np.isfinite(w)):
             raise ValueError(f"directions must be finite, of shape (k, dim = {poly.dim}), "
@@ -79,6 +84,7 @@ class DenseDirections:
                                                                        poly.n_elements))
         self.g = self.dT.sum(axis=1)
         self.values = None if values is None else np.asarray(values, dtype=float)
+        self.anisotropy = float(anisotropy)
 
     @property
     def k(self) -> int:
@@ -116,9 +122,13 @@ def principal_axes(poly, z: np.ndarray, k: int) -> DenseDirections:
     T = poly.tensions(z)
     w = poly.to_w(z) * (poly.n_elements / T.sum(axis=1, keepdims=True))
     k = min(int(k), poly.dim)
-    ev, U = _top_eigenpairs(w - w.mean(axis=0), k)
+    x = w - w.mean(axis=0)
+    ev, U = _top_eigenpairs(x, k)
     top = np.argsort(ev)[::-1]
-    return DenseDirections(poly, U[:, top].T, ev[top])
+    out = DenseDirections(poly, U[:, top].T, ev[top])
+    mean_var = float(np.sum(x * x) / (x.shape[0] - 1) / poly.dim)
+    out.anisotropy = float(ev[top[0]] / mean_var) if mean_var > 0 else np.inf
+    return out
 
 
 def _top_eigenpairs(x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:

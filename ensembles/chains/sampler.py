@@ -37,7 +37,13 @@ from polycone.networks import ContactNetwork
 from polycone.polytope import THIN_TOL, TensionPolytope, tension_polytope
 from polycone.seeds import child_seed, root_seed
 
-__all__ = ["MaxEntropyResult", "MaxEntropySampler", "Observable", "max_entropy_slack"]
+__all__ = ["AUTO_AUGMENT", "MaxEntropyResult", "MaxEntropySampler", "Observable",
+           "max_entropy_slack"]
+
+#: ``max_entropy_slack(augment='auto')``: 8 axes of a 500-draw pilot, added where the
+#: pilot's leading variance is at least 10 times its mean (measured on yarns: 13-53 at
+#: eps <= 0.1, where the axes were worth it, 4-6 at eps >= 1; docs/explanation/sampling.md)
+AUTO_AUGMENT: dict[str, Any] = {"k": 8, "pilot": 500, "min_anisotropy": 10.0}
 
 _STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
 _MOVES_KEY = 2**31 - 3  # child of the root seed that orders the extra spanning forests
@@ -160,6 +166,7 @@ class MaxEntropySampler:
         self.trace: list[dict] = []
         self.seconds_sampling = 0.0
         self.converged = False  # as judged by the last run
+        self.anisotropy = float("nan")  # of the pilot, once augment has run
         self._criteria: tuple[float, float, float | None] | None = None  # of the last run
         self.file = None if path is None else self._open(path)
 
@@ -202,7 +209,7 @@ class MaxEntropySampler:
         return np.array(out)
 
     def augment(self, k: int, pilot: int, *, n_dense: int | None = None,
-                refresh: int = 0) -> None:
+                refresh: int = 0, min_anisotropy: float = 0.0) -> bool:
         """Add the ``k`` leading principal axes of a pilot run as dense Gibbs steps.
 
         Every chain runs ``pilot`` draws first (not kept; they are its warm-up); the
@@ -217,6 +224,13 @@ class MaxEntropySampler:
         then on, so the kept draws are those of one exact chain. Call before the first
         :meth:`run`, on a sampler without a chain file; the time is added to
         ``seconds_setup``.
+
+        ``min_anisotropy``: add the axes only if the pilot's variance along its first
+        axis is at least this many times its mean variance per dimension
+        (:attr:`DenseDirections.anisotropy`, kept as ``self.anisotropy``); otherwise the
+        kernel stays the cycle kernel and the pilot was warm-up. Measured on yarns
+        (``docs/explanation/sampling.md``): 13-53 at eps <= 0.1, 4-6 at eps >= 1.
+        Returns whether the axes were added.
         """
         from ensembles.chains.augmented import AugmentedKernel, principal_axes
 
@@ -238,8 +252,13 @@ class MaxEntropySampler:
             kern = self.kernel if kern is None else kern
             Z = np.array([kern.advance(st, n, self.thin, True)[1] for st in self.states])
             axes = principal_axes(self.poly, Z[:, n // 5:], k)
+            if kern is base:
+                self.anisotropy = axes.anisotropy
+                if not axes.anisotropy >= min_anisotropy:
+                    break  # isotropic enough: the cycle moves alone
             self.kernel = AugmentedKernel(base, axes, n_dense)
         self.seconds_setup += time.perf_counter() - t0
+        return self.kernel is not base
 
     def _header(self) -> dict[str, Any]:
         from ensembles.chains.store import network_fingerprint
@@ -587,7 +606,7 @@ def max_entropy_slack(
     seed: Any = None, *, max_draws: int | None = None, check_every: float = 2.0,
     min_draws: int = 100, warmup_fraction: float = 0.2, rhat_tol: float = 1.01,
     min_ess: float = 400.0, confirm_fraction: float | None = 0.5, progress: bool = False,
-    augment: dict[str, int] | None = None, clock: Literal["wall", "cpu"] = "wall",
+    augment: dict[str, Any] | Literal["auto"] | None = None, clock: Literal["wall", "cpu"] = "wall",
     **options,
 ) -> MaxEntropyResult:
     """``N<S>/<T>`` under the uniform law on ``cone ∩ {<T> = 1}``, with honest MC errors.
@@ -612,12 +631,15 @@ def max_entropy_slack(
     check_every, min_draws, warmup_fraction, rhat_tol, min_ess, confirm_fraction, progress
         As for :meth:`MaxEntropySampler.run` (a first passing check is confirmed by a
         second after ``confirm_fraction`` more draws before the run stops).
-    augment : dict, optional
+    augment : dict or 'auto', optional
         Dense steps along a pilot's principal axes: the keyword arguments of
-        :meth:`MaxEntropySampler.augment` (``k``, ``pilot``, optional ``n_dense`` and
-        ``refresh``), e.g. ``{"k": 8, "pilot": 500}``; the pilot counts as setup, not
-        against ``max_seconds``. For yarns near the threshold, where it pays
-        (``docs/explanation/sampling.md``); default: none.
+        :meth:`MaxEntropySampler.augment` (``k``, ``pilot``, optional ``n_dense``,
+        ``refresh`` and ``min_anisotropy``), e.g. ``{"k": 8, "pilot": 500}``; the pilot
+        counts as setup, not against ``max_seconds``. For yarns near the threshold,
+        where it pays (``docs/explanation/sampling.md``). ``'auto'``:
+        :data:`AUTO_AUGMENT` where the chains move along cycles of a move set (yarns),
+        so that the axes are added only where the pilot finds the polytope long in a
+        few directions; nothing elsewhere (self-coupled fibres). Default: none.
     clock : {'wall', 'cpu'}
         What ``max_seconds`` counts (:meth:`MaxEntropySampler.run`).
     **options
@@ -643,11 +665,14 @@ def max_entropy_slack(
     """
     t0 = time.perf_counter()
     s = MaxEntropySampler(net, lam, n_chains, seed, keep_every=0, **options)
+    if isinstance(augment, str) and augment == "auto":
+        augment = AUTO_AUGMENT if isinstance(s.kernel, GibbsKernel) and s.moves else None
     if augment is not None:
         if not isinstance(augment, dict) or not {"k", "pilot"} <= set(augment) or not set(
-                augment) <= {"k", "pilot", "n_dense", "refresh"}:
-            raise ValueError("augment must be a dict with 'k' and 'pilot' (and optionally "
-                             f"'n_dense', 'refresh'), got {augment!r}")
+                augment) <= {"k", "pilot", "n_dense", "refresh", "min_anisotropy"}:
+            raise ValueError("augment must be 'auto', None or a dict with 'k' and 'pilot' "
+                             "(and optionally 'n_dense', 'refresh', 'min_anisotropy'), "
+                             f"got {augment!r}")
         s.augment(**augment)
     ok = s.run(max_seconds, max_draws, target_rel_mcse, check_every=check_every,
                min_draws=min_draws, warmup_fraction=warmup_fraction, rhat_tol=rhat_tol,
