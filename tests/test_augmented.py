@@ -221,20 +221,20 @@ def test_max_entropy_slack_takes_augment(small):
         max_entropy_slack(poly, augment={"k": 2, "pilot": 50, "refresh": 3}, **kw)
 
 
-def test_min_anisotropy_keeps_the_cycle_kernel_and_its_chain(small):
-    """Below ``min_anisotropy`` the pilot is warm-up only: the chain continues with the
+def test_min_fraction_keeps_the_cycle_kernel_and_its_chain(small):
+    """Below ``min_fraction`` the pilot is warm-up only: the chain continues with the
     cycle kernel, exactly as a plain run of the pilot's length would have."""
     poly = small[0]
     s = MaxEntropySampler(poly, n_chains=2, seed=8, keep_every=0, workers=1)
-    assert not s.augment(2, 40, min_anisotropy=np.inf)
-    assert isinstance(s.kernel, GibbsKernel) and s.anisotropy > 1
+    assert not s.augment(2, 40, min_fraction=1.5)
+    assert isinstance(s.kernel, GibbsKernel) and 1 / poly.dim <= s.leading_fraction <= 1
     s.run(draws=30)
     ref = MaxEntropySampler(poly, n_chains=2, seed=8, keep_every=0, workers=1)
     ref.run(draws=70)
     np.testing.assert_array_equal(s.order_parameter_draws(), ref.order_parameter_draws()[:, 40:])
     s2 = MaxEntropySampler(poly, n_chains=2, seed=8, keep_every=0, workers=1)
-    assert s2.augment(2, 40, min_anisotropy=1.0)
-    assert isinstance(s2.kernel, AugmentedKernel) and s2.anisotropy == s.anisotropy
+    assert s2.augment(2, 40, min_fraction=0.0)
+    assert isinstance(s2.kernel, AugmentedKernel) and s2.leading_fraction == s.leading_fraction
 
 
 def test_auto_augment_only_where_there_are_cycle_moves(small):

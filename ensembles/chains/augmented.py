@@ -41,10 +41,10 @@ class DenseDirections:
         The directions in cycle coordinates (any scale; a step's length is drawn).
     values : array, (k,), optional
         What each direction is (the pilot's variance along it), for reports.
-    anisotropy : float, optional
-        The first value over the draws' mean variance per dimension (set by
-        :func:`principal_axes`; NaN otherwise): how much longer the longest direction
-        is than a typical one, squared.
+    leading_fraction : float, optional
+        The fraction of the draws' total variance (on the slice) along the first
+        direction (set by :func:`principal_axes`; NaN otherwise): near 1 for a polytope
+        long in one direction, ``1 / dim`` for a round one.
 
     Attributes
     ----------
@@ -71,7 +71,7 @@ class DenseDirections:
     """
 
     def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None,
-                 anisotropy: float = float("nan")) -> None:
+                 leading_fraction: float = float("nan")) -> None:
         w = np.atleast_2d(np.asarray(w, dtype=float))
         if w.ndim != 2 or w.shape[1] != poly.dim or not np.all(np.isfinite(w)):
             raise ValueError(f"directions must be finite, of shape (k, dim = {poly.dim}), "
@@ -84,7 +84,7 @@ class DenseDirections:
                                                                        poly.n_elements))
         self.g = self.dT.sum(axis=1)
         self.values = None if values is None else np.asarray(values, dtype=float)
-        self.anisotropy = float(anisotropy)
+        self.leading_fraction = float(leading_fraction)
 
     @property
     def k(self) -> int:
@@ -126,8 +126,8 @@ def principal_axes(poly, z: np.ndarray, k: int) -> DenseDirections:
     ev, U = _top_eigenpairs(x, k)
     top = np.argsort(ev)[::-1]
     out = DenseDirections(poly, U[:, top].T, ev[top])
-    mean_var = float(np.sum(x * x) / (x.shape[0] - 1) / poly.dim)
-    out.anisotropy = float(ev[top[0]] / mean_var) if mean_var > 0 else np.inf
+    total = float(np.sum(x * x) / (x.shape[0] - 1))
+    out.leading_fraction = float(ev[top[0]] / total) if total > 0 else 1.0
     return out
 
 

@@ -41,9 +41,9 @@ __all__ = ["AUTO_AUGMENT", "MaxEntropyResult", "MaxEntropySampler", "Observable"
            "max_entropy_slack"]
 
 #: ``max_entropy_slack(augment='auto')``: 8 axes of a 500-draw pilot, added where the
-#: pilot's leading variance is at least 10 times its mean (measured on yarns: 13-53 at
-#: eps <= 0.1, where the axes were worth it, 4-6 at eps >= 1; docs/explanation/sampling.md)
-AUTO_AUGMENT: dict[str, Any] = {"k": 8, "pilot": 500, "min_anisotropy": 10.0}
+#: pilot's first axis holds at least 10% of its variance (yarns: about eps <= 0.1,
+#: where the axes were measured to pay; docs/explanation/sampling.md)
+AUTO_AUGMENT: dict[str, Any] = {"k": 8, "pilot": 500, "min_fraction": 0.1}
 
 _STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
 _MOVES_KEY = 2**31 - 3  # child of the root seed that orders the extra spanning forests
@@ -166,7 +166,7 @@ class MaxEntropySampler:
         self.trace: list[dict] = []
         self.seconds_sampling = 0.0
         self.converged = False  # as judged by the last run
-        self.anisotropy = float("nan")  # of the pilot, once augment has run
+        self.leading_fraction = float("nan")  # of the pilot, once augment has run
         self._criteria: tuple[float, float, float | None] | None = None  # of the last run
         self.file = None if path is None else self._open(path)
 
@@ -209,7 +209,7 @@ class MaxEntropySampler:
         return np.array(out)
 
     def augment(self, k: int, pilot: int, *, n_dense: int | None = None,
-                refresh: int = 0, min_anisotropy: float = 0.0) -> bool:
+                refresh: int = 0, min_fraction: float = 0.0) -> bool:
         """Add the ``k`` leading principal axes of a pilot run as dense Gibbs steps.
 
         Every chain runs ``pilot`` draws first (not kept; they are its warm-up); the
@@ -225,11 +225,13 @@ class MaxEntropySampler:
         :meth:`run`, on a sampler without a chain file; the time is added to
         ``seconds_setup``.
 
-        ``min_anisotropy``: add the axes only if the pilot's variance along its first
-        axis is at least this many times its mean variance per dimension
-        (:attr:`DenseDirections.anisotropy`, kept as ``self.anisotropy``); otherwise the
-        kernel stays the cycle kernel and the pilot was warm-up. Measured on yarns
-        (``docs/explanation/sampling.md``): 13-53 at eps <= 0.1, 4-6 at eps >= 1.
+        ``min_fraction``: add the axes only if the pilot's variance along its first
+        axis is at least this fraction of its total variance
+        (:attr:`DenseDirections.leading_fraction`, kept as ``self.leading_fraction``);
+        otherwise the kernel stays the cycle kernel and the pilot was warm-up. Measured
+        on yarns N = 32 and 64 (``docs/explanation/sampling.md``): 0.30-0.44 at eps =
+        0.01, 0.14-0.24 at 0.1, 0.045-0.084 at 0.3, 0.037-0.043 at 1, 0.024-0.027 at
+        10, alike at both sizes.
         Returns whether the axes were added.
         """
         from ensembles.chains.augmented import AugmentedKernel, principal_axes
@@ -253,8 +255,8 @@ class MaxEntropySampler:
             Z = np.array([kern.advance(st, n, self.thin, True)[1] for st in self.states])
             axes = principal_axes(self.poly, Z[:, n // 5:], k)
             if kern is base:
-                self.anisotropy = axes.anisotropy
-                if not axes.anisotropy >= min_anisotropy:
+                self.leading_fraction = axes.leading_fraction
+                if not axes.leading_fraction >= min_fraction:
                     break  # isotropic enough: the cycle moves alone
             self.kernel = AugmentedKernel(base, axes, n_dense)
         self.seconds_setup += time.perf_counter() - t0
@@ -634,7 +636,7 @@ def max_entropy_slack(
     augment : dict or 'auto', optional
         Dense steps along a pilot's principal axes: the keyword arguments of
         :meth:`MaxEntropySampler.augment` (``k``, ``pilot``, optional ``n_dense``,
-        ``refresh`` and ``min_anisotropy``), e.g. ``{"k": 8, "pilot": 500}``; the pilot
+        ``refresh`` and ``min_fraction``), e.g. ``{"k": 8, "pilot": 500}``; the pilot
         counts as setup, not against ``max_seconds``. For yarns near the threshold,
         where it pays (``docs/explanation/sampling.md``). ``'auto'``:
         :data:`AUTO_AUGMENT` where the chains move along cycles of a move set (yarns),
@@ -669,9 +671,9 @@ def max_entropy_slack(
         augment = AUTO_AUGMENT if isinstance(s.kernel, GibbsKernel) and s.moves else None
     if augment is not None:
         if not isinstance(augment, dict) or not {"k", "pilot"} <= set(augment) or not set(
-                augment) <= {"k", "pilot", "n_dense", "refresh", "min_anisotropy"}:
+                augment) <= {"k", "pilot", "n_dense", "refresh", "min_fraction"}:
             raise ValueError("augment must be 'auto', None or a dict with 'k' and 'pilot' "
-                             "(and optionally 'n_dense', 'refresh', 'min_anisotropy'), "
+                             "(and optionally 'n_dense', 'refresh', 'min_fraction'), "
                              f"got {augment!r}")
         s.augment(**augment)
     ok = s.run(max_seconds, max_draws, target_rel_mcse, check_every=check_every,
