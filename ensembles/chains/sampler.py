@@ -229,9 +229,8 @@ class MaxEntropySampler:
         axis is at least this fraction of its total variance
         (:attr:`DenseDirections.leading_fraction`, kept as ``self.leading_fraction``);
         otherwise the kernel stays the cycle kernel and the pilot was warm-up. Measured
-        on yarns N = 32 and 64 (``docs/explanation/sampling.md``): 0.30-0.44 at eps =
-        0.01, 0.14-0.24 at 0.1, 0.045-0.084 at 0.3, 0.037-0.043 at 1, 0.024-0.027 at
-        10, alike at both sizes.
+        on yarns N = 32 to 128 (``docs/explanation/sampling.md``): 0.30-0.44 at eps =
+        0.01, 0.14-0.28 at 0.1, 0.045-0.12 at 0.3, 0.026-0.043 at 1.
         Returns whether the axes were added.
         """
         from ensembles.chains.augmented import AugmentedKernel, principal_axes
