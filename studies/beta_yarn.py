@@ -18,6 +18,11 @@ bootstrap error over samples, their N -> infinity limit at fixed eps from the si
 with ``eps N^(1/nu) >= --x-min``, nu = 2, and the eps -> 0 fit), without the
 self-coupled fibre's mean-field slopes.
 
+A finite yarn's max slack does not vanish at its threshold (contacts that do not bind
+there keep their slack; :func:`critical_point`), so the same analysis is also run on
+the increments ``y - y_c`` of each sample's max-slack curve over its value at ``lam_c``
+(``local_increment.parquet``, ``limits_increment.parquet``, ``"increments"`` in the json).
+
 Writes ``curves.parquet`` (disorder means per point, with the fraction of converged
 chains), ``local.parquet``, ``limits.parquet``, ``beta_yarn.json`` (fits, timings) and
 ``beta_yarn.png`` to ``--out`` (default ``results/beta_yarn``).
@@ -36,8 +41,8 @@ import pandas as pd
 
 from studies._common import integer, parser, real, save_table
 
-__all__ = ["EPS", "SIZES", "main", "max_entropy_point", "max_slack_curve", "report",
-           "yarn_network"]
+__all__ = ["EPS", "SIZES", "critical_point", "increments", "main", "max_entropy_point",
+           "max_slack_curve", "report", "yarn_network"]
 
 #: the eps grid (relative to each sample's own threshold)
 EPS = (1e-3, 2e-3, 5e-3, 1e-2, 2e-2, 5e-2, 0.1, 0.3, 1.0, 3.0, 10.0)
@@ -108,6 +113,21 @@ def max_slack_curve(params: dict, seed: np.random.SeedSequence) -> dict:
     return out
 
 
+def critical_point(params: dict, seed: np.random.SeedSequence) -> dict:
+    """Max slack ``N<S>/<T>`` of the yarn at ``lam_c`` itself: the eps -> 0 limit of its
+    max-slack curve. Unlike the self-coupled fibre's, a finite yarn's is not 0
+    (contacts that do not bind at the threshold keep their slack), and the cone at
+    ``lam_c`` need not be one ray, so it is not max entropy's limit (measured on tiny
+    yarns: max entropy at eps = 0.1 below it). ``params``: ``N`` (and ``m``, ``r``)."""
+    from ensembles.chains.store import network_fingerprint
+    from polycone import MaxSlackLP
+
+    net, lam_c = yarn_network(params, seed)
+    r = MaxSlackLP(net).solve(lam_c, warm=False, strict=False)
+    return {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c,
+            "order_parameter": r.order_parameter, "max_residual": float(r.check.max_residual)}
+
+
 def _run(args, fn, params: dict, n: int, path: Path) -> None:
     from ensembles import run_ensemble
 
@@ -129,6 +149,8 @@ def collect_size(args, N: int, n_total: int) -> None:
             if sc == "max_slack":
                 _run(args, max_slack_curve, {"N": N, "eps": ",".join(f"{e:g}" for e in args.eps)},
                      n, samples / f"max_slack_N{N}.jsonl")
+                _run(args, critical_point, {"N": N}, n,
+                     args.out / "critical" / f"critical_N{N}.jsonl")
             else:
                 for e in sorted(args.eps, reverse=True):
                     near = e <= args.augment_eps
@@ -144,6 +166,22 @@ def collect_size(args, N: int, n_total: int) -> None:
             break
 
 
+def increments(curves: pd.DataFrame, out: Path) -> pd.DataFrame:
+    """Max slack's ``y - y_c`` per sample (``y_c``: :func:`critical_point`, from
+    ``out/critical``), for the samples whose critical value is on disk; empty if none
+    is. Max entropy's limit at ``lam_c`` is not known, so it has no increments."""
+    from ensembles import read_results
+
+    frames = [read_results(p)[1] for p in sorted((out / "critical").glob("*.jsonl"))]
+    frames = [f[["N", "sample", "order_parameter"]] for f in frames if len(f)]
+    if not frames:
+        return pd.DataFrame()
+    yc = pd.concat(frames).rename(columns={"order_parameter": "y_c"})
+    inc = curves[curves.scenario == "max_slack"].merge(yc, on=["N", "sample"])
+    inc["order_parameter"] = inc.order_parameter - inc.y_c
+    return inc.drop(columns="y_c")
+
+
 def report(out: Path, seed: int, x_min: float, eps_fit_max: float) -> dict:
     """Analyse the points on disk with :func:`studies.beta_me.analyse`; write the
     tables, the figure and the summary."""
@@ -157,6 +195,14 @@ def report(out: Path, seed: int, x_min: float, eps_fit_max: float) -> dict:
         curves["converged"] = np.nan
     curves["converged"] = curves.converged.astype(float)
     summary, local, limits, coll = analyse(curves, seed, x_min, eps_fit_max, mean_field=False)
+    inc = increments(curves, out)
+    if len(inc):  # the same analysis of y - y_c, sample by sample
+        s_inc, l_inc, lim_inc, _ = analyse(inc, seed, x_min, eps_fit_max, mean_field=False,
+                                           collapse=False)
+        summary["increments"] = s_inc
+        for name, t in (("local_increment", l_inc), ("limits_increment", lim_inc)):
+            if len(t):
+                save_table(t, out / f"{name}.parquet")
     means = (curves.groupby(["scenario", "N", "eps"])
              .agg(order_parameter_mean=("order_parameter", "mean"),
                   order_parameter_sd=("order_parameter", "std"),
@@ -222,6 +268,7 @@ def main(argv: list[str] | None = None) -> None:
         ap.error("argument --eps: local exponents need at least 3 values")
     (args.out / "samples").mkdir(parents=True, exist_ok=True)
     (args.out / "pieces").mkdir(exist_ok=True)
+    (args.out / "critical").mkdir(exist_ok=True)
     if not args.collect:
         for N in args.N:
             collect_size(args, N, args.samples)

@@ -20,6 +20,13 @@ def test_tasks_use_the_sample_network_and_its_own_threshold():
     for k, e in enumerate((0.1, 1.0)):  # independent: a cold solve of the same network
         ref = MaxSlackLP(net).solve(lam_c * (1 + e), warm=False).order_parameter
         assert abs(ms[f"order_parameter_{k}"] - ref) < 1e-7 * max(1.0, abs(ref))
+    from studies.beta_yarn import critical_point
+
+    yc = critical_point({"N": 8}, s)
+    # the critical state's value: max slack at lam_c, between 0 and the eps = 0.1 value
+    assert yc["lam_c"] == lam_c and 0 <= yc["order_parameter"] <= ms["order_parameter_0"]
+    ref = MaxSlackLP(net).solve(lam_c * (1 + 1e-9), warm=False).order_parameter
+    assert abs(yc["order_parameter"] - ref) < 1e-6 * max(1.0, ref)
     me = max_entropy_point({"N": 8, "eps": 1.0, "target": 0.05, "budget": 5.0, "axes": 2,
                             "pilot": 20}, s)
     assert me["status"] == "ok" and me["network_fingerprint"] == ms["network_fingerprint"]
@@ -43,6 +50,10 @@ def test_study_runs_resumes_and_writes_vocabulary_tables(tmp_path):
     local = pd.read_parquet(tmp_path / "local.parquet")
     V.check_columns(local.columns, "local")
     assert np.isfinite(local.beta).all() and len(local) == 2 * 2  # one window per N, scenario
+    inc = pd.read_parquet(tmp_path / "local_increment.parquet")
+    V.check_columns(inc.columns, "local_increment")
+    assert set(inc.scenario) == {"max_slack"}
+    assert len(inc) == (local.scenario == "max_slack").sum()
     before = sorted(p.stat().st_mtime_ns for p in (tmp_path / "samples").glob("*.jsonl"))
     beta_yarn.main(argv)  # resumed: nothing recomputed
     after = sorted(p.stat().st_mtime_ns for p in (tmp_path / "samples").glob("*.jsonl"))
