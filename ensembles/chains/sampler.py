@@ -40,10 +40,10 @@ from polycone.seeds import child_seed, root_seed
 __all__ = ["AUTO_AUGMENT", "MaxEntropyResult", "MaxEntropySampler", "Observable",
            "max_entropy_slack"]
 
-#: ``max_entropy_slack(augment='auto')``: 8 axes of a 500-draw pilot, added where the
-#: pilot's first axis holds at least 10% of its variance (yarns: about eps <= 0.1,
-#: where the axes were measured to pay; docs/explanation/sampling.md)
-AUTO_AUGMENT: dict[str, Any] = {"k": 8, "pilot": 500, "min_fraction": 0.1}
+#: ``max_entropy_slack(augment='auto')``: 8 axes of a 500-draw pilot, 32 dense steps a
+#: draw, added where the pilot's first axis holds at least 10% of its variance (yarns:
+#: about eps <= 0.1, where the axes were measured to pay; docs/explanation/sampling.md)
+AUTO_AUGMENT: dict[str, Any] = {"k": 8, "pilot": 500, "n_dense": 32, "min_fraction": 0.1}
 
 _STARTS_KEY = 2**31 - 2  # child of the root seed used for chain starts
 _MOVES_KEY = 2**31 - 3  # child of the root seed that orders the extra spanning forests
