@@ -120,12 +120,22 @@ def critical_point(params: dict, seed: np.random.SeedSequence) -> dict:
     ``lam_c`` need not be one ray, so it is not max entropy's limit (measured on tiny
     yarns: max entropy at eps = 0.1 below it). ``params``: ``N`` (and ``m``, ``r``)."""
     from ensembles.chains.store import network_fingerprint
-    from polycone import MaxSlackLP
+    from polycone import LPError, MaxSlackLP
 
     net, lam_c = yarn_network(params, seed)
-    r = MaxSlackLP(net).solve(lam_c, warm=False, strict=False)
-    return {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c,
-            "order_parameter": r.order_parameter, "max_residual": float(r.check.max_residual)}
+    lp = MaxSlackLP(net)
+    for eps in (0.0, 1e-9, 1e-7):  # at lam_c itself HiGHS may not decide (N = 128)
+        try:
+            r = lp.solve(lam_c * (1 + eps), warm=False, strict=False)
+            break
+        except LPError:
+            continue
+    else:
+        return {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c,
+                "status": "LPError at lam_c (1 + eps), eps = 0, 1e-9, 1e-7"}
+    return {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c, "eps": eps,
+            "order_parameter": r.order_parameter, "max_residual": float(r.check.max_residual),
+            "status": "ok"}
 
 
 def _run(args, fn, params: dict, n: int, path: Path) -> None:
@@ -173,7 +183,8 @@ def increments(curves: pd.DataFrame, out: Path) -> pd.DataFrame:
     from ensembles import read_results
 
     frames = [read_results(p)[1] for p in sorted((out / "critical").glob("*.jsonl"))]
-    frames = [f[["N", "sample", "order_parameter"]] for f in frames if len(f)]
+    frames = [f[["N", "sample", "order_parameter"]].dropna() for f in frames if len(f)
+              and "order_parameter" in f]
     if not frames:
         return pd.DataFrame()
     yc = pd.concat(frames).rename(columns={"order_parameter": "y_c"})
