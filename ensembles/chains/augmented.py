@@ -171,7 +171,8 @@ class AugmentedKernel(Kernel):
     >>> net = yarn(6, 2, 1, seed=1)
     >>> s = MaxEntropySampler(tension_polytope(net, 2 * threshold(net).lam),
     ...                       n_chains=2, seed=0, workers=1)
-    >>> s.augment(3, 50)
+    >>> s.augment(3, 50)  # True: the axes were added
+    True
     >>> isinstance(s.kernel, AugmentedKernel), s.kernel.directions.k
     (True, 3)
     """
