@@ -212,6 +212,12 @@ COLUMNS: dict[str, str] = {
     "ess_per_second_workers": "ess_per_second of the same chains on several",
     "cores_one_worker": "cores of the run on one worker thread",
     "cores_workers": "cores of the run on several",
+    "setup_cpu_time": "the part of cpu_time before sampling (polytope, starts, pilot)",
+    "sampler": "which sampler a benchmark row ran ('default', 'augmented', 'rounded')",
+    "axes": "principal axes added as dense steps",
+    "pilot": "pilot draws per chain",
+    "refresh": "draws per chain after which the axes were computed again",
+    "n_dense": "dense steps per draw",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.

@@ -20,7 +20,6 @@ ROOT = Path(__file__).resolve().parents[1]
 NOT_YET = {
     "bench_yarn_lp.py",
     "yarn_slack.py",
-    "bench_critical.py",
 }
 
 

@@ -22,6 +22,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import scipy.linalg
+import scipy.sparse.linalg
 
 from ensembles.chains._dense import augmented_advance
 from ensembles.chains.kernels import ChainState, GibbsKernel, Kernel
@@ -39,6 +41,10 @@ class DenseDirections:
         The directions in cycle coordinates (any scale; a step's length is drawn).
     values : array, (k,), optional
         What each direction is (the pilot's variance along it), for reports.
+    leading_fraction : float, optional
+        The fraction of the draws' total variance (on the slice) along the first
+        direction (set by :func:`principal_axes`; NaN otherwise): near 1 for a polytope
+        long in one direction, ``1 / dim`` for a round one.
 
     Attributes
     ----------
@@ -64,7 +70,8 @@ class DenseDirections:
     (True, 3)
     """
 
-    def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None) -> None:
+    def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None,
+                 leading_fraction: float = float("nan")) -> None:
         w = np.atleast_2d(np.asarray(w, dtype=float))
         if w.ndim != 2 or w.shape[1] != poly.dim or not np.all(np.isfinite(w)):
             raise ValueError(f"directions must be finite, of shape (k, dim = {poly.dim}), "
@@ -77,6 +84,7 @@ class DenseDirections:
                                                                        poly.n_elements))
         self.g = self.dT.sum(axis=1)
         self.values = None if values is None else np.asarray(values, dtype=float)
+        self.leading_fraction = float(leading_fraction)
 
     @property
     def k(self) -> int:
@@ -113,10 +121,30 @@ def principal_axes(poly, z: np.ndarray, k: int) -> DenseDirections:
         raise ValueError(f"principal_axes needs at least 3 draws, got {z.shape[0]}")
     T = poly.tensions(z)
     w = poly.to_w(z) * (poly.n_elements / T.sum(axis=1, keepdims=True))
-    C = np.cov(w, rowvar=False).reshape(poly.dim, poly.dim)
-    ev, U = np.linalg.eigh(C)
-    top = np.argsort(ev)[::-1][: min(int(k), poly.dim)]
-    return DenseDirections(poly, U[:, top].T, ev[top])
+    k = min(int(k), poly.dim)
+    x = w - w.mean(axis=0)
+    ev, U = _top_eigenpairs(x, k)
+    top = np.argsort(ev)[::-1]
+    out = DenseDirections(poly, U[:, top].T, ev[top])
+    total = float(np.sum(x * x) / (x.shape[0] - 1))
+    out.leading_fraction = float(ev[top[0]] / total) if total > 0 else 1.0
+    return out
+
+
+def _top_eigenpairs(x: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` largest eigenpairs of the covariance of the centred rows ``x``.
+
+    Lanczos on ``v -> x^T (x v) / (n - 1)`` (O(n dim) per product, a fixed start vector:
+    reproducible), never forming the covariance: the full decomposition of it took 3 of
+    60 CPU s at dim 735 and grows as dim^3. Dense for small problems."""
+    n, dim = x.shape
+    if k >= dim - 1 or dim <= 64:
+        ev, U = scipy.linalg.eigh(np.atleast_2d(np.cov(x, rowvar=False)),
+                                  subset_by_index=[dim - k, dim - 1])
+        return ev, U
+    op = scipy.sparse.linalg.LinearOperator(
+        (dim, dim), matvec=lambda v: x.T @ (x @ v) / (n - 1), dtype=float)
+    return scipy.sparse.linalg.eigsh(op, k=k, which="LA", v0=np.ones(dim))
 
 
 class AugmentedKernel(Kernel):
@@ -143,7 +171,8 @@ class AugmentedKernel(Kernel):
     >>> net = yarn(6, 2, 1, seed=1)
     >>> s = MaxEntropySampler(tension_polytope(net, 2 * threshold(net).lam),
     ...                       n_chains=2, seed=0, workers=1)
-    >>> s.augment(3, 50)
+    >>> s.augment(3, 50)  # True: the axes were added
+    True
     >>> isinstance(s.kernel, AugmentedKernel), s.kernel.directions.k
     (True, 3)
     """
