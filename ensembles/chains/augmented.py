@@ -70,7 +70,7 @@ class DenseDirections:
     (True, 3)
     """
 
-    def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None,
+    def __init__(self, poly, w: np.ndarray, values: np.ndarray | None = None, *,
                  leading_fraction: float = float("nan")) -> None:
         w = np.atleast_2d(np.asarray(w, dtype=float))
         if w.ndim != 2 or w.shape[1] != poly.dim or not np.all(np.isfinite(w)):
