@@ -350,14 +350,14 @@ def _refined_min_change(H: sp.spmatrix, K: sp.spmatrix, r: np.ndarray, x0: np.nd
     """``x`` with ``K x = r`` nearest ``x0`` in the metric ``H`` (``H`` positive
     definite): the augmented system ``[[H, K^T], [K, -eps]]`` (``eps`` tiny: ``K`` may
     have dependent rows), refined until ``K x = r`` to rounding. None if singular."""
-    from scipy.sparse.linalg import splu
+    from .pencil import sparse_lu
 
     n, m = H.shape[0], K.shape[0]
     aug = sp.bmat([[H, K.T], [K, -1e-14 * sp.identity(m)]], format="csc")
     try:
         # quasi-definite: symmetric mode, diagonal pivots (measured: 0.08 s against
         # 2.2 s for the default partial pivoting at yarn N = 512, a tenth of the fill)
-        lu = splu(aug, permc_spec="COLAMD",
+        lu = sparse_lu(aug, permc_spec="COLAMD",
                   options={"SymmetricMode": True, "DiagPivotThresh": 0.0})
     except RuntimeError:
         return None
@@ -374,7 +374,7 @@ def balanced_state(cone: Cone, T: np.ndarray, zero: np.ndarray,
     ``T > floor max(T)``, ``T - E_S^T (E_S E_S^T)^{-1} E_S T``, normalized to
     ``<T> = 1``. None if the correction leaves a tension ``<= 0`` or the rows are
     dependent."""
-    from scipy.sparse.linalg import splu
+    from .pencil import sparse_lu
 
     T = np.where(zero, 0.0, np.maximum(T, 0.0))
     top = float(np.max(T)) if T.size else 0.0
@@ -386,7 +386,7 @@ def balanced_state(cone: Cone, T: np.ndarray, zero: np.ndarray,
     out = np.zeros_like(T)
     out[supp] = T[supp]
     try:
-        corr = splu(sp.csc_matrix(Es @ Es.T)).solve(Es @ T[supp])
+        corr = sparse_lu(sp.csc_matrix(Es @ Es.T)).solve(Es @ T[supp])
     except RuntimeError:
         return None
     out[supp] -= Es.T @ corr

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["PencilRoot", "eigs_between", "pencil_root"]
+__all__ = ["PencilRoot", "eigs_between", "pencil_root", "sparse_lu"]
 
 #: A power iteration with this relative residual gives its eigenvalue to rounding.
 EXACT_RES = 1e-13
@@ -60,10 +60,24 @@ class PencilRoot:
     rounds: int
 
 
+def sparse_lu(A: sp.spmatrix, **kwargs):
+    """``scipy.sparse.linalg.splu(A, **kwargs)``, refusing a structurally singular ``A``
+    (``RuntimeError``, as SuperLU's own for a singular factor) before SuperLU sees it:
+    on such a matrix SuperLU calls BLAS with illegal sizes, which print
+    "On entry to DTRSV parameter number 6 had an illegal value" to the terminal."""
+    from scipy.sparse.csgraph import structural_rank
+    from scipy.sparse.linalg import splu
+
+    A = sp.csc_matrix(A)
+    if A.shape[0] != A.shape[1] or structural_rank(A) < A.shape[0]:
+        raise RuntimeError("Factor is structurally singular")
+    return splu(A, **kwargs)
+
+
 def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, tol: float):
     """Eigenvalues ``mu`` of ``P0 + mu P1`` nearest ``sigma`` with their vectors, nearest
     first, and whether the first is already accurate to rounding."""
-    from scipy.sparse.linalg import LinearOperator, eigs, splu
+    from scipy.sparse.linalg import LinearOperator, eigs
 
     n = P0.shape[0]
     A = (P0 + sigma * P1).tocsc()
@@ -74,7 +88,7 @@ def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, to
         ok = np.isfinite(w)
         t, V = w[ok], V[:, ok]
     else:
-        lu = splu(A, permc_spec="MMD_ATA")  # measured: least fill, fastest here
+        lu = sparse_lu(A, permc_spec="MMD_ATA")  # measured: least fill, fastest here
         op = LinearOperator((n, n), matvec=lambda v: -lu.solve(np.asarray(P1 @ v)),
                             dtype=float)
         v0 = np.random.default_rng(0).standard_normal(n)  # fixed: runs are reproducible
@@ -122,7 +136,10 @@ def pencil_root(P0: sp.spmatrix, P1: sp.spmatrix, sigma0: float, max_rounds: int
         m0, x0, paired = _double_or_single(mus, V, pair_rtol)
         if not (np.isfinite(m0) and abs(m0.imag) <= imag_rtol * abs(m0.real) and m0.real > 0):
             return None if rnd == 1 else _finish(P0, P1, mu, x, nearest, rnd - 1)
-        new, x = float(m0.real), np.real(x0 / np.sum(x0))
+        total = np.sum(x0)
+        if not abs(total) > 0:
+            return None if rnd == 1 else _finish(P0, P1, mu, x, nearest, rnd - 1)
+        new, x = float(m0.real), np.real(x0 / total)
         if rnd == 1:
             nearest = True
             if nonneg and float(np.min(x)) < -1e-6 * float(np.max(np.abs(x))):

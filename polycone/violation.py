@@ -270,7 +270,7 @@ class ViolationLP:
         basis's tight rows. Valid whatever basis it comes from, since the bound
         recomputes the Farkas certificate from the matrices; ``-inf`` if it proves
         nothing."""
-        from scipy.sparse.linalg import splu
+        from .pencil import sparse_lu
 
         if sol.support is None:
             return -math.inf
@@ -284,7 +284,7 @@ class ViolationLP:
         try:
             # COLAMD: B has the normalization's dense row and s's dense column, on which
             # MMD_ATA's B^T B is dense (measured: 43 s against 0.2 s at yarn N = 1024)
-            y_B = splu(B, permc_spec="COLAMD").solve(c_B)
+            y_B = sparse_lu(B, permc_spec="COLAMD").solve(c_B)
         except RuntimeError:  # singular: no basis there
             return -math.inf
         y = np.zeros(self.n_row)
