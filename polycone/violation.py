@@ -326,29 +326,38 @@ class ViolationLP:
         self._basis = None
         self.h.clearSolver()
         sol = self.solve(at, zero)
-        if sol.status == "infeasible":
+        if sol.status == "infeasible" or sol.support is None:
             return False  # no basis to prove it with (the forced zeros did not cover all)
-        if sol.support is None:
-            return False
-        rows = np.append(sol.tight, self.n_row - 1)
-        cols = np.append(sol.support, self.n_col - 1)
-        self.pencil(sol)  # builds self._A
-        mu_q = 1 / lam_q
-        q = lambda v: flint.fmpq(*float(v).as_integer_ratio())  # noqa: E731
-        A0 = self._A[0].tocsr()
-        A1 = self._A[1].tocsr()
+        return self._exact_farkas(sol, 1 / lam_q, zero)
 
-        def exact_row(i: int) -> dict:
+    def _exact_rows(self, mu_q) -> dict:
+        """Every row of ``A0 + mu A1`` as ``{column: fmpq}``, exactly from the stored floats."""
+        import flint
+
+        q = lambda v: flint.fmpq(*float(v).as_integer_ratio())  # noqa: E731
+        shape = (self.n_row, self.n_col)
+        A0, A1 = (sp.csr_matrix(sp.csc_matrix((v, self._index, self._start), shape=shape))
+                  for v in (self._v0, self._v1))
+        rows: dict = {}
+        for i in range(self.n_row):
             row: dict = {}
             for A, f in ((A0, flint.fmpq(1)), (A1, mu_q)):
                 lo, hi = A.indptr[i], A.indptr[i + 1]
                 for j, v in zip(A.indices[lo:hi], A.data[lo:hi], strict=True):
                     if v != 0:
                         row[int(j)] = row.get(int(j), flint.fmpq(0)) + f * q(v)
-            return row
+            rows[i] = row
+        return rows
 
-        exact_rows = {int(i): exact_row(int(i)) for i in range(self.n_row - 1)}
-        exact_rows[self.n_row - 1] = exact_row(self.n_row - 1)
+    def _exact_farkas(self, sol: _Solve, mu_q, zero: np.ndarray) -> bool:
+        """The duals of ``sol``'s basis solved exactly at ``mu_q`` (``B^T y = c_B``) and
+        their Farkas certificate evaluated exactly: caps' multipliers clipped to
+        ``<= 0``, every reduced cost of a tension not in ``zero`` ``> 0``."""
+        import flint
+
+        rows = np.append(sol.tight, self.n_row - 1)
+        cols = np.append(sol.support, self.n_col - 1)
+        exact_rows = self._exact_rows(mu_q)
         pos = {int(j): k for k, j in enumerate(cols)}
         Bt = flint.fmpq_mat(cols.size, rows.size)  # B^T: columns of B are rows of A
         for k, i in enumerate(rows):
@@ -361,7 +370,7 @@ class ViolationLP:
             yb = Bt.solve(c_B)
         except ZeroDivisionError:
             return False  # singular in exact arithmetic
-        nc = cone.n_contacts
+        nc = self.cone.n_contacts
         red = [flint.fmpq(0)] * (self.n_col - 1)
         for k, i in enumerate(rows[:-1]):  # the normalization's multiplier is dropped
             y = yb[k, 0]

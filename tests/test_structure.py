@@ -33,7 +33,6 @@ LONG_MODULES: dict[str, str] = {
 
 #: Functions allowed above MAX_FUNCTION_LINES, ``module:qualified name``: as LONG_MODULES.
 LONG_FUNCTIONS: dict[str, str] = {
-    "polycone.violation:ViolationLP.exact_proof": "not split yet",
     "polycone.cycles:closure_cycles": "not split yet",
 }
 
