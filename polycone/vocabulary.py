@@ -168,6 +168,8 @@ COLUMNS: dict[str, str] = {
     "beta_inf": "the N -> infinity limit of a local exponent",
     "chi2": "chi2 of a fit", "dof": "degrees of freedom of a fit",
     "mean_field_max_slack": "the mean-field max-slack local exponent over the same window",
+    "certified": "the returned state passes Cone.check at the returned lam_c",
+    "rel_diff": "relative difference of two routes' lam_c on one network",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.
@@ -185,6 +187,8 @@ PHASES: dict[str, str] = {
     "sampling": "the chains alone", "solve": "the solver alone",
     "verify": "the extremality tests", "threshold": "the threshold that defines eps",
     "failure": "progressive failure",
+    "lp": "the HiGHS LP route from cold (threshold(method='lp'))",
+    "crossover": "HiGHS's crossover from an interior point",
 }
 
 #: Indexed families: ``<prefix>_<k>`` with an integer ``k``.

@@ -18,7 +18,6 @@ ROOT = Path(__file__).resolve().parents[1]
 #: Studies whose tables are not yet written through save_table (some of their columns,
 #: such as the benchmarks' rates, are not in the vocabulary yet): still to do.
 NOT_YET = {
-    "bench_yarn_lp.py",
     "bench_tree.py",
     "bench_long.py",
     "bench_edges.py",
