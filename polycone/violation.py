@@ -135,6 +135,9 @@ class ViolationLP:
         self._basis = None
         self._A = None
         self.n_solves = 0
+        #: contacts whose caps are rows of the model (None: all): see keep_caps
+        self.kept: np.ndarray | None = None
+        self.n_cuts = 0  # contacts whose caps solve() put back into the model
         #: cold solves of LPs with more columns than this use IPM with crossover
         self.ipm_above = 1800  # measured: simplex at yarn N = 128 (1549), IPM at N = 2000
         #: cold solves run HiGHS's presolve
@@ -150,6 +153,16 @@ class ViolationLP:
         mu = 1.0 / lam
         self.h.passModel(self._model(mu, zero))
         st = self._run()
+        while st == hs.HighsModelStatus.kOptimal and self.kept is not None:
+            # the relaxation's optimum is the full LP's once no free cap row exceeds s
+            cut = self.above_s(np.asarray(self.h.getSolution().col_value), mu, zero)
+            if not cut.any():
+                break
+            self.kept |= cut
+            self.n_cuts += int(cut.sum())
+            self._basis = self.h.getBasis()  # the cut rows' slacks are basic in it
+            self.h.passModel(self._model(mu, zero))
+            st = self._run()
         if st == hs.HighsModelStatus.kInfeasible:
             self._basis = None
             return _Solve("infeasible")
@@ -181,7 +194,10 @@ class ViolationLP:
         # caps of contacts whose T_m is forced to zero read 0 <= s (their D = 0 follows
         # from the zeros and balance): free them, so that s* < 0 measures strict
         # feasibility of the others
-        dead = np.concatenate([self._tm_zero(zero)] * 2)
+        dead = self._tm_zero(zero)
+        if self.kept is not None:
+            dead = dead | ~self.kept
+        dead = np.concatenate([dead] * 2)
         row_upper = self._row_upper.copy()
         row_upper[self.cone.n_contacts:3 * self.cone.n_contacts][dead] = np.inf
         lp.row_lower_ = self._row_lower
@@ -233,6 +249,8 @@ class ViolationLP:
         x = np.append(np.where(zero, 0.0, T), s)
         A = sp.csc_matrix((self._v0 + self._v1 / lam, self._index, self._start),
                           shape=(self.n_row, self.n_col))
+        if self.kept is not None:  # free rows carry no multiplier
+            vp, vm = np.where(self.kept, vp, 0.0), np.where(self.kept, vm, 0.0)
         # HiGHS's row duals: minus the Lagrange multipliers, on the f-scaled cap rows
         y = -np.concatenate([u, vp / self.f, vm / self.f, [z_norm]])
         point = hs.HighsSolution()
@@ -382,6 +400,24 @@ class ViolationLP:
                 if j < self.n_col - 1:
                     red[j] -= y * v
         return all(red[j] > 0 for j in np.flatnonzero(~zero))
+
+    def keep_caps(self, contacts: np.ndarray | None) -> None:
+        """Keep only the caps of ``contacts`` (a mask; None: all) as rows of the model.
+
+        The model is then a relaxation: its Farkas certificates prove the full cone
+        {0} as they stand (the free rows' multipliers are 0; every proof is verified on
+        the full cone anyway), and :meth:`solve` puts back the caps of every contact
+        whose free rows its optimum exceeds (:meth:`above_s`) and solves again, warm,
+        until none does: the optimum it returns is then the full LP's."""
+        self.kept = None if contacts is None else np.asarray(contacts, bool).copy()
+
+    def above_s(self, x: np.ndarray, mu: float, zero: np.ndarray) -> np.ndarray:
+        """Contacts outside the model whose scaled cap ``f (mu |D T| - M T)`` at the
+        point ``x = (T, s)`` exceeds ``s`` (contacts whose ``T_m`` is forced to zero
+        excepted: their caps read ``0 <= s``)."""
+        c, T = self.cone, np.where(zero, 0.0, x[:-1])
+        excess = self.f * (mu * np.abs(c.D @ T) - c.M @ T)
+        return ~self.kept & ~self._tm_zero(zero) & (excess > x[-1])
 
     def _tm_zero(self, zero: np.ndarray) -> np.ndarray:
         c = self.cone
