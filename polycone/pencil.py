@@ -61,17 +61,34 @@ class PencilRoot:
 
 
 def sparse_lu(A: sp.spmatrix, **kwargs):
-    """``scipy.sparse.linalg.splu(A, **kwargs)``, refusing a structurally singular ``A``
-    (``RuntimeError``, as SuperLU's own for a singular factor) before SuperLU sees it:
-    on such a matrix SuperLU calls BLAS with illegal sizes, which print
-    "On entry to DTRSV parameter number 6 had an illegal value" to the terminal."""
-    from scipy.sparse.csgraph import structural_rank
+    """``scipy.sparse.linalg.splu(A, **kwargs)``, refusing a matrix with an empty row or
+    column (``RuntimeError``, as SuperLU's own for a singular factor), with the C
+    library's stdout and stderr closed while SuperLU factorizes: on a structurally singular matrix
+    SuperLU calls BLAS with illegal sizes, which print "On entry to DTRSV parameter
+    number 6 had an illegal value" to the terminal before SuperLU raises. (Counting the
+    structural rank first was measured 20x slower than the whole LP search at yarn
+    N = 256.)"""
+    import os
+    import sys
+
     from scipy.sparse.linalg import splu
 
     A = sp.csc_matrix(A)
-    if A.shape[0] != A.shape[1] or structural_rank(A) < A.shape[0]:
+    if (A.shape[0] != A.shape[1] or np.any(np.diff(A.indptr) == 0)
+            or np.any(np.diff(A.tocsr().indptr) == 0)):
         raise RuntimeError("Factor is structurally singular")
-    return splu(A, **kwargs)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved, null = (os.dup(1), os.dup(2)), os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        return splu(A, **kwargs)
+    finally:
+        for fd, old in enumerate(saved, start=1):
+            os.dup2(old, fd)
+            os.close(old)
+        os.close(null)
 
 
 def _nearest_eigs(P0: sp.csc_matrix, P1: sp.csc_matrix, sigma: float, k: int, tol: float):
