@@ -193,7 +193,8 @@ COLUMNS: dict[str, str] = {
     "ok": "the state passed Cone.check",
     "timed_out": "the run was stopped at its time limit (max_seconds)",
     "case": "which benchmark case a row measures", "workers": "worker threads of a run",
-    "certified": "the threshold's certificate held", "setup": "how a polytope was set up",
+    "certified": "the threshold's certificate held (its state passes Cone.check at lam_c)",
+    "setup": "how a polytope was set up",
     "mcse": "Monte Carlo standard error of a chain average", "n_runs": "runs of a summary row",
     "peak_rss_mb": "peak resident memory of a process, MB",
     "cpu_time": "CPU seconds of a process over what the row describes (all its threads)",
@@ -218,6 +219,7 @@ COLUMNS: dict[str, str] = {
     "pilot": "pilot draws per chain",
     "refresh": "draws per chain after which the axes were computed again",
     "n_dense": "dense steps per draw",
+    "rel_diff": "relative difference of two routes' lam_c on one network",
 }
 
 #: Statistic suffixes: ``<name>_<stat>`` is a column for every column ``name``.
@@ -239,7 +241,8 @@ PHASES: dict[str, str] = {
     "cold": "one cold max-slack solve of the same polytope (median of three)",
     "check": "one Cone.check of a state",
     "ipm": "the interior-point guess of a random edge's start",
-    "lp": "HiGHS (and the cone check) for one random edge",
+    "lp": "HiGHS's LP solves (of one random edge, with its cone check; or the threshold's "
+    "LP route from cold, threshold(method='lp'))",
     "cold_cpu": "CPU seconds of the cold max-slack solve",
     "ipm_cpu": "CPU seconds of the interior-point guess",
     "lp_cpu": "CPU seconds of HiGHS for one random edge",
@@ -248,6 +251,7 @@ PHASES: dict[str, str] = {
     "first held (everything included)", "rhat_mcse_ess400": "the same with ESS >= 400 too",
     "one_worker": "the chains on one worker thread",
     "workers": "the chains on several worker threads",
+    "crossover": "HiGHS's crossover from an interior point",
 }
 
 #: Indexed families: ``<prefix>_<k>`` with an integer ``k``.

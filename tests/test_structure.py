@@ -30,9 +30,7 @@ MAX_FUNCTION_LINES = 60
 LONG_MODULES: dict[str, str] = {}
 
 #: Functions allowed above MAX_FUNCTION_LINES, ``module:qualified name``: as LONG_MODULES.
-LONG_FUNCTIONS: dict[str, str] = {
-    "polycone.violation:ViolationLP.exact_proof": "not split yet",
-}
+LONG_FUNCTIONS: dict[str, str] = {}
 
 
 def _modules() -> dict[str, Path]:
