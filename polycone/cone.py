@@ -268,7 +268,7 @@ class Cone:
         return out
 
     def check(self, T: np.ndarray, lam: float, rtol: float = CERT_RTOL, *,
-              local_floor: float = LOCAL_FLOOR, exact_scope: str = "local") -> ConeCheck:
+              local_floor: float = LOCAL_FLOOR, exact_scope: str = "global") -> ConeCheck:
         """Check ``T`` against every constraint of the cone at ``lam``, independently of
         any solver: the definition of a certified state (docs/model.md#10, and
         :class:`ConeCheck`).
@@ -281,15 +281,17 @@ class Cone:
         of a cone that is exactly {0}); a state with loaded contacts there is decided
         by the exact rational check instead (:meth:`exact_state`).
 
-        That check is local (``exact_scope='local'``, the default): the rows of the
-        undecided contacts alone, on the support elements at them, are made exact and
-        verified in rational arithmetic; the exact values must agree with ``T`` to
-        ``rtol * max(T)``, and, put in place of ``T``'s, keep every decidable contact
-        that shares an element with them within ``rtol`` in floating point. So floating
-        point judges what it can and rationals the rest: milliseconds for the few
-        contacts of a yarn's ray, where ``exact_scope='global'`` (the state made exact on
-        its whole support, :meth:`exact_state`) is cubic in the support's size (more
-        than ten minutes at yarn N = 512).
+        By default (``exact_scope='global'``) the state is made exact on its whole
+        support (:meth:`exact_state`), which is cubic in the support's size (more than
+        ten minutes at yarn N = 512). ``exact_scope='local'``: the rows of the undecided
+        contacts alone, on the support elements at them, are made exact and verified in
+        rational arithmetic; the exact values must agree with ``T`` to ``rtol *
+        max(T)``, and, put in place of ``T``'s, keep every decidable contact that shares
+        an element with them within ``rtol`` in floating point: milliseconds for the few
+        contacts of a yarn's ray. The local check is weaker: a state a second-order
+        root's distance below the threshold (``self_coupled_fiber(32, seed=25)`` at
+        ``lam_c (1 - 3.5e-6)``) passes it and fails the global one, so thresholds use
+        the global check and random edges the local one.
         """
         if exact_scope not in EXACT_SCOPES:
             raise ValueError(f"exact_scope must be one of {EXACT_SCOPES}, got {exact_scope!r}")

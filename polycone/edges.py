@@ -354,6 +354,9 @@ def random_edges(
     rng = as_generator(seed)
     cone = net if isinstance(net, Cone) else tension_cone(as_net(net))
     lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit)
+    # the whole-support exact fit stalls on long yarns' rays (N = 512: no answer in
+    # 600 s); an edge's exact check is local (Cone.check, exact_scope='local')
+    lp.exact_scope = "local"
     lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
     rays = _Rays(cone, float(lam), verify, keep_tensions, zero_rtol, active_rtol, rank_rtol,
                  rank_test)

@@ -87,6 +87,9 @@ class SliceLP:
 
         self._hs = highspy
         self.cone = cone
+        #: where solve_checked's Cone.check decides undecidable contacts exactly
+        #: ('global': sound; 'local': fast on long yarns, see Cone.check)
+        self.exact_scope = "global"
         self.with_slack = bool(with_slack)
         nc, ne = cone.n_contacts, cone.n_elements
         self.n_T = ne
@@ -242,7 +245,7 @@ class SliceLP:
         try:
             while True:
                 T = self._normalized(x, zero_rtol)
-                chk = self.cone.check(T, self.lam, cert_rtol)
+                chk = self.cone.check(T, self.lam, cert_rtol, exact_scope=self.exact_scope)
                 if chk.ok or rounds >= max_polish:
                     return x, T, chk, iters, rounds
                 # only elements at the contacts that fail, and only near-zero ones

@@ -6,7 +6,7 @@ cannot decide."""
 import numpy as np
 import pytest
 
-from polycone import ContactNetwork, max_slack, tension_cone, threshold, yarn
+from polycone import ContactNetwork, max_slack, self_coupled_fiber, tension_cone, threshold, yarn
 from polycone.transforms import disjoint_union
 
 
@@ -40,7 +40,7 @@ def test_planted_near_lock_floating_point_cannot_decide(margin):
     for lam_xi, genuine in ((2.0 * (1 - margin), False), (2.0 * (1 + margin), True)):
         cone, T, lam = planted(lam_xi)
         assert cone.check(T, lam, local_floor=0.0).ok  # floats see no violation
-        chk = cone.check(T, lam)
+        chk = cone.check(T, lam, exact_scope="local")
         assert chk.exact is genuine and chk.ok is genuine, lam_xi
         if not genuine:
             assert "exact check of the 1 contacts below" in chk.worst
@@ -105,8 +105,28 @@ def test_local_scope_judges_decidable_contacts_as_floats_do():
     r = threshold(net)
     cone = tension_cone(net)
     assert cone.check(r.T, r.lam).ok and cone.check(r.T, r.lam).exact is None
-    assert cone.check(r.T, r.lam, local_floor=0.2).exact is True
+    assert cone.check(r.T, r.lam, local_floor=0.2, exact_scope="local").exact is True
     assert cone.check(r.T, r.lam, local_floor=0.2, exact_scope="global").exact is False
+
+
+def test_local_scope_is_weaker_than_the_global_one(monkeypatch):
+    """Why thresholds keep the global check: at a second-order root, with the local check
+    in the LP search, the bracket's state lies about 3.5e-6 (relative) below the exact
+    threshold 2 (sqrt 5 - 2), its cap residuals (1e-11) under every float tolerance; the
+    local check accepts it, the global one finds no exact state there."""
+    import functools
+    import math
+
+    from polycone import Cone
+
+    net = self_coupled_fiber(32, sigma=0.0, seed=25)
+    with monkeypatch.context() as m:
+        m.setattr(Cone, "check", functools.partialmethod(Cone.check, exact_scope="local"))
+        old = threshold(net, exact=False, method="lp")
+    assert old.lam < 2 * (math.sqrt(5) - 2) * (1 - 1e-6)
+    cone = tension_cone(net)
+    assert cone.check(old.T, old.lam, exact_scope="local").ok
+    assert not cone.check(old.T, old.lam).ok  # the default, global
 
 
 def test_exact_scope_is_checked():
