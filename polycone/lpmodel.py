@@ -292,8 +292,9 @@ def _as_vector(v, n: int, default: float, name: str) -> np.ndarray:
 
 
 class LPModel:
-    """``min (or max) cost . x  s.t.  row_lower <= A x <= row_upper,
-    col_lower <= x <= col_upper`` in one HiGHS model (module docstring).
+    """One LP in one HiGHS model: minimize (or maximize) ``cost @ x`` subject to
+    ``row_lower <= A x <= row_upper`` and ``col_lower <= x <= col_upper`` (module
+    docstring).
 
     Parameters
     ----------
