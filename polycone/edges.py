@@ -353,11 +353,7 @@ def random_edges(
     draw, obj_name = _objective(objective)
     rng = as_generator(seed)
     cone = net if isinstance(net, Cone) else tension_cone(as_net(net))
-    lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit)
-    # the whole-support exact fit stalls on long yarns' rays (N = 512: no answer in
-    # 600 s); an edge's exact check is local (Cone.check, exact_scope='local')
-    lp.exact_scope = "local"
-    lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
+    lp = _edge_lp(cone, lam, options, time_limit)
     rays = _Rays(cone, float(lam), verify, keep_tensions, zero_rtol, active_rtol, rank_rtol,
                  rank_test)
     starter, log = _Starter(lp, start, refactor), _DrawLog(n)
@@ -386,6 +382,16 @@ def random_edges(
                       warm=starter.start != "cold", start=starter.start, objective=obj_name,
                       network=cone.net.identity(), rank_test=rank_test,
                       n_dense_rank=rays.n_dense)
+
+
+def _edge_lp(cone: Cone, lam: float, options: dict | None, time_limit: float | None) -> SliceLP:
+    """The slice LP of ``random_edges`` at ``lam``, with the local exact check."""
+    lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit)
+    # the whole-support exact fit stalls on long yarns' rays (N = 512: no answer in
+    # 600 s); an edge's exact check is local (Cone.check, exact_scope='local')
+    lp.exact_scope = "local"
+    lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
+    return lp
 
 
 def _objective(objective: str | Objective) -> tuple[Objective, str]:
