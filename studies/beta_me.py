@@ -90,15 +90,25 @@ def max_slack_curve(params: dict, seed: np.random.SeedSequence) -> dict:
     fails the check too; ``max_residual`` is the largest relative residual met."""
     from ensembles.chains.store import network_fingerprint
     from ensembles.disorder.tasks import self_coupled_network
-    from polycone import LPError, MaxSlackLP, threshold
+    from polycone import threshold
 
     net = self_coupled_network(params, seed)
     lam_c = threshold(net).lam
-    lp = MaxSlackLP(net)
     out: dict = {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c,
                  "Lambda_c": net.N_mean * lam_c / 2}
+    return out | max_slack_sweep(net, lam_c, params["eps"])
+
+
+def max_slack_sweep(net, lam_c: float, eps: str) -> dict:
+    """``order_parameter_<k>``, ``check_ok_<k>`` and ``max_residual`` of max slack on
+    ``net`` at ``(1 + eps_k) lam_c`` for the comma-separated ``eps`` (warm, then cold
+    where a warm solve fails: :func:`max_slack_curve`)."""
+    from polycone import LPError, MaxSlackLP
+
+    lp = MaxSlackLP(net)
+    out: dict = {}
     worst = 0.0
-    for k, e in enumerate(float(x) for x in str(params["eps"]).split(",")):
+    for k, e in enumerate(float(x) for x in str(eps).split(",")):
         try:
             r = lp.solve(lam_c * (1 + e))
         except LPError:

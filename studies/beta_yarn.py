@@ -94,23 +94,12 @@ def max_slack_curve(params: dict, seed: np.random.SeedSequence) -> dict:
     :func:`max_entropy_point`'s same sample. A warm solve that fails is solved again
     cold; ``check_ok_<k>`` records the independent check of the tensions."""
     from ensembles.chains.store import network_fingerprint
-    from polycone import LPError, MaxSlackLP
+    from studies.beta_me import max_slack_sweep
 
     net, lam_c = yarn_network(params, seed)
-    lp = MaxSlackLP(net)
     out: dict = {"network_fingerprint": network_fingerprint(net), "lam_c": lam_c,
                  "N_lam_c": net.N_mean * lam_c}
-    worst = 0.0
-    for k, e in enumerate(float(x) for x in str(params["eps"]).split(",")):
-        try:
-            r = lp.solve(lam_c * (1 + e))
-        except LPError:
-            r = lp.solve(lam_c * (1 + e), warm=False, strict=False)
-        out[f"order_parameter_{k}"] = r.order_parameter
-        out[f"check_ok_{k}"] = bool(r.check.ok)
-        worst = max(worst, float(r.check.max_residual))
-    out["max_residual"] = worst
-    return out
+    return out | max_slack_sweep(net, lam_c, params["eps"])
 
 
 def critical_point(params: dict, seed: np.random.SeedSequence) -> dict:
