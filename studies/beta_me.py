@@ -131,40 +131,42 @@ def _run_point(args, fn, params: dict, n: int, path: Path) -> pd.DataFrame:
                         desc=path.stem, progress=False)
 
 
-def collect_round(args, N: int, n: int, scenario: str, timings: dict) -> None:
+def collect_round(args, N: int, n: int, scenario: str) -> None:
     """Run (or resume) one size and scenario to ``n`` fibres at every eps."""
     samples = args.out / "samples"
-    t0 = time.perf_counter()
     if scenario == "max_slack":
         _run_point(args, max_slack_curve, {"N": N, "eps": _eps_text(args.eps)}, n,
                    samples / f"max_slack_N{N}.jsonl")
-    else:
-        for e in sorted(args.eps, reverse=True):  # the fast points (and the window) first
-            p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
-                 "threads": 1}
-            # the first rule's files keep their names and params (resumable as stored)
-            tag = "" if args.rule == next(iter(RULES)) else f"_{args.rule}"
-            if tag:
-                p["stopping_rule"] = args.rule
-            _run_point(args, max_entropy_point, p, n,
-                       samples / f"max_entropy_N{N}_eps{e:g}{tag}.jsonl")
-    key = f"{scenario} N={N}"
-    timings[key] = timings.get(key, 0.0) + time.perf_counter() - t0
-    print(f"{key}: {n} fibres at every eps; {timings[key]:.0f} wall s (all runs)", flush=True)
+        return
+    for e in sorted(args.eps, reverse=True):  # the fast points (and the window) first
+        p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
+             "threads": 1}
+        # the first rule's files keep their names and params (resumable as stored)
+        tag = "" if args.rule == next(iter(RULES)) else f"_{args.rule}"
+        if tag:
+            p["stopping_rule"] = args.rule
+        _run_point(args, max_entropy_point, p, n,
+                   samples / f"max_entropy_N{N}_eps{e:g}{tag}.jsonl")
 
 
-def collect_size(args, N: int, n_total: int) -> None:
-    """Run (or resume) one size to ``n_total`` fibres: rounds of ``args.round`` fibres,
-    each round over every scenario and eps, so that a stopped run leaves a balanced
-    table; the wall seconds per scenario go to ``pieces/<scenario>_N<N>.json``."""
+def run_in_rounds(args, N: int, n_total: int, run_round, unit: str = "fibres") -> None:
+    """Run (or resume) one size to ``n_total`` samples: rounds of ``args.round``, each
+    round ``run_round(args, N, n, scenario)`` over every scenario of ``args.scenarios``
+    (all its eps to ``n`` samples), so that a stopped run leaves a balanced table; the
+    wall seconds per scenario go to ``pieces/<scenario>_N<N>.json`` (summed over runs)."""
     for n in range(min(args.round, n_total), n_total + args.round, args.round):
         n = min(n, n_total)
         for sc in args.scenarios:
             # one file per size and scenario: runs of other sizes may go on beside
             path = args.out / "pieces" / f"{sc}_N{N}.json"
             t = json.loads(path.read_text()) if path.exists() else {}
-            collect_round(args, N, n, sc, t)
+            t0 = time.perf_counter()
+            run_round(args, N, n, sc)
+            key = f"{sc} N={N}"
+            t[key] = t.get(key, 0.0) + time.perf_counter() - t0
             path.write_text(json.dumps(t, indent=1))
+            print(f"{key}: {n} {unit} at every eps; {t[key]:.0f} wall s (all runs)",
+                  flush=True)
         if n == n_total:
             break
 
@@ -419,7 +421,7 @@ def main(argv: list[str] | None = None) -> None:
     (args.out / "pieces").mkdir(exist_ok=True)
     if not args.collect:
         for N, n in zip(args.N, fibres, strict=True):
-            collect_size(args, N, n)
+            run_in_rounds(args, N, n, collect_round)
     timings = {}
     for path in sorted((args.out / "pieces").glob("*.json")):
         timings.update(json.loads(path.read_text()))

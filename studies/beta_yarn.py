@@ -33,7 +33,6 @@ Run as ``python -m studies beta_yarn [--N 32 64] [--collect]``.
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
@@ -134,35 +133,20 @@ def _run(args, fn, params: dict, n: int, path: Path) -> None:
                  progress=False)
 
 
-def collect_size(args, N: int, n_total: int) -> None:
-    """Run (or resume) one size to ``n_total`` samples, in rounds of ``args.round`` over
-    both scenarios and every eps (the large eps first); the wall seconds per scenario
-    go to ``pieces/<scenario>_N<N>.json``."""
+def collect_round(args, N: int, n: int, scenario: str) -> None:
+    """Run (or resume) one size and scenario to ``n`` samples at every eps (the large
+    eps first)."""
     samples = args.out / "samples"
-    for n in range(min(args.round, n_total), n_total + args.round, args.round):
-        n = min(n, n_total)
-        for sc in args.scenarios:
-            path = args.out / "pieces" / f"{sc}_N{N}.json"
-            t = json.loads(path.read_text()) if path.exists() else {}
-            t0 = time.perf_counter()
-            if sc == "max_slack":
-                _run(args, max_slack_curve, {"N": N, "eps": ",".join(f"{e:g}" for e in args.eps)},
-                     n, samples / f"max_slack_N{N}.jsonl")
-                _run(args, critical_point, {"N": N}, n,
-                     args.out / "critical" / f"critical_N{N}.jsonl")
-            else:
-                for e in sorted(args.eps, reverse=True):
-                    near = e <= args.augment_eps
-                    p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
-                         "axes": args.axes if near else 0, "pilot": args.pilot if near else 0}
-                    _run(args, max_entropy_point, p, n,
-                         samples / f"max_entropy_N{N}_eps{e:g}.jsonl")
-            key = f"{sc} N={N}"
-            t[key] = t.get(key, 0.0) + time.perf_counter() - t0
-            path.write_text(json.dumps(t, indent=1))
-            print(f"{key}: {n} samples at every eps; {t[key]:.0f} wall s (all runs)", flush=True)
-        if n == n_total:
-            break
+    if scenario == "max_slack":
+        _run(args, max_slack_curve, {"N": N, "eps": ",".join(f"{e:g}" for e in args.eps)},
+             n, samples / f"max_slack_N{N}.jsonl")
+        _run(args, critical_point, {"N": N}, n, args.out / "critical" / f"critical_N{N}.jsonl")
+        return
+    for e in sorted(args.eps, reverse=True):
+        near = e <= args.augment_eps
+        p = {"N": N, "eps": float(e), "target": args.target, "budget": args.budget,
+             "axes": args.axes if near else 0, "pilot": args.pilot if near else 0}
+        _run(args, max_entropy_point, p, n, samples / f"max_entropy_N{N}_eps{e:g}.jsonl")
 
 
 def increments(curves: pd.DataFrame, out: Path) -> pd.DataFrame:
@@ -270,8 +254,10 @@ def main(argv: list[str] | None = None) -> None:
     (args.out / "pieces").mkdir(exist_ok=True)
     (args.out / "critical").mkdir(exist_ok=True)
     if not args.collect:
+        from studies.beta_me import run_in_rounds
+
         for N in args.N:
-            collect_size(args, N, args.samples)
+            run_in_rounds(args, N, args.samples, collect_round, unit="samples")
     report(args.out, args.seed, args.x_min, args.eps_fit_max)
 
 
