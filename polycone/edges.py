@@ -386,10 +386,10 @@ def random_edges(
 
 def _edge_lp(cone: Cone, lam: float, options: dict | None, time_limit: float | None) -> SliceLP:
     """The slice LP of ``random_edges`` at ``lam``, with the local exact check."""
-    lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit)
     # the whole-support exact fit stalls on long yarns' rays (N = 512: no answer in
     # 600 s); an edge's exact check is local (Cone.check, exact_scope='local')
-    lp.exact_scope = "local"
+    lp = SliceLP(cone, with_slack=False, options=options, time_limit=time_limit,
+                 exact_scope="local")
     lp.set_lam(lam, cost=np.zeros(cone.n_elements), keep_basis=False)
     return lp
 

@@ -31,7 +31,7 @@ import math
 import numpy as np
 import scipy.sparse as sp
 
-from .cone import CERT_RTOL, Cone, ConeCheck
+from .cone import CERT_RTOL, EXACT_SCOPES, Cone, ConeCheck
 from .lp import LPError
 from .lpmodel import LPModel, LPSolve
 from .networks import ContactNetwork
@@ -64,6 +64,10 @@ class SliceLP:
         or a refused value raises ValueError naming it.
     time_limit : float, optional
         Seconds per solve; hitting it raises :class:`LPError`.
+    exact_scope : {'global', 'local'}, optional
+        Where :meth:`solve_checked`'s :meth:`Cone.check` decides the contacts floating
+        point cannot (``'global'``, the default, is the sound one; ``'local'`` is fast
+        on long yarns' rays and weaker, see :meth:`Cone.check`).
 
     Examples
     --------
@@ -82,14 +86,14 @@ class SliceLP:
     """
 
     def __init__(self, cone: Cone, with_slack: bool = False, options: dict | None = None,
-                 time_limit: float | None = None) -> None:
+                 time_limit: float | None = None, *, exact_scope: str = "global") -> None:
         import highspy  # deferred: keeps `import polycone` light
 
         self._hs = highspy
+        if exact_scope not in EXACT_SCOPES:
+            raise ValueError(f"exact_scope must be one of {EXACT_SCOPES}, got {exact_scope!r}")
         self.cone = cone
-        #: where solve_checked's Cone.check decides undecidable contacts exactly
-        #: ('global': sound; 'local': fast on long yarns, see Cone.check)
-        self.exact_scope = "global"
+        self.exact_scope = exact_scope
         self.with_slack = bool(with_slack)
         nc, ne = cone.n_contacts, cone.n_elements
         self.n_T = ne

@@ -133,6 +133,22 @@ def test_exact_scope_is_checked():
     cone, T, lam = planted(2.0)
     with pytest.raises(ValueError, match="exact_scope must be one of"):
         cone.check(T, lam, exact_scope="everywhere")
+    from polycone import SliceLP
+
+    with pytest.raises(ValueError, match="exact_scope must be one of"):
+        SliceLP(cone, exact_scope="everywhere")
+
+
+def test_slice_lp_checks_globally_and_random_edges_locally():
+    """Max slack (the slice LP's default) keeps the sound whole-support check; only the
+    random edges' slice LP takes the local one."""
+    from polycone import SliceLP
+    from polycone.edges import _edge_lp
+
+    net = yarn(16, 6, 2, seed=1)
+    cone, lam = tension_cone(net), 2 * threshold(net).lam
+    assert SliceLP(cone).exact_scope == "global"
+    assert _edge_lp(cone, lam, None, None).exact_scope == "local"
 
 
 def tight_gadget(lam: float, lam_xi: float) -> ContactNetwork:
